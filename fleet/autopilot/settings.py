@@ -1,0 +1,79 @@
+"""Autopilot settings of one vessel, as written in a scenario file (all optional)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class LoopTuning(BaseModel):
+    """Pole placement and reference-model bandwidth of one loop (heading or speed)."""
+
+    model_config = ConfigDict(extra="forbid")
+    omega_b: float = Field(gt=0, description="closed-loop bandwidth, rad/s (Eq. 3.29)")
+    zeta: float = Field(0.8, gt=0, le=1.0, description="relative damping ratio")
+    reference_omega: float = Field(gt=0, description="reference model natural frequency, rad/s")
+    reference_zeta: float = Field(1.0, gt=0, le=2.0)
+
+
+class AutopilotSettings(BaseModel):
+    """The thesis's guidance and control knobs (chapter 3), per vessel."""
+
+    model_config = ConfigDict(extra="forbid")
+    r_a_m: float = Field(8.0, gt=0, description="radius of acceptance, Eq. 3.2")
+    switching: Literal["radius", "slip"] = Field(
+        "radius", description="'slip' adds MOOS-IvP's slip-radius rule to the radius rule")
+    slip_radius_m: float | None = Field(
+        None, gt=0, description="slip radius; default twice r_a_m (used with switching: slip)")
+    missed_factor_k: float | None = Field(
+        2.0, gt=0, description="k of Eq. 3.4; null disables the missed-waypoint timeout")
+    v_max_mps: float = Field(5.0, gt=0, description="Eq. 3.12 upper speed")
+    v_min_mps: float = Field(2.1, ge=0, description="Eq. 3.12 lower speed (the RR idles at 2.1)")
+    sigma_rad: float = Field(1.0, gt=0, description="Eq. 3.12 width of the Gaussian")
+    slow_off_course: bool = Field(
+        True, description="apply Eq. 3.12 to the heading error as well as to the turn angle: "
+        "off course, slow down (thesis 3.4); the thesis's simulations used the turn angle only")
+    max_handlebar_deg: float | None = Field(
+        None, gt=0, description="steering saturation; default the vessel's mechanical stop")
+    heading: LoopTuning = LoopTuning(omega_b=0.8, zeta=0.8, reference_omega=1.5)
+    speed: LoopTuning = LoopTuning(omega_b=0.4, zeta=1.0, reference_omega=0.5)
+    displacement_speed_mps: float = Field(
+        3.0, gt=0, description="operating point of the displacement gain set")
+    planing_speed_mps: float | None = Field(
+        None, gt=0, description="operating point of the planing gain set; default the vessel "
+        "type's planing speed. Gains are interpolated between the two operating points")
+
+    @model_validator(mode="after")
+    def _speeds_ordered(self) -> AutopilotSettings:
+        if self.v_min_mps > self.v_max_mps:
+            raise ValueError(f"v_min_mps ({self.v_min_mps}) exceeds v_max_mps ({self.v_max_mps})")
+        if self.planing_speed_mps is not None and \
+                self.planing_speed_mps <= self.displacement_speed_mps:
+            raise ValueError("planing_speed_mps must exceed displacement_speed_mps")
+        return self
+
+
+class FollowSettings(BaseModel):
+    """Follow-me: station at a distance and relative bearing from a leader, along its trail."""
+
+    model_config = ConfigDict(extra="forbid")
+    leader: str = Field(description="id of the vessel to follow")
+    distance_m: float = Field(20.0, ge=0, description="distance from the leader")
+    angle_deg: float = Field(
+        180.0, ge=-360, le=360,
+        description="bearing of the station from the leader's bow, clockwise: 180 dead astern")
+    breadcrumb_spacing_m: float | None = Field(
+        5.0, gt=0, description="drop a breadcrumb each time the leader has moved this far")
+    breadcrumb_interval_s: float | None = Field(
+        None, gt=0, description="drop a breadcrumb at least this often")
+    lookahead_m: float = Field(
+        20.0, gt=0, description="caught up, steer to this far ahead of the station point")
+    gap_gain: float = Field(
+        0.2, ge=0, description="1/s: extra speed per metre the station is ahead of the follower")
+
+    @model_validator(mode="after")
+    def _some_trigger(self) -> FollowSettings:
+        if self.breadcrumb_spacing_m is None and self.breadcrumb_interval_s is None:
+            raise ValueError("set breadcrumb_spacing_m or breadcrumb_interval_s (or both)")
+        return self

@@ -1,0 +1,91 @@
+"""Pictures of a run, like the thesis's: the track with waypoints and their acceptance circles
+(Fig. 6.1) and speed against time with v_max and v_min (Fig. 6.2)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
+
+from fleet.scenario import Scenario, route_ned  # noqa: E402
+
+MAX_TRACKS_DRAWN = 400  # beyond this the overview draws a sample of the fleet
+
+
+def _tracks(out_dir: Path) -> dict[str, dict[str, np.ndarray]]:
+    path = out_dir / "tracks.parquet"
+    if not path.exists():
+        return {}
+    table = pq.read_table(path, columns=["t", "vessel", "x", "y", "sog", "desired_speed"])
+    vessel = table.column("vessel").combine_chunks()
+    codes = vessel.indices.to_numpy()
+    names = vessel.dictionary.to_pylist()
+    cols = {c: table.column(c).to_numpy() for c in ("t", "x", "y", "sog", "desired_speed")}
+    order = np.argsort(codes, kind="stable")
+    bounds = np.searchsorted(codes[order], np.arange(len(names) + 1))
+    return {names[k]: {c: v[order[bounds[k]:bounds[k + 1]]] for c, v in cols.items()}
+            for k in range(len(names)) if bounds[k + 1] > bounds[k]}
+
+
+def plot_track(ax, tr: dict, label: str, route: np.ndarray | None, r_a: float) -> None:
+    # NED: north up (x), east right (y).
+    line, = ax.plot(tr["y"], tr["x"], lw=1.2, label=label)
+    if route is not None:
+        ax.plot(route[:, 1], route[:, 0], "o--", ms=3, lw=0.6, color=line.get_color(), alpha=0.6)
+        for k, (x, y) in enumerate(route):
+            ax.add_patch(plt.Circle((y, x), r_a, fill=False, lw=0.6, color=line.get_color(),
+                                    alpha=0.7))
+            ax.annotate(str(k), (y, x), fontsize=6, ha="center", va="center")
+
+
+def plot_speed(ax, tr: dict, v_min: float, v_max: float, title: str) -> None:
+    ax.plot(tr["t"], tr["sog"], lw=1.0, label="speed over ground")
+    ax.plot(tr["t"], tr["desired_speed"], lw=0.8, ls=":", label="desired (Eq. 3.12)")
+    ax.axhline(v_max, color="r", lw=0.8, ls="--", label="v_max")
+    ax.axhline(v_min, color="g", lw=0.8, ls="--", label="v_min")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("speed [m/s]")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+
+
+def plot_run(out_dir: Path, sc: Scenario) -> list[Path]:
+    tracks = _tracks(out_dir)
+    if not tracks:
+        return []
+    plots = out_dir / "plots"
+    plots.mkdir(exist_ok=True)
+    origin = sc.origin_frame()
+    vessels = {v.id: v for v in sc.all_vessels()}
+    written = []
+
+    fig, ax = plt.subplots(figsize=(8, 8))
+    drawn = list(tracks)[:: max(1, len(tracks) // MAX_TRACKS_DRAWN)]
+    for vid in drawn:
+        v = vessels[vid]
+        plot_track(ax, tracks[vid], vid, route_ned(v, origin), v.autopilot.r_a_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_title(f"{sc.name}: tracks, waypoints and acceptance circles", fontsize=10)
+    if len(drawn) <= 12:
+        ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    written.append(plots / "tracks.png")
+    fig.savefig(written[-1], dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+    for vid in list(tracks)[: sc.outputs.plot_vessels_max]:
+        ap = vessels[vid].autopilot
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        plot_speed(ax, tracks[vid], ap.v_min_mps, ap.v_max_mps, f"{sc.name}: {vid}")
+        written.append(plots / f"speed-{vid}.png")
+        fig.savefig(written[-1], dpi=110, bbox_inches="tight")
+        plt.close(fig)
+    return written

@@ -1,0 +1,148 @@
+"""A batch run: scenario in, run folder out (scenario.yaml, tracks.parquet, events.jsonl,
+metrics.json, plots/)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from fleet.autopilot.autopilot import Mode, StepEvents, VesselPlan
+from fleet.record import EventLog, Metrics, TrackRecorder
+from fleet.scenario import (Scenario, VesselConfig, current_ned, dump_scenario, route_ned,
+                            start_ned)
+from fleet.world import BlowUp, Contact, World
+from vessels.catalog import CATALOG
+
+
+def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None) -> World:
+    vessels = vessels if vessels is not None else sc.all_vessels()
+    origin = sc.origin_frame()
+    index = {v.id: i for i, v in enumerate(vessels)}
+    types = [CATALOG[v.type] for v in vessels]
+    start = np.array([(*start_ned(v.start, origin), math.radians(v.start.heading_deg),
+                       v.start.speed_mps) for v in vessels], dtype=np.float64).reshape(-1, 4)
+    plans = [VesselPlan(vtype=t, settings=v.autopilot, route=route_ned(v, origin),
+                        follow=v.follow,
+                        leader_index=index[v.follow.leader] if v.follow else -1)
+             for v, t in zip(vessels, types, strict=True)]
+    return World(types, start, plans, sc.dt, current_ned(sc.environment))
+
+
+@dataclass
+class RunResult:
+    out_dir: Path | None
+    status: str  # "completed" or "failed"
+    error: str | None
+    metrics: dict
+    steps: int
+
+
+class Run:
+    """One scenario run; writes into out_dir when given (None: in memory only, for benches)."""
+
+    def __init__(self, sc: Scenario, out_dir: Path | None):
+        self.sc = sc
+        self.vessels = sc.all_vessels()
+        self.ids = [v.id for v in self.vessels]
+        self.out_dir = out_dir
+        self.world = build_world(sc, self.vessels)
+        ap = self.world.autopilot
+        if out_dir is not None:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            (out_dir / "scenario.yaml").write_text(dump_scenario(sc), encoding="utf-8")
+        self.tracks = TrackRecorder(self.ids, sc.origin_frame(),
+                                    out_dir / "tracks.parquet" if out_dir else None)
+        self.events = EventLog(out_dir / "events.jsonl" if out_dir else None)
+        self.metrics = Metrics(self.ids, ap.follow.followers, ap.follow.leaders)
+        self.sample_every = max(1, round(sc.outputs.track_interval_s / sc.dt))
+
+    # -- per step -----------------------------------------------------------------------------
+    def _log_step(self, t: float, ev: StepEvents, contacts: list[Contact]) -> None:
+        ap, m, log, ids = self.world.autopilot, self.metrics, self.events, self.ids
+        for i, wp, slip in zip(ev.reached.tolist(), ev.reached_wp.tolist(),
+                               ev.reached_by_slip.tolist(), strict=True):
+            log.emit(t, "waypoint_reached", ids[i], waypoint=wp,
+                     rule="slip_radius" if slip else "radius")
+        for i, wp in zip(ev.missed.tolist(), ev.missed_wp.tolist(), strict=True):
+            log.emit(t, "waypoint_missed", ids[i], waypoint=wp, rule="timeout")
+        np.add.at(m.reached, ev.reached, 1)
+        np.add.at(m.missed, ev.missed, 1)
+        for i in ev.mode_changed.tolist():
+            log.emit(t, "mode", ids[i], mode=Mode(ap.mode[i]).name.lower(),
+                     reason="route complete")
+        for c in contacts:
+            log.emit(t, "contact", ids[c.a], other=ids[c.b], impact_speed_mps=c.impact_speed)
+            m.contacts[[c.a, c.b]] += 1
+
+    def _breadcrumbs(self, t: float) -> None:
+        ap, w = self.world.autopilot, self.world
+        overflow, skipped = ap.add_breadcrumbs(t, w.eta[:, :2], w.eta[:, 2])
+        for i, wp in zip(overflow.tolist(), skipped.tolist(), strict=True):
+            self.events.emit(t, "waypoint_missed", self.ids[i], waypoint=wp, rule="queue_full")
+        np.add.at(self.metrics.missed, overflow, 1)
+
+    def _sample(self) -> None:
+        w, ap = self.world, self.world.autopilot
+        self.tracks.sample(w.t, {
+            "x": w.eta[:, 0], "y": w.eta[:, 1], "psi": w.eta[:, 2],
+            "u": w.nu[:, 0], "v": w.nu[:, 1], "r": w.nu[:, 2], "sog": w.sog,
+            "throttle": w.throttle_cmd, "steering": np.degrees(w.prop.handlebar),
+            "active_waypoint": ap.table.active, "desired_speed": ap.desired_speed,
+        })
+
+    # -- the loop -----------------------------------------------------------------------------
+    def execute(self, duration: float, progress: bool = False) -> RunResult:
+        w, ap = self.world, self.world.autopilot
+        n_steps = round(duration / self.sc.dt)
+        for i in range(w.n):
+            self.events.emit(0.0, "mode", self.ids[i], mode=Mode(ap.mode[i]).name.lower(),
+                             reason="start")
+        self._breadcrumbs(0.0)
+        self._sample()
+        status, error = "completed", None
+        bar = tqdm(total=n_steps, disable=not progress, unit="step", mininterval=0.5,
+                   desc=self.sc.name)
+        try:
+            for k in range(1, n_steps + 1):
+                ev, contacts = w.step()
+                self._log_step(w.t, ev, contacts)
+                self._breadcrumbs(w.t)
+                self.metrics.update(w.eta[:, :2], w.sog, ap.table.cross_track(w.eta[:, :2]),
+                                    ap.table.has_target)
+                if k % self.sample_every == 0:
+                    self._sample()
+                if k % 500 == 0:
+                    bar.update(500)
+            bar.update(n_steps - bar.n)
+        except BlowUp as exc:
+            status = "failed"
+            error = f"numerical blow-up: vessel {self.ids[exc.vessel]} at t={exc.t:.2f} s: {exc.what}"
+            self.events.emit(exc.t, "blow_up", self.ids[exc.vessel], detail=exc.what)
+        finally:
+            bar.close()
+            self.tracks.close()
+            self.events.close()
+        metrics = {
+            "scenario": self.sc.name, "seed": self.sc.seed, "status": status, "error": error,
+            "duration_s": w.t, "steps": w.steps,
+            "vessels": self.metrics.summary(ap.table.count),
+        }
+        if self.out_dir is not None:
+            (self.out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n",
+                                                      encoding="utf-8")
+        return RunResult(self.out_dir, status, error, metrics, w.steps)
+
+
+def run_scenario(sc: Scenario, out_dir: Path | None, duration: float | None = None,
+                 progress: bool = False, plots: bool | None = None) -> RunResult:
+    result = Run(sc, out_dir).execute(duration or sc.duration, progress=progress)
+    if out_dir is not None and (sc.outputs.plots if plots is None else plots):
+        from fleet.plots import plot_run  # matplotlib only when pictures are wanted
+
+        plot_run(out_dir, sc)
+    return result

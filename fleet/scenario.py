@@ -1,0 +1,290 @@
+"""Scenario files: the YAML schema (pydantic) and a loader whose errors name file, line, field.
+
+A scenario is the whole input of a run: name, seed, duration, dt, geodetic origin,
+environment, vessels (type, start pose, route or follow target, autopilot settings, control
+loop), groups of vessels repeated on a grid (large fleets), and outputs. Positions are local
+NED metres from the origin (x north, y east) or geodetic {lat, lon}.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from fleet.autopilot.settings import AutopilotSettings, FollowSettings
+from fleet.geo import Origin
+from vessels.catalog import CATALOG
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Geodetic(Strict):
+    lat: float = Field(ge=-90, le=90, description="degrees, WGS84")
+    lon: float = Field(ge=-180, le=180, description="degrees, WGS84")
+
+
+class Local(Strict):
+    x: float = Field(description="metres north of the origin")
+    y: float = Field(description="metres east of the origin")
+
+
+Point = Annotated[tuple[float, float], Field(description="[x north m, y east m]")] | Local | Geodetic
+
+
+class Start(Strict):
+    x: float = 0.0
+    y: float = 0.0
+    lat: float | None = Field(None, ge=-90, le=90)
+    lon: float | None = Field(None, ge=-180, le=180)
+    heading_deg: float = 0.0
+    speed_mps: float = Field(0.0, ge=0)
+
+
+class Route(Strict):
+    waypoints: list[Point] = Field(min_length=1)
+
+
+class Current(Strict):
+    speed_mps: float = Field(0.0, ge=0, le=5)
+    direction_deg: float = Field(0.0, description="direction the water flows toward, from north")
+
+
+class Environment(Strict):
+    current: Current = Current()
+
+
+class VesselConfig(Strict):
+    id: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)
+    type: str
+    start: Start = Start()
+    route: Route | None = None
+    follow: FollowSettings | None = None
+    autopilot: AutopilotSettings = AutopilotSettings()
+    control_loop: Literal["ideal"] = Field(
+        "ideal", description="ideal: the autopilot reads the true state every physics step")
+
+    @field_validator("type")
+    @classmethod
+    def _known_type(cls, v: str) -> str:
+        if v not in CATALOG:
+            raise ValueError(f"unknown vessel type {v!r}; known types: {', '.join(sorted(CATALOG))}")
+        return v
+
+
+class Group(Strict):
+    """`count` copies of a set of vessels, placed on a grid; ids become PREFIX0007-ID."""
+
+    count: int = Field(ge=1, le=100_000)
+    id_prefix: str = Field("g", pattern=r"^[A-Za-z0-9_.-]*$")
+    spacing_m: float = Field(300.0, gt=0, description="grid spacing between copies")
+    columns: int = Field(32, ge=1)
+    vessels: list[VesselConfig] = Field(min_length=1)
+
+
+class Outputs(Strict):
+    track_interval_s: float = Field(0.2, gt=0, description="sampling of tracks.parquet")
+    plots: bool = True
+    plot_vessels_max: int = Field(12, ge=0, description="speed plots for at most this many")
+
+
+class Scenario(Strict):
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=80)
+    description: str = ""
+    seed: int = Field(0, ge=0)
+    duration: float = Field(gt=0, le=7 * 24 * 3600, description="seconds")
+    dt: float = Field(0.02, gt=0, le=0.1, description="physics step, seconds")
+    origin: Geodetic = Geodetic(lat=57.6742, lon=11.8385)  # Långedrag, thesis 6.2
+    environment: Environment = Environment()
+    vessels: list[VesselConfig] = []
+    groups: list[Group] = []
+    outputs: Outputs = Outputs()
+
+    def all_vessels(self) -> list[VesselConfig]:
+        """The vessels with every group expanded, each copy shifted to its grid cell."""
+        out = list(self.vessels)
+        for g in self.groups:
+            ids = {v.id for v in g.vessels}
+            for k in range(g.count):
+                dx = (k // g.columns) * g.spacing_m
+                dy = (k % g.columns) * g.spacing_m
+                prefix = f"{g.id_prefix}{k:04d}-"
+                for v in g.vessels:
+                    out.append(_shifted(v, prefix, ids, dx, dy))
+        return out
+
+    def origin_frame(self) -> Origin:
+        return Origin(self.origin.lat, self.origin.lon)
+
+
+def _shifted(v: VesselConfig, prefix: str, group_ids: set[str], dx: float, dy: float):
+    start = v.start.model_copy(update={"x": v.start.x + dx, "y": v.start.y + dy})
+    update: dict = {"id": prefix + v.id, "start": start}
+    if v.route is not None:
+        shifted = [(p[0] + dx, p[1] + dy) if isinstance(p, tuple)
+                   else Local(x=p.x + dx, y=p.y + dy) if isinstance(p, Local) else p
+                   for p in v.route.waypoints]
+        update["route"] = Route(waypoints=shifted)
+    if v.follow is not None and v.follow.leader in group_ids:
+        update["follow"] = v.follow.model_copy(update={"leader": prefix + v.follow.leader})
+    return v.model_copy(update=update)
+
+
+# -- resolving positions ----------------------------------------------------------------------
+def point_ned(p, origin: Origin) -> tuple[float, float]:
+    if isinstance(p, tuple):
+        return p
+    if isinstance(p, Local):
+        return (p.x, p.y)
+    return origin.to_ned(p.lat, p.lon)
+
+
+def start_ned(s: Start, origin: Origin) -> tuple[float, float]:
+    if s.lat is not None and s.lon is not None:
+        return origin.to_ned(s.lat, s.lon)
+    return (s.x, s.y)
+
+
+def route_ned(v: VesselConfig, origin: Origin) -> np.ndarray | None:
+    if v.route is None:
+        return None
+    return np.array([point_ned(p, origin) for p in v.route.waypoints], dtype=np.float64)
+
+
+def current_ned(env: Environment) -> tuple[float, float]:
+    d = math.radians(env.current.direction_deg)
+    return (env.current.speed_mps * math.cos(d), env.current.speed_mps * math.sin(d))
+
+
+# -- loading with located errors --------------------------------------------------------------
+class ScenarioError(Exception):
+    """One or more problems, each as 'FILE:LINE: field: what is wrong'."""
+
+    def __init__(self, problems: list[str]):
+        super().__init__("\n".join(problems))
+        self.problems = problems
+
+
+def _field_path(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _line_of(node: yaml.Node | None, loc: tuple) -> int:
+    """1-based line of the deepest YAML node the location reaches."""
+    line = node.start_mark.line + 1 if node is not None else 1
+    for part in loc:
+        if isinstance(node, yaml.MappingNode):
+            match = next((v for k, v in node.value if k.value == part), None)
+            if match is None:
+                key = next((k for k, _ in node.value if k.value == part), None)
+                if key is None:
+                    continue  # a pydantic union tag or a missing key: stay on this node
+                match = key
+            node = match
+        elif isinstance(node, yaml.SequenceNode) and isinstance(part, int):
+            if part >= len(node.value):
+                break
+            node = node.value[part]
+        else:
+            continue
+        line = node.start_mark.line + 1
+    return line
+
+
+_UNION_TAG = re.compile(r"^(tuple|list|dict|function-|Local|Geodetic|json-or-python)")
+
+
+def _message(err: dict) -> str:
+    if err["type"] == "extra_forbidden":
+        return "unknown field"
+    if err["type"] == "missing":
+        return "required field is missing"
+    return err["msg"].removeprefix("Value error, ")
+
+
+def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
+    problems: list[tuple[tuple, str]] = []
+    vessels = sc.all_vessels()
+    seen: dict[str, int] = {}
+    for i, v in enumerate(vessels):
+        loc = ("vessels", i, "id") if i < len(sc.vessels) else ("groups",)
+        if v.id in seen:
+            problems.append((loc, f"duplicate vessel id {v.id!r}"))
+        seen[v.id] = i
+    if not vessels:
+        problems.append((("vessels",), "a scenario needs at least one vessel"))
+    by_id = {v.id: v for v in vessels}
+    top_ids = {v.id for v in sc.vessels}
+    templates = [(("vessels", i), v, top_ids) for i, v in enumerate(sc.vessels)]
+    templates += [(("groups", gi, "vessels", vi), v, top_ids | {w.id for w in g.vessels})
+                  for gi, g in enumerate(sc.groups) for vi, v in enumerate(g.vessels)]
+    for loc, v, known in templates:
+        if v.route is not None and v.follow is not None:
+            problems.append(((*loc, "follow"), "give a route or a follow target, not both"))
+        if v.follow is not None:
+            if v.follow.leader == v.id:
+                problems.append(((*loc, "follow", "leader"), "a vessel cannot follow itself"))
+            elif v.follow.leader not in known:
+                problems.append(((*loc, "follow", "leader"),
+                                 f"no vessel with id {v.follow.leader!r}"))
+    for v in vessels:  # a follow chain must end at a vessel that follows no one
+        chain, cur = [v.id], v
+        while cur.follow is not None and cur.follow.leader in by_id:
+            cur = by_id[cur.follow.leader]
+            if cur.id in chain:
+                problems.append((("vessels",), f"follow cycle: {' -> '.join([*chain, cur.id])}"))
+                return problems
+            chain.append(cur.id)
+    return problems
+
+
+def parse_scenario(text: str, filename: str = "<scenario>") -> Scenario:
+    """Validate YAML text; raises ScenarioError with every problem located."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        line = mark.line + 1 if mark is not None else 1
+        raise ScenarioError([f"{filename}:{line}: yaml: {exc.problem}"]) from None
+    if not isinstance(data, dict):
+        raise ScenarioError([f"{filename}:1: (top level): expected a mapping of scenario fields"])
+    try:
+        sc = Scenario.model_validate(data)
+    except ValidationError as exc:
+        problems = []
+        for err in exc.errors():
+            loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and _UNION_TAG.match(p)))
+            problems.append(f"{filename}:{_line_of(root, loc)}: {_field_path(loc)}: "
+                            f"{_message(err)}")
+        raise ScenarioError(list(dict.fromkeys(problems))) from None
+    cross = _cross_checks(sc)
+    if cross:
+        raise ScenarioError([f"{filename}:{_line_of(root, loc)}: {_field_path(loc)}: {msg}"
+                             for loc, msg in cross])
+    return sc
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError([f"{path}:1: (file): cannot read: {exc}"]) from None
+    return parse_scenario(text, str(path))
+
+
+def dump_scenario(sc: Scenario) -> str:
+    """The resolved scenario (every default filled in) as YAML; loading it gives the same run."""
+    data = sc.model_dump(mode="json")
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)

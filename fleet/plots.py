@@ -8,11 +8,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pyarrow.parquet as pq  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pyarrow.parquet as pq
 
-from fleet.scenario import Scenario, route_ned  # noqa: E402
+from fleet.scenario import Scenario, route_ned
 
 MAX_TRACKS_DRAWN = 400  # beyond this the overview draws a sample of the fleet
 

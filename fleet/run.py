@@ -13,10 +13,11 @@ from tqdm import tqdm
 
 from fleet.autopilot.autopilot import Mode, StepEvents, VesselPlan
 from fleet.record import EventLog, Metrics, TrackRecorder
-from fleet.scenario import (Scenario, VesselConfig, current_ned, dump_scenario, route_ned,
-                            start_ned)
+from fleet.scenario import Scenario, VesselConfig, current_ned, dump_scenario, route_ned, start_ned
 from fleet.world import BlowUp, Contact, World
 from vessels.catalog import CATALOG
+
+REACHED_RULES = ("radius", "slip_radius", "capture_line")  # as WaypointTable numbers them
 
 
 def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None) -> World:
@@ -36,7 +37,7 @@ def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None) -> Worl
 @dataclass
 class RunResult:
     out_dir: Path | None
-    status: str  # "completed" or "failed"
+    status: str  # "completed", "failed" (blow-up) or "interrupted" (Ctrl-C)
     error: str | None
     metrics: dict
     steps: int
@@ -64,10 +65,9 @@ class Run:
     # -- per step -----------------------------------------------------------------------------
     def _log_step(self, t: float, ev: StepEvents, contacts: list[Contact]) -> None:
         ap, m, log, ids = self.world.autopilot, self.metrics, self.events, self.ids
-        for i, wp, slip in zip(ev.reached.tolist(), ev.reached_wp.tolist(),
-                               ev.reached_by_slip.tolist(), strict=True):
-            log.emit(t, "waypoint_reached", ids[i], waypoint=wp,
-                     rule="slip_radius" if slip else "radius")
+        for i, wp, rule in zip(ev.reached.tolist(), ev.reached_wp.tolist(),
+                               ev.reached_rule.tolist(), strict=True):
+            log.emit(t, "waypoint_reached", ids[i], waypoint=wp, rule=REACHED_RULES[rule])
         for i, wp in zip(ev.missed.tolist(), ev.missed_wp.tolist(), strict=True):
             log.emit(t, "waypoint_missed", ids[i], waypoint=wp, rule="timeout")
         np.add.at(m.reached, ev.reached, 1)
@@ -121,8 +121,11 @@ class Run:
             bar.update(n_steps - bar.n)
         except BlowUp as exc:
             status = "failed"
-            error = f"numerical blow-up: vessel {self.ids[exc.vessel]} at t={exc.t:.2f} s: {exc.what}"
+            error = (f"numerical blow-up: vessel {self.ids[exc.vessel]} at t={exc.t:.2f} s: "
+                     f"{exc.what}")
             self.events.emit(exc.t, "blow_up", self.ids[exc.vessel], detail=exc.what)
+        except KeyboardInterrupt:
+            status, error = "interrupted", f"interrupted at t={w.t:.2f} s"
         finally:
             bar.close()
             self.tracks.close()

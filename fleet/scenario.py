@@ -36,7 +36,8 @@ class Local(Strict):
     y: float = Field(description="metres east of the origin")
 
 
-Point = Annotated[tuple[float, float], Field(description="[x north m, y east m]")] | Local | Geodetic
+XY = Annotated[tuple[float, float], Field(description="[x north m, y east m]")]
+Point = XY | Local | Geodetic
 
 
 class Start(Strict):
@@ -75,7 +76,8 @@ class VesselConfig(Strict):
     @classmethod
     def _known_type(cls, v: str) -> str:
         if v not in CATALOG:
-            raise ValueError(f"unknown vessel type {v!r}; known types: {', '.join(sorted(CATALOG))}")
+            known = ", ".join(sorted(CATALOG))
+            raise ValueError(f"unknown vessel type {v!r}; known types: {known}")
         return v
 
 

@@ -17,14 +17,14 @@ vessels:
     type: rescuerunner
     start: {x: -20, y: 0, heading_deg: 0, speed_mps: 3}
     follow: {leader: eb, distance_m: 25, angle_deg: 180}
-    autopilot: {r_a_m: 6, v_max_mps: 10}
+    autopilot: {r_a_m: 10, v_max_mps: 10}
   - id: rr2
     type: rescuerunner
     start: {x: -20, y: -20, heading_deg: 0, speed_mps: 3}
     follow: {leader: eb, distance_m: 30, angle_deg: 225}
-    autopilot: {r_a_m: 6, v_max_mps: 10}
+    autopilot: {r_a_m: 10, v_max_mps: 10}
   - id: rr3
     type: rescuerunner
     start: {x: -40, y: 0, heading_deg: 0, speed_mps: 3}
     follow: {leader: rr1, distance_m: 15, angle_deg: 180}
-    autopilot: {r_a_m: 6, v_max_mps: 10}
+    autopilot: {r_a_m: 10, v_max_mps: 10}

@@ -22,6 +22,8 @@ from fleet.autopilot.waypoints import WaypointTable
 from vessels.catalog import VesselType, steady_thrust
 
 BREADCRUMB_CAPACITY = 256
+TURN_RAMP_START = np.radians(15.0)  # heading error where the turn throttle starts to apply
+TURN_RAMP_WIDTH = np.radians(30.0)  # and over which it ramps to turn_throttle_pct
 
 
 class Mode(IntEnum):
@@ -47,7 +49,7 @@ class StepEvents:
 
     reached: np.ndarray
     reached_wp: np.ndarray
-    reached_by_slip: np.ndarray
+    reached_rule: np.ndarray  # 0 radius, 1 slip radius, 2 capture line
     missed: np.ndarray
     missed_wp: np.ndarray
     mode_changed: np.ndarray  # vessel indices whose mode changed
@@ -63,6 +65,7 @@ class Autopilot:
         self.v_min = f64([x.v_min_mps for x in s])
         self.v_max = f64([x.v_max_mps for x in s])
         self.slow_off_course = np.array([x.slow_off_course for x in s])
+        self.turn_throttle = f64([x.turn_throttle_pct for x in s])
         capacity = max([BREADCRUMB_CAPACITY if p.follow else 1 for p in plans]
                        + [len(p.route) for p in plans if p.route is not None])
         self.table = WaypointTable(
@@ -70,6 +73,8 @@ class Autopilot:
             r_a=f64([x.r_a_m for x in s]),
             slip_radius=f64([(x.slip_radius_m or 2 * x.r_a_m) if x.switching == "slip" else 0.0
                              for x in s]),
+            capture_line=np.array([(x.switching or ("capture_line" if p.follow else "radius"))
+                                   == "capture_line" for x, p in zip(s, plans, strict=True)]),
             missed_k=f64([x.missed_factor_k if x.missed_factor_k else np.inf for x in s]),
             v_min=self.v_min, v_max=self.v_max, sigma=f64([x.sigma_rad for x in s]),
         )
@@ -176,9 +181,11 @@ class Autopilot:
         ff_thrust = steady_thrust(self.x_u, self.x_uu, u_ref)
         ff = 100.0 * (ff_thrust - self.thrust_idle) / self.thrust_span
         throttle = self.speed_pid.step(u_ref - u, np.zeros_like(u), planing, dt, feedforward=ff)
+        turning = np.clip((np.abs(e_psi) - TURN_RAMP_START) / TURN_RAMP_WIDTH, 0.0, 1.0)
+        throttle = np.maximum(throttle, self.turn_throttle * turning)
 
         handlebar = np.where(steering, handlebar, 0.0)
         throttle = np.where(steering, throttle, 0.0)
-        events = StepEvents(sw.reached, sw.reached_wp, sw.reached_by_slip, sw.missed,
+        events = StepEvents(sw.reached, sw.reached_wp, sw.reached_rule, sw.missed,
                             sw.missed_wp, np.flatnonzero(self.mode != previous_mode))
         return handlebar, throttle, events

@@ -22,8 +22,9 @@ class AutopilotSettings(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     r_a_m: float = Field(8.0, gt=0, description="radius of acceptance, Eq. 3.2")
-    switching: Literal["radius", "slip"] = Field(
-        "radius", description="'slip' adds MOOS-IvP's slip-radius rule to the radius rule")
+    switching: Literal["radius", "slip", "capture_line"] | None = Field(
+        None, description="the radius rule alone, or with MOOS-IvP's slip radius or capture "
+        "line added; default: radius on a route, capture_line when following")
     slip_radius_m: float | None = Field(
         None, gt=0, description="slip radius; default twice r_a_m (used with switching: slip)")
     missed_factor_k: float | None = Field(
@@ -34,9 +35,13 @@ class AutopilotSettings(BaseModel):
     slow_off_course: bool = Field(
         True, description="apply Eq. 3.12 to the heading error as well as to the turn angle: "
         "off course, slow down (thesis 3.4); the thesis's simulations used the turn angle only")
+    turn_throttle_pct: float = Field(
+        15.0, ge=0, le=100, description="a water jet steers with thrust: with the heading off "
+        "by 45 degrees or more keep at least this throttle (ramped in from 15 degrees); "
+        "0 as in the thesis's simulations")
     max_handlebar_deg: float | None = Field(
         None, gt=0, description="steering saturation; default the vessel's mechanical stop")
-    heading: LoopTuning = LoopTuning(omega_b=0.8, zeta=0.8, reference_omega=1.5)
+    heading: LoopTuning = LoopTuning(omega_b=0.8, zeta=0.8, reference_omega=2.0)
     speed: LoopTuning = LoopTuning(omega_b=0.4, zeta=1.0, reference_omega=0.5)
     displacement_speed_mps: float = Field(
         3.0, gt=0, description="operating point of the displacement gain set")

@@ -8,6 +8,9 @@ Switching (thesis 3.2.1 and MOOS-IvP's waypoint behaviour):
   - reached when inside the radius of acceptance, s < r_a (Eq. 3.2);
   - optionally reached by the slip radius: inside slip_radius and the distance has started to
     grow again since its closest approach (MOOS-IvP slip_radius);
+  - optionally reached by the capture line: the vessel has crossed the line through the
+    waypoint square to its leg (MOOS-IvP capture_line); followers use it by default, so a
+    breadcrumb they have overtaken is not chased;
   - missed when the time on this waypoint exceeds k times the leg length over the speed over
     ground (Eq. 3.4; the thesis's |u + v| is read as the speed over ground). The length used is
     the longer of the leg and the vessel's distance to the waypoint when it became active:
@@ -31,13 +34,14 @@ SLIP_HYSTERESIS = 0.05  # m: distance growth that counts as "moving away again"
 class SwitchResult:
     reached: np.ndarray  # vessel indices whose active waypoint was reached this step
     reached_wp: np.ndarray  # the numbers of those waypoints
-    reached_by_slip: np.ndarray  # bool per reached entry
+    reached_rule: np.ndarray  # per reached entry: 0 radius, 1 slip radius, 2 capture line
     missed: np.ndarray
     missed_wp: np.ndarray
 
 
 class WaypointTable:
-    def __init__(self, n: int, capacity: int, r_a, slip_radius, missed_k, v_min, v_max, sigma):
+    def __init__(self, n: int, capacity: int, r_a, slip_radius, capture_line, missed_k, v_min,
+                 v_max, sigma):
         self.capacity = capacity
         self.points = np.zeros((n, capacity, 2))
         self.leg_speed = np.zeros((n, capacity))  # Eq. 3.12 speed for the leg into each slot
@@ -49,6 +53,7 @@ class WaypointTable:
         self.distance_at_start = np.full(n, np.nan)  # distance to the waypoint on activation
         self.r_a = np.asarray(r_a, dtype=np.float64)
         self.slip_radius = np.asarray(slip_radius, dtype=np.float64)  # 0 disables
+        self.capture_line = np.asarray(capture_line, dtype=bool)
         self.missed_k = np.asarray(missed_k, dtype=np.float64)  # inf disables
         self.v_min = np.asarray(v_min, dtype=np.float64)
         self.v_max = np.asarray(v_max, dtype=np.float64)
@@ -111,17 +116,19 @@ class WaypointTable:
         s = np.hypot(tgt[:, 0] - pos[:, 0], tgt[:, 1] - pos[:, 1])
         self.time_on_wp += dt
         inside = live & (s < self.r_a)
-        slipped = (live & ~inside & (s < self.slip_radius)
+        passed = (live & ~inside & (s < self.slip_radius)
                    & (s > self.closest + SLIP_HYSTERESIS))
+        leg = tgt - self.leg_start
+        beyond = ((tgt[:, 0] - pos[:, 0]) * leg[:, 0] + (tgt[:, 1] - pos[:, 1]) * leg[:, 1]) < 0
+        passed |= live & ~inside & self.capture_line & beyond
         self.closest = np.minimum(self.closest, s)
         self.distance_at_start = np.where(np.isnan(self.distance_at_start), s,
                                           self.distance_at_start)
-        leg = tgt - self.leg_start
         leg_len = np.maximum(np.hypot(leg[:, 0], leg[:, 1]), self.distance_at_start)
         allowed = self.missed_k * leg_len / np.maximum(sog, SOG_FLOOR)
-        missed = live & ~inside & ~slipped & (self.time_on_wp > allowed)
+        missed = live & ~inside & ~passed & (self.time_on_wp > allowed)
 
-        reached = inside | slipped
+        reached = inside | passed
         done = reached | missed
         idx = np.flatnonzero(done)
         if idx.size:
@@ -132,7 +139,8 @@ class WaypointTable:
             self.distance_at_start[idx] = np.nan
         r_idx = np.flatnonzero(reached)
         m_idx = np.flatnonzero(missed)
-        return SwitchResult(r_idx, self.active[r_idx] - 1, slipped[r_idx], m_idx,
+        rule = np.where(inside, 0, np.where(self.capture_line, 2, 1))
+        return SwitchResult(r_idx, self.active[r_idx] - 1, rule[r_idx], m_idx,
                             self.active[m_idx] - 1)
 
     def skip_oldest(self, vessels: np.ndarray) -> np.ndarray:

@@ -1,7 +1,8 @@
 # Thesis Table 6.1, simulation test 8: zigzag path, v_max = 10 m/s, r_a = 5 m,
 # v_min = 2.1 m/s (the Rescuerunner's idle speed). A Rescuerunner follows a predefined route
 # (thesis 3.1.1, 6.1): 9 legs of 30 m alternating 50 degrees either side of north (100 degree turns).
-# As in the thesis's simulations the speed comes from the turn angle only.
+# As in the thesis's simulations the speed comes from the turn angle only and there is no
+# extra throttle for turning.
 name: thesis-test08
 description: "Thesis simulation test 8: zigzag path, v_max 10 m/s, r_a 5 m"
 seed: 0
@@ -19,3 +20,4 @@ vessels:
       v_min_mps: 2.1
       sigma_rad: 2.0
       slow_off_course: false
+      turn_throttle_pct: 0

@@ -1,0 +1,129 @@
+"""The `fleet` command: run, validate, thesis."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from fleet.scenario import ScenarioError, load_scenario
+
+EXIT_OK, EXIT_FAILED_RUN, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be greater than 0: {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more: {text!r}")
+    return value
+
+
+def default_out_dir(name: str) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    out = Path("runs") / f"{name}-{stamp}"
+    k = 1
+    while out.exists():
+        k += 1
+        out = Path("runs") / f"{name}-{stamp}-{k}"
+    return out
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from fleet.run import run_scenario
+
+    sc = load_scenario(args.scenario)
+    update = {}
+    if args.seed is not None:
+        update["seed"] = args.seed
+    if args.duration is not None:
+        update["duration"] = args.duration
+    sc = sc.model_copy(update=update)
+    out = Path(args.out) if args.out else default_out_dir(sc.name)
+    result = run_scenario(sc, out, progress=not args.quiet)
+    if result.status == "interrupted":
+        print(f"fleet run: {result.error}; outputs so far in {out}", file=sys.stderr)
+        return 130
+    if result.status != "completed":
+        print(f"fleet run: {result.error}", file=sys.stderr)
+        print(f"fleet run: what was recorded is in {out}", file=sys.stderr)
+        return EXIT_FAILED_RUN
+    print(f"{sc.name}: {result.steps} steps, outputs in {out}")
+    return EXIT_OK
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    status = EXIT_OK
+    for path in args.files:
+        try:
+            sc = load_scenario(path)
+        except ScenarioError as exc:
+            for problem in exc.problems:
+                print(problem, file=sys.stderr)
+            status = EXIT_BAD_INPUT
+        else:
+            print(f"{path}: ok ({len(sc.all_vessels())} vessels, {sc.duration:g} s)")
+    return status
+
+
+def cmd_thesis(args: argparse.Namespace) -> int:
+    from fleet.thesis import run_thesis
+
+    out = Path(args.out) if args.out else default_out_dir("thesis")
+    rows = run_thesis(out, progress=not args.quiet)
+    print(f"{len(rows)} thesis tests: {out / 'table.csv'}, {out / 'report.md'}")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="fleet", description=(
+        "Multi-vessel simulator for autonomous Rescuerunners following a lead rescue boat."))
+    sub = p.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run a scenario and write its run folder")
+    run.add_argument("scenario", help="scenario YAML file")
+    run.add_argument("--out", help="run folder (default runs/NAME-TIMESTAMP)")
+    run.add_argument("--seed", type=_seed, help="override the scenario's seed")
+    run.add_argument("--duration", type=_positive_float, help="override the duration, seconds")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(func=cmd_run)
+
+    val = sub.add_parser("validate", help="check scenario files without running them")
+    val.add_argument("files", nargs="+", help="scenario YAML files")
+    val.set_defaults(func=cmd_validate)
+
+    th = sub.add_parser("thesis", help="run the twelve simulation tests of thesis Table 6.1")
+    th.add_argument("--out", help="output folder (default runs/thesis-TIMESTAMP)")
+    th.add_argument("--quiet", action="store_true", help="no progress bars")
+    th.set_defaults(func=cmd_thesis)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ScenarioError as exc:
+        for problem in exc.problems:
+            print(problem, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("fleet: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

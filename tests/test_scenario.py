@@ -1,0 +1,133 @@
+"""Scenario files: errors name file, line and field; shipped scenarios validate."""
+
+import subprocess
+import sys
+
+import pytest
+from conftest import ROOT
+
+from fleet.scenario import ScenarioError, load_scenario, parse_scenario
+
+BAD = """\
+name: bad
+duration: 60
+vessels:
+  - id: eb
+    type: egoboat
+    route:
+      waypoints: [[100, 0]]
+  - id: rr
+    type: rescuerunner
+    autopilot:
+      r_a_m: -1
+      v_max_mps: 5
+      colour: red
+"""
+
+
+def problems(text: str) -> list[str]:
+    with pytest.raises(ScenarioError) as exc:
+        parse_scenario(text, "bad.yaml")
+    return exc.value.problems
+
+
+def test_errors_name_file_line_and_field():
+    found = problems(BAD)
+    assert "bad.yaml:11: vessels[1].autopilot.r_a_m: Input should be greater than 0" in found
+    assert "bad.yaml:13: vessels[1].autopilot.colour: unknown field" in found
+
+
+def test_unknown_type_lists_the_known_ones():
+    (p,) = problems(BAD.replace("type: egoboat", "type: jetski").replace("r_a_m: -1", "r_a_m: 1")
+                    .replace("      colour: red\n", ""))
+    assert p.startswith("bad.yaml:5: vessels[0].type: unknown vessel type 'jetski'")
+    assert "egoboat, rescuerunner" in p
+
+
+def test_missing_required_field():
+    (p,) = problems("name: x\nvessels: []\n")
+    assert p == "bad.yaml:1: duration: required field is missing"
+
+
+def test_cross_references_are_checked():
+    text = BAD.replace("r_a_m: -1", "r_a_m: 1").replace("      colour: red\n", "") + \
+        "    follow: {leader: nobody}\n"
+    (p,) = problems(text.replace("    autopilot:\n      r_a_m: 1\n      v_max_mps: 5\n", "", 1))
+    assert p.startswith("bad.yaml:") and "vessels[1].follow.leader: no vessel with id 'nobody'" in p
+
+
+def test_route_and_follow_together_is_an_error():
+    text = """name: x
+duration: 5
+vessels:
+  - {id: a, type: egoboat, route: {waypoints: [[1, 1]]}}
+  - id: b
+    type: rescuerunner
+    route: {waypoints: [[1, 1]]}
+    follow: {leader: a}
+"""
+    (p,) = problems(text)
+    assert p == "bad.yaml:8: vessels[1].follow: give a route or a follow target, not both"
+
+
+def test_follow_cycles_and_duplicate_ids_are_errors():
+    text = """name: x
+duration: 5
+vessels:
+  - {id: a, type: rescuerunner, follow: {leader: b}}
+  - {id: b, type: rescuerunner, follow: {leader: a}}
+  - {id: b, type: egoboat}
+"""
+    found = problems(text)
+    assert any("duplicate vessel id 'b'" in p for p in found)
+    assert any("follow cycle" in p for p in found)
+
+
+def test_yaml_syntax_error_has_a_line():
+    (p,) = problems("name: x\nduration: [1,\n")
+    assert p.startswith("bad.yaml:3: yaml:")
+
+
+def test_geodetic_waypoints_resolve_to_ned():
+    sc = parse_scenario("""name: geo
+duration: 5
+origin: {lat: 57.0, lon: 11.0}
+vessels:
+  - id: a
+    type: rescuerunner
+    route: {waypoints: [{lat: 57.001, lon: 11.0}, {x: 5, y: 6}, [7, 8]]}
+""")
+    from fleet.scenario import route_ned
+
+    r = route_ned(sc.vessels[0], sc.origin_frame())
+    assert r[0, 0] == pytest.approx(111.4, abs=0.5) and abs(r[0, 1]) < 1e-6
+    assert r[1].tolist() == [5, 6] and r[2].tolist() == [7, 8]
+
+
+def test_groups_expand_with_prefixed_ids_and_local_leaders():
+    sc = load_scenario(ROOT / "scenarios" / "large_fleet.yaml")
+    vessels = sc.all_vessels()
+    assert len(vessels) >= 400
+    followers = [v for v in vessels if v.follow is not None]
+    ids = {v.id for v in vessels}
+    assert all(v.follow.leader in ids and v.follow.leader.split("-")[0] == v.id.split("-")[0]
+               for v in followers)
+
+
+def test_every_shipped_scenario_validates():
+    files = sorted((ROOT / "scenarios").rglob("*.yaml"))
+    assert len(files) >= 14
+    out = subprocess.run([sys.executable, "-m", "fleet.cli", "validate", *map(str, files)],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count(": ok") == len(files)
+
+
+def test_validate_exits_2_without_a_traceback(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(BAD)
+    out = subprocess.run([sys.executable, "-m", "fleet.cli", "validate", str(bad)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    assert f"{bad}:11: vessels[1].autopilot.r_a_m:" in out.stderr

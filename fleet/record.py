@@ -8,13 +8,17 @@ Events are written as they happen. Both are flushed when a run ends, however it 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import IO
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+from numba import njit
 
+from fleet.autopilot.tables import ACTIVE, COUNT, LEADER
+from fleet.autopilot.waypoints import cross_track
 from fleet.geo import Origin
 
 TRACK_FIELDS = ("x", "y", "psi", "u", "v", "r", "sog", "throttle", "steering",
@@ -96,50 +100,55 @@ class EventLog:
             self._file = None
 
 
-class Metrics:
-    """Per-vessel accumulators; summary() gives the metrics.json entries."""
+SPEED_SUM, XTE_SUM, XTE_MAX, XTE_STEPS, FOLLOW_SUM = range(5)  # Metrics table fields
 
-    def __init__(self, ids: list[str], followers: np.ndarray, leaders: np.ndarray):
+
+@njit(cache=True)
+def _accumulate(m, eta, nu, ap_s, ap_i, points):
+    for i in range(eta.shape[0]):
+        m[SPEED_SUM, i] += math.hypot(nu[i, 0], nu[i, 1])
+        if ap_i[ACTIVE, i] < ap_i[COUNT, i]:
+            xte = cross_track(i, eta[i, 0], eta[i, 1], ap_s, ap_i, points)
+            m[XTE_SUM, i] += xte
+            m[XTE_MAX, i] = max(m[XTE_MAX, i], xte)
+            m[XTE_STEPS, i] += 1.0
+        lead = ap_i[LEADER, i]
+        if lead >= 0:
+            m[FOLLOW_SUM, i] += math.hypot(eta[i, 0] - eta[lead, 0], eta[i, 1] - eta[lead, 1])
+
+
+class Metrics:
+    """Per-vessel accumulators, updated every step; summary() gives the metrics.json entries."""
+
+    def __init__(self, ids: list[str]):
         n = len(ids)
         self.ids = ids
-        self.followers, self.leaders = followers, leaders
         self.steps = 0
-        self.xte_sum = np.zeros(n)
-        self.xte_max = np.zeros(n)
-        self.xte_steps = np.zeros(n, dtype=np.int64)
-        self.speed_sum = np.zeros(n)
-        self.follow_sum = np.zeros(followers.size)
+        self.table = np.zeros((5, n))
         self.reached = np.zeros(n, dtype=np.int64)
         self.missed = np.zeros(n, dtype=np.int64)
         self.contacts = np.zeros(n, dtype=np.int64)
 
-    def update(self, pos: np.ndarray, sog: np.ndarray, xte: np.ndarray,
-               has_target: np.ndarray) -> None:
+    def update(self, eta: np.ndarray, nu: np.ndarray, autopilot) -> None:
         self.steps += 1
-        self.speed_sum += sog
-        self.xte_sum += xte
-        self.xte_steps += has_target
-        np.maximum(self.xte_max, xte, out=self.xte_max)
-        if self.followers.size:
-            d = pos[self.followers] - pos[self.leaders]
-            self.follow_sum += np.hypot(d[:, 0], d[:, 1])
+        _accumulate(self.table, eta, nu, autopilot.state, autopilot.ints, autopilot.points)
 
-    def summary(self, waypoints_total: np.ndarray) -> dict[str, dict]:
+    def summary(self, waypoints_total: np.ndarray, followers: np.ndarray) -> dict[str, dict]:
         out = {}
         steps = max(self.steps, 1)
-        follow_mean = dict(zip(self.followers.tolist(), (self.follow_sum / steps).tolist(),
-                               strict=True))
+        m = self.table
+        is_follower = set(followers.tolist())
         for i, vid in enumerate(self.ids):
             entry = {
                 "waypoints_total": int(waypoints_total[i]),
                 "waypoints_reached": int(self.reached[i]),
                 "waypoints_missed": int(self.missed[i]),
-                "max_cross_track_m": float(self.xte_max[i]),
-                "mean_cross_track_m": float(self.xte_sum[i] / max(self.xte_steps[i], 1)),
-                "mean_speed_mps": float(self.speed_sum[i] / steps),
+                "max_cross_track_m": float(m[XTE_MAX, i]),
+                "mean_cross_track_m": float(m[XTE_SUM, i] / max(m[XTE_STEPS, i], 1.0)),
+                "mean_speed_mps": float(m[SPEED_SUM, i] / steps),
                 "contacts": int(self.contacts[i]),
             }
-            if i in follow_mean:
-                entry["mean_follow_distance_m"] = float(follow_mean[i])
+            if i in is_follower:
+                entry["mean_follow_distance_m"] = float(m[FOLLOW_SUM, i] / steps)
             out[vid] = entry
         return out

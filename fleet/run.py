@@ -11,13 +11,17 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from fleet.autopilot.autopilot import Mode, StepEvents, VesselPlan
+from fleet.autopilot import tables as T
+from fleet.autopilot.autopilot import VesselPlan
+from fleet.autopilot.follow import drop_breadcrumbs
 from fleet.record import EventLog, Metrics, TrackRecorder
 from fleet.scenario import Scenario, VesselConfig, current_ned, dump_scenario, route_ned, start_ned
 from fleet.world import BlowUp, Contact, World
 from vessels.catalog import CATALOG
 
-REACHED_RULES = ("radius", "slip_radius", "capture_line")  # as WaypointTable numbers them
+REACHED_RULES = {T.REACHED_RADIUS: "radius", T.REACHED_SLIP: "slip_radius",
+                 T.REACHED_CAPTURE_LINE: "capture_line"}
+MISSED_RULES = {T.MISSED_TIMEOUT: "timeout", T.MISSED_QUEUE_FULL: "queue_full"}
 
 
 def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None) -> World:
@@ -52,39 +56,42 @@ class Run:
         self.ids = [v.id for v in self.vessels]
         self.out_dir = out_dir
         self.world = build_world(sc, self.vessels)
-        ap = self.world.autopilot
         if out_dir is not None:
             out_dir.mkdir(parents=True, exist_ok=True)
             (out_dir / "scenario.yaml").write_text(dump_scenario(sc), encoding="utf-8")
         self.tracks = TrackRecorder(self.ids, sc.origin_frame(),
                                     out_dir / "tracks.parquet" if out_dir else None)
         self.events = EventLog(out_dir / "events.jsonl" if out_dir else None)
-        self.metrics = Metrics(self.ids, ap.follow.followers, ap.follow.leaders)
+        self.metrics = Metrics(self.ids)
         self.sample_every = max(1, round(sc.outputs.track_interval_s / sc.dt))
 
     # -- per step -----------------------------------------------------------------------------
-    def _log_step(self, t: float, ev: StepEvents, contacts: list[Contact]) -> None:
+    def _log_events(self, t: float, count: int) -> None:
+        """Turn the compiled steps' event buffer into events.jsonl lines and counters."""
         ap, m, log, ids = self.world.autopilot, self.metrics, self.events, self.ids
-        for i, wp, rule in zip(ev.reached.tolist(), ev.reached_wp.tolist(),
-                               ev.reached_rule.tolist(), strict=True):
-            log.emit(t, "waypoint_reached", ids[i], waypoint=wp, rule=REACHED_RULES[rule])
-        for i, wp in zip(ev.missed.tolist(), ev.missed_wp.tolist(), strict=True):
-            log.emit(t, "waypoint_missed", ids[i], waypoint=wp, rule="timeout")
-        np.add.at(m.reached, ev.reached, 1)
-        np.add.at(m.missed, ev.missed, 1)
-        for i in ev.mode_changed.tolist():
-            log.emit(t, "mode", ids[i], mode=Mode(ap.mode[i]).name.lower(),
-                     reason="route complete")
+        for kind, i, wp in ap.events[:, :count].T.tolist():
+            if kind in REACHED_RULES:
+                log.emit(t, "waypoint_reached", ids[i], waypoint=wp, rule=REACHED_RULES[kind])
+                m.reached[i] += 1
+            elif kind in MISSED_RULES:
+                log.emit(t, "waypoint_missed", ids[i], waypoint=wp, rule=MISSED_RULES[kind])
+                m.missed[i] += 1
+            else:
+                log.emit(t, "mode", ids[i], mode=T.MODE_NAMES[ap.mode[i]],
+                         reason="route complete")
+
+    def _log_contacts(self, t: float, contacts: list[Contact]) -> None:
         for c in contacts:
-            log.emit(t, "contact", ids[c.a], other=ids[c.b], impact_speed_mps=c.impact_speed)
-            m.contacts[[c.a, c.b]] += 1
+            self.events.emit(t, "contact", self.ids[c.a], other=self.ids[c.b],
+                             impact_speed_mps=c.impact_speed)
+            self.metrics.contacts[[c.a, c.b]] += 1
 
     def _breadcrumbs(self, t: float) -> None:
         ap, w = self.world.autopilot, self.world
-        overflow, skipped = ap.add_breadcrumbs(t, w.eta[:, :2], w.eta[:, 2])
-        for i, wp in zip(overflow.tolist(), skipped.tolist(), strict=True):
-            self.events.emit(t, "waypoint_missed", self.ids[i], waypoint=wp, rule="queue_full")
-        np.add.at(self.metrics.missed, overflow, 1)
+        count = drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed,
+                                 w.eta, ap.events, 0)
+        if count:
+            self._log_events(t, count)
 
     def _sample(self) -> None:
         w, ap = self.world, self.world.autopilot
@@ -92,7 +99,7 @@ class Run:
             "x": w.eta[:, 0], "y": w.eta[:, 1], "psi": w.eta[:, 2],
             "u": w.nu[:, 0], "v": w.nu[:, 1], "r": w.nu[:, 2], "sog": w.sog,
             "throttle": w.throttle_cmd, "steering": np.degrees(w.prop.handlebar),
-            "active_waypoint": ap.table.active, "desired_speed": ap.desired_speed,
+            "active_waypoint": ap.active, "desired_speed": ap.state[T.DESIRED_SPEED],
         })
 
     # -- the loop -----------------------------------------------------------------------------
@@ -100,7 +107,7 @@ class Run:
         w, ap = self.world, self.world.autopilot
         n_steps = round(duration / self.sc.dt)
         for i in range(w.n):
-            self.events.emit(0.0, "mode", self.ids[i], mode=Mode(ap.mode[i]).name.lower(),
+            self.events.emit(0.0, "mode", self.ids[i], mode=T.MODE_NAMES[ap.mode[i]],
                              reason="start")
         self._breadcrumbs(0.0)
         self._sample()
@@ -109,11 +116,13 @@ class Run:
                    desc=self.sc.name)
         try:
             for k in range(1, n_steps + 1):
-                ev, contacts = w.step()
-                self._log_step(w.t, ev, contacts)
+                contacts = w.step()
+                if w.n_events:
+                    self._log_events(w.t, w.n_events)
+                if contacts:
+                    self._log_contacts(w.t, contacts)
                 self._breadcrumbs(w.t)
-                self.metrics.update(w.eta[:, :2], w.sog, ap.table.cross_track(w.eta[:, :2]),
-                                    ap.table.has_target)
+                self.metrics.update(w.eta, w.nu, ap)
                 if k % self.sample_every == 0:
                     self._sample()
                 if k % 500 == 0:
@@ -133,7 +142,7 @@ class Run:
         metrics = {
             "scenario": self.sc.name, "seed": self.sc.seed, "status": status, "error": error,
             "duration_s": w.t, "steps": w.steps,
-            "vessels": self.metrics.summary(ap.table.count),
+            "vessels": self.metrics.summary(ap.count, ap.followers),
         }
         if self.out_dir is not None:
             (self.out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n",

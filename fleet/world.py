@@ -1,26 +1,31 @@
-"""The discrete-time world: N vessels stepped at a fixed dt, state in structure-of-arrays.
+"""The discrete-time world: N vessels stepped at a fixed dt, state in numpy arrays.
 
 One step, for every vessel at once (design.md, "How data flows"):
     autopilot (ideal loop, true state) -> propulsion (throttle pot, engine lag, handlebar motor)
     -> jet forces -> hull nu_dot (Fossen 3-DOF, current) -> integrate nu
     -> pymunk: set world-frame velocities in one batch call, space.step integrates the pose and
        resolves hull contacts, read pose and velocity back in one batch call -> body frame.
+The per-vessel arithmetic runs in compiled loops (numba) over the arrays: a Python-level
+step costs a handful of calls whatever the fleet size.
 Frames: local NED, x north, y east, psi clockwise from north. pymunk's (x, y, angle) are used as
 (north, east, psi): a rotation from x toward y is clockwise seen from above, as psi is.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pymunk
 import pymunk.batch as pb
+from numba import njit
 
-from fleet.autopilot.autopilot import Autopilot, StepEvents, VesselPlan
+from fleet.autopilot.autopilot import Autopilot, VesselPlan
+from fleet.autopilot.tables import HANDLEBAR_CMD, THROTTLE_CMD
 from vessels.catalog import VesselType, steady_thrust
-from vessels.hull import HullArrays
-from vessels.waterjet import Propulsion
+from vessels.hull import hull_table, nu_dot
+from vessels.waterjet import THRUST, Propulsion, propulsion_step
 
 _POSE_FIELDS = (pb.BodyFields.POSITION | pb.BodyFields.ANGLE | pb.BodyFields.VELOCITY
                 | pb.BodyFields.ANGULAR_VELOCITY)
@@ -45,14 +50,48 @@ class Contact:
     impact_speed: float  # m/s, closing speed along the contact normal
 
 
-def body_to_world(psi: np.ndarray, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    c, s = np.cos(psi), np.sin(psi)
-    return u * c - v * s, u * s + v * c
+@njit(cache=True)
+def _physics(eta, nu, hull, prop_p, prop_s, ap_s, current_x, current_y, dt, vel_rows, row_of,
+             vel_col, angvel_col, world_vel):
+    """Actuators, jet forces and hull dynamics; integrates nu; fills pymunk's velocity rows."""
+    for i in range(eta.shape[0]):
+        tau_x, tau_y, tau_n = propulsion_step(prop_p, prop_s, i, dt, ap_s[THROTTLE_CMD, i],
+                                              ap_s[HANDLEBAR_CMD, i])
+        c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
+        u_c = current_x * c + current_y * s
+        v_c = -current_x * s + current_y * c
+        du, dv, dr = nu_dot(hull, i, nu[i, 0], nu[i, 1], nu[i, 2], u_c, v_c, tau_x, tau_y, tau_n)
+        nu[i, 0] += du * dt
+        nu[i, 1] += dv * dt
+        nu[i, 2] += dr * dt
+        xd = nu[i, 0] * c - nu[i, 1] * s
+        yd = nu[i, 0] * s + nu[i, 1] * c
+        world_vel[i, 0], world_vel[i, 1] = xd, yd
+        row = row_of[i]
+        vel_rows[row, vel_col] = xd
+        vel_rows[row, vel_col + 1] = yd
+        vel_rows[row, angvel_col] = nu[i, 2]
 
 
-def world_to_body(psi: np.ndarray, xd: np.ndarray, yd: np.ndarray):
-    c, s = np.cos(psi), np.sin(psi)
-    return xd * c + yd * s, -xd * s + yd * c
+@njit(cache=True)
+def _read_back(rows, order, pos_col, angle_col, vel_col, angvel_col, eta, nu, speed_limit):
+    """Pose and velocity from pymunk's rows into eta, nu (body frame); returns the first
+    vessel whose state is not finite or whose speed is beyond its limit, or -1."""
+    bad = -1
+    for j in range(rows.shape[0]):
+        i = order[j]
+        psi = rows[j, angle_col]
+        eta[i, 0], eta[i, 1], eta[i, 2] = rows[j, pos_col], rows[j, pos_col + 1], psi
+        c, s = math.cos(psi), math.sin(psi)
+        xd, yd = rows[j, vel_col], rows[j, vel_col + 1]
+        nu[i, 0] = xd * c + yd * s
+        nu[i, 1] = -xd * s + yd * c
+        nu[i, 2] = rows[j, angvel_col]
+        ok = (abs(nu[i, 0]) <= speed_limit[i] and abs(nu[i, 1]) <= speed_limit[i]
+              and math.isfinite(eta[i, 0] + eta[i, 1] + eta[i, 2] + nu[i, 2]))
+        if not ok and (bad < 0 or i < bad):
+            bad = i
+    return bad
 
 
 class World:
@@ -65,8 +104,8 @@ class World:
         self.eta = np.array(start[:, :3], dtype=np.float64)  # x, y, psi
         self.nu = np.zeros((n, 3))  # u, v, r
         self.nu[:, 0] = start[:, 3]
-        self.current = np.asarray(current_ned, dtype=np.float64)
-        self.hull = HullArrays([t.model3 for t in types])
+        self.current = (float(current_ned[0]), float(current_ned[1]))
+        self.hull = hull_table([t.model3 for t in types])
         self.prop = Propulsion(
             thrust_idle=[t.thrust_idle for t in types],
             thrust_max=[t.thrust_max for t in types],
@@ -79,12 +118,12 @@ class World:
             nozzle_ratio=[t.nozzle_ratio for t in types],
         )
         # Start with the engine already delivering the thrust that holds the start speed.
-        self.prop.thrust[:] = [max(steady_thrust(*t.surge_damping, u), t.thrust_idle)
-                               for t, u in zip(types, start[:, 3], strict=True)]
+        self.prop.state[THRUST] = [max(steady_thrust(*t.surge_damping, u), t.thrust_idle)
+                                   for t, u in zip(types, start[:, 3], strict=True)]
         self.speed_limit = SPEED_LIMIT_FACTOR * np.array([t.top_speed for t in types])
-        self.autopilot = Autopilot(plans, self.eta[:, :2], self.eta[:, 2], self.nu[:, 0])
-        self.handlebar_cmd = np.zeros(n)
-        self.throttle_cmd = np.zeros(n)
+        self.autopilot = Autopilot(plans, self.eta, self.nu)
+        self.world_vel = np.zeros((n, 2))  # NED velocity before the contact step
+        self.n_events = 0
         self._build_space()
 
     # -- pymunk -------------------------------------------------------------------------------
@@ -105,69 +144,62 @@ class World:
         pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, ids)
         native_ids = np.frombuffer(ids.int_buf(), dtype=np.uintp)
         index_of = {b.id: i for i, b in enumerate(bodies)}
-        # Row j of every batch buffer is vessel order[j]; id -> vessel for the arbiters.
+        # Row j of every batch buffer is vessel order[j]; row_of is the inverse.
         self.order = np.array([index_of[int(b)] for b in native_ids], dtype=np.int64)
+        self.row_of = np.argsort(self.order)
         self._id_to_vessel = index_of
-        self._vel_layout = pb.get_body_layout(_VEL_FIELDS)
-        self._pose_layout = pb.get_body_layout(_POSE_FIELDS)
-        self._vel_rows = np.zeros((self.n, self._vel_layout.float_stride))
+        vel_layout = pb.get_body_layout(_VEL_FIELDS)
+        self._vel_col = vel_layout[pb.BodyFields.VELOCITY][0]
+        self._angvel_col = vel_layout[pb.BodyFields.ANGULAR_VELOCITY][0]
+        self._vel_rows = np.zeros((self.n, vel_layout.float_stride))
         self._vel_buf = pb.Buffer()
         self._vel_buf.set_float_buf(self._vel_rows.reshape(-1))
+        pose = pb.get_body_layout(_POSE_FIELDS)
+        self._pose_cols = (pose[pb.BodyFields.POSITION][0], pose[pb.BodyFields.ANGLE][0],
+                           pose[pb.BodyFields.VELOCITY][0],
+                           pose[pb.BodyFields.ANGULAR_VELOCITY][0])
         self._pose_buf = pb.Buffer()
         self._arb_buf = pb.Buffer()
         self._arb_layout = pb.get_arbiter_layout(_ARB_FIELDS)
-
-    def _col(self, layout, field) -> slice:
-        off, width = layout[field]
-        return slice(off, off + width)
 
     # -- stepping -----------------------------------------------------------------------------
     @property
     def sog(self) -> np.ndarray:
         return np.hypot(self.nu[:, 0], self.nu[:, 1])
 
-    def current_body(self) -> np.ndarray:
-        uc, vc = world_to_body(self.eta[:, 2], self.current[0], self.current[1])
-        return np.stack((uc, vc, np.zeros(self.n)), axis=1)
+    @property
+    def handlebar_cmd(self) -> np.ndarray:
+        return self.autopilot.state[HANDLEBAR_CMD]
 
-    def step(self) -> tuple[StepEvents, list[Contact]]:
+    @property
+    def throttle_cmd(self) -> np.ndarray:
+        return self.autopilot.state[THROTTLE_CMD]
+
+    def step(self) -> list[Contact]:
+        """Advance dt. Autopilot events are in autopilot.events[:, :self.n_events]."""
         dt = self.dt
-        pos, psi = self.eta[:, :2], self.eta[:, 2]
-        handlebar, throttle, events = self.autopilot.step(
-            dt, pos, psi, self.nu[:, 0], self.nu[:, 2], self.sog)
-        self.handlebar_cmd, self.throttle_cmd = handlebar, throttle
-        self.prop.step(dt, throttle, handlebar)
-        nu_dot = self.hull.nu_dot(self.nu, self.current_body(), self.prop.forces())
-        self.nu += nu_dot * dt
-
-        xd, yd = body_to_world(psi, self.nu[:, 0], self.nu[:, 1])
-        vel = self._vel_rows
-        vel[:, self._col(self._vel_layout, pb.BodyFields.VELOCITY)] = np.stack(
-            (xd, yd), axis=1)[self.order]
-        vel[:, self._col(self._vel_layout, pb.BodyFields.ANGULAR_VELOCITY)] = \
-            self.nu[self.order, 2:3]
+        self.n_events = self.autopilot.control(self.eta, self.nu, dt)
+        _physics(self.eta, self.nu, self.hull, self.prop.params, self.prop.state,
+                 self.autopilot.state, self.current[0], self.current[1], dt, self._vel_rows,
+                 self.row_of, self._vel_col, self._angvel_col, self.world_vel)
         pb.set_space_bodies(self.space, _VEL_FIELDS, self._vel_buf)
         self.space.step(dt)
-        contacts = self._contacts(xd, yd)
-
+        contacts = self._contacts()
         self._pose_buf.clear()
         pb.get_space_bodies(self.space, _POSE_FIELDS, self._pose_buf)
         rows = np.frombuffer(self._pose_buf.float_buf(), dtype=np.float64).reshape(self.n, -1)
-        lay = self._pose_layout
-        o = self.order
-        self.eta[o, :2] = rows[:, self._col(lay, pb.BodyFields.POSITION)]
-        self.eta[o, 2] = rows[:, self._col(lay, pb.BodyFields.ANGLE)][:, 0]
-        wv = rows[:, self._col(lay, pb.BodyFields.VELOCITY)]
-        u, v = world_to_body(self.eta[o, 2], wv[:, 0], wv[:, 1])
-        self.nu[o, 0], self.nu[o, 1] = u, v
-        self.nu[o, 2] = rows[:, self._col(lay, pb.BodyFields.ANGULAR_VELOCITY)][:, 0]
-
+        bad = _read_back(rows, self.order, *self._pose_cols, self.eta, self.nu,
+                         self.speed_limit)
         self.steps += 1
         self.t = self.steps * dt
-        self._check_blow_up()
-        return events, contacts
+        if bad >= 0:
+            speed = float(np.abs(self.nu[bad, :2]).max())
+            raise BlowUp(bad, self.t, f"speed {speed:.3g} m/s, limit "
+                         f"{self.speed_limit[bad]:.3g}" if math.isfinite(speed)
+                         else "state is not finite")
+        return contacts
 
-    def _contacts(self, xd: np.ndarray, yd: np.ndarray) -> list[Contact]:
+    def _contacts(self) -> list[Contact]:
         """New hull contacts of this step, with the closing speed just before impact."""
         self._arb_buf.clear()
         pb.get_space_arbiters(self.space, _ARB_FIELDS, self._arb_buf)
@@ -180,18 +212,11 @@ class World:
         floats = floats.reshape(-1, lay.float_stride)
         first = ints[:, lay[pb.ArbiterFields.IS_FIRST_CONTACT][0]].astype(bool)
         out = []
+        vel = self.world_vel
         for row in np.flatnonzero(first):
             a = self._id_to_vessel[int(ints[row, lay[pb.ArbiterFields.BODY_A_ID][0]])]
             b = self._id_to_vessel[int(ints[row, lay[pb.ArbiterFields.BODY_B_ID][0]])]
-            normal = floats[row, self._col(lay, pb.ArbiterFields.NORMAL)]
-            closing = abs((xd[a] - xd[b]) * normal[0] + (yd[a] - yd[b]) * normal[1])
+            nx, ny = floats[row, lay[pb.ArbiterFields.NORMAL][0]:][:2]
+            closing = abs((vel[a, 0] - vel[b, 0]) * nx + (vel[a, 1] - vel[b, 1]) * ny)
             out.append(Contact(min(a, b), max(a, b), float(closing)))
         return out
-
-    def _check_blow_up(self) -> None:
-        speed = np.abs(self.nu[:, :2]).max(axis=1)
-        bad = ~(speed <= self.speed_limit) | ~np.isfinite(self.eta).all(axis=1)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise BlowUp(i, self.t, f"speed {speed[i]:.3g} m/s, limit {self.speed_limit[i]:.3g}"
-                         if np.isfinite(speed[i]) else "state is not finite")

@@ -4,20 +4,20 @@ import numpy as np
 import pytest
 
 from vessels.catalog import CATALOG, KNOT, RESCUERUNNER
-from vessels.hull import HullArrays
-from vessels.waterjet import Propulsion
+from vessels.hull import hull_table, nu_dot
+from vessels.waterjet import Propulsion, propulsion_step
 
 
 def steady_speed(vt, throttle_pct: float, seconds: float = 200.0) -> float:
-    hull = HullArrays([vt.model3])
+    hull = hull_table([vt.model3])
     prop = Propulsion([vt.thrust_idle], [vt.thrust_max], [vt.engine_tau], [vt.jet_arm],
                       np.radians([vt.handlebar_max_deg]), np.radians([vt.handlebar_rate_deg_s]),
                       [np.degrees(1) / vt.deg_per_count], [vt.deadband_counts], [vt.nozzle_ratio])
-    nu = np.zeros((1, 3))
+    nu = np.zeros(3)
     for _ in range(int(seconds / 0.02)):
-        prop.step(0.02, np.array([throttle_pct]), np.zeros(1))
-        nu += hull.nu_dot(nu, np.zeros((1, 3)), prop.forces()) * 0.02
-    return float(nu[0, 0])
+        tau = propulsion_step(prop.params, prop.state, 0, 0.02, throttle_pct, 0.0)
+        nu += np.array(nu_dot(hull, 0, *nu, 0.0, 0.0, *tau)) * 0.02
+    return float(nu[0])
 
 
 @pytest.mark.parametrize("name", sorted(CATALOG))

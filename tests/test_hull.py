@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from vessels.catalog import RESCUERUNNER
-from vessels.hull import RHO_SEA, HullArrays, Model3DOF, coriolis_added_mass
+from vessels.hull import RHO_SEA, Model3DOF, coriolis_added_mass, hull_table, nu_dot
 
 M, L, B, T = 435.0, 3.6, 1.5, 0.3  # the Rescuerunner: mass with rider, length, beam, draft
 
@@ -49,9 +49,8 @@ def test_vectorised_coriolis_equals_six_dof_matrices(munk):
     m6 = RESCUERUNNER.model6
     base = RESCUERUNNER.model3
     m3 = Model3DOF(base.m_rb_diag, base.m_a_diag, base.damping, munk_factor=munk)
-    zero_damping = HullArrays([m3])
-    zero_damping.d_lin[:] = 0.0
-    zero_damping.d_quad[:] = 0.0
+    zero_damping = hull_table([m3])
+    zero_damping[5:11] = 0.0  # X_u ... N_rr
     rng = np.random.default_rng(0)
     for _ in range(20):
         u, v, r = rng.normal(size=3) * (5.0, 1.0, 0.5)
@@ -59,14 +58,14 @@ def test_vectorised_coriolis_equals_six_dof_matrices(munk):
         c_nu = m6.coriolis(nu6) @ nu6
         expected = -c_nu[[0, 1, 5]]
         expected[2] = -(m6.m_a[1, 1] - m6.m_a[0, 0]) * u * v * munk  # Munk moment scaled
-        acc = zero_damping.nu_dot(np.array([[u, v, r]]), np.zeros((1, 3)), np.zeros((1, 3)))
-        assert np.allclose(acc[0] * m3.mass_diag, expected, rtol=1e-9, atol=1e-9)
+        acc = np.array(nu_dot(zero_damping, 0, u, v, r, 0.0, 0.0, 0.0, 0.0, 0.0))
+        assert np.allclose(acc * m3.mass_diag, expected, rtol=1e-9, atol=1e-9)
 
 
 def test_an_unpowered_hull_drifts_with_the_current():
-    hull = HullArrays([RESCUERUNNER.model3])
-    nu = np.zeros((1, 3))
-    current = np.array([[0.8, -0.3, 0.0]])  # body frame, heading fixed (r = 0)
+    hull = hull_table([RESCUERUNNER.model3])
+    nu = np.zeros(3)
+    u_c, v_c = 0.8, -0.3  # body frame, heading fixed (r = 0)
     for _ in range(20000):
-        nu += hull.nu_dot(nu, current, np.zeros((1, 3))) * 0.02
-    assert np.allclose(nu[0, :2], current[0, :2], atol=0.02)
+        nu += np.array(nu_dot(hull, 0, *nu, u_c, v_c, 0.0, 0.0, 0.0)) * 0.02
+    assert np.allclose(nu[:2], [u_c, v_c], atol=0.02)

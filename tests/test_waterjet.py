@@ -22,7 +22,7 @@ def test_potentiometer_mapping_of_appendix_b():
 
 def test_throttle_is_quantised_to_pot_steps():
     pct = np.linspace(0, 100, 1001)
-    q = quantise_throttle_pct(pct)
+    q = np.array([quantise_throttle_pct(p) for p in pct])
     step = 0.0308 / 0.036 * 100 / 100  # one byte in per cent
     assert np.all(q <= pct + 1e-9)
     assert np.all(pct - q < step + 1e-9)
@@ -31,13 +31,11 @@ def test_throttle_is_quantised_to_pot_steps():
 
 
 def test_jet_straight_ahead_pushes_only_in_surge():
-    tau = jet_forces(np.array([1000.0]), np.array([0.0]), np.array([1.5]))
-    assert np.allclose(tau, [[1000.0, 0.0, 0.0]])
+    assert np.allclose(jet_forces(1000.0, 0.0, 1.5), (1000.0, 0.0, 0.0))
 
 
 def test_positive_nozzle_turns_to_starboard():
-    tau = jet_forces(np.array([1000.0]), np.radians([10.0]), np.array([1.5]))
-    x, y, n = tau[0]
+    x, y, n = jet_forces(1000.0, np.radians(10.0), 1.5)
     assert x == pytest.approx(1000 * np.cos(np.radians(10)))
     assert y < 0 and n > 0  # stern pushed to port, bow swings to starboard
     assert n == pytest.approx(-1.5 * y)
@@ -77,9 +75,9 @@ def test_engine_lag_and_stopped_engine():
     assert 0 < prop.thrust[0] < 2500.0  # first-order lag, not instant
     for _ in range(200):
         prop.step(0.02, np.array([100.0]), np.zeros(1))
-    assert prop.thrust[0] == pytest.approx(100 + 2400 * quantise_throttle_pct(np.array([100.0]))[0]
-                                           / 100, rel=1e-3)
-    prop.engine_on[:] = False
+    assert prop.thrust[0] == pytest.approx(100 + 2400 * quantise_throttle_pct(100.0) / 100,
+                                           rel=1e-3)
+    prop.engine_on[:] = 0.0
     for _ in range(200):
         prop.step(0.02, np.array([100.0]), np.zeros(1))
     assert prop.thrust[0] == pytest.approx(0.0, abs=1.0)

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 from vessels.hull import Damping3DOF, HullGeometry, Model3DOF, Model6DOF
 
@@ -26,9 +27,10 @@ KNOT = 0.514444  # m/s
 HP = 745.7  # W
 
 
+@njit(cache=True)
 def steady_thrust(x_u, x_uu, u):
     """Thrust that holds surge speed u against the surge damping: X_u u + X_uu u |u|."""
-    return x_u * u + x_uu * u * np.abs(u)
+    return x_u * u + x_uu * u * abs(u)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 RHO_SEA = 1025.0  # sea water density, kg/m^3
 G = 9.81  # m/s^2
@@ -188,38 +189,39 @@ class Model3DOF:
         return self.m_rb_diag + self.m_a_diag
 
 
-class HullArrays:
-    """Model3DOF coefficients of N vessels as columns, for the vectorised step."""
+# Columns of the hull table (field-major: table[FIELD, vessel]) the compiled step reads.
+M11, M22, M66, A11, A22, X_U, Y_V, N_R, X_UU, Y_VV, N_RR, MUNK = range(12)
+HULL_FIELDS = 12
 
-    def __init__(self, models: list[Model3DOF]):
-        self.m_rb = np.array([m.m_rb_diag for m in models])  # (N, 3)
-        self.m_a = np.array([m.m_a_diag for m in models])  # (N, 3)
-        self.inv_mass = 1.0 / (self.m_rb + self.m_a)
-        self.d_lin = np.array([m.damping.d_lin for m in models])
-        self.d_quad = np.array([m.damping.d_quad for m in models])
-        self.munk = np.array([m.munk_factor for m in models])
 
-    def nu_dot(self, nu: np.ndarray, nu_c: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Body-frame acceleration of N vessels; nu, nu_c, tau are (N, 3).
+def hull_table(models: list[Model3DOF]) -> np.ndarray:
+    """The Model3DOF coefficients of N vessels as a (HULL_FIELDS, N) table."""
+    t = np.zeros((HULL_FIELDS, len(models)))
+    for i, m in enumerate(models):
+        t[[M11, M22, M66], i] = m.mass_diag
+        t[[A11, A22], i] = m.m_a_diag[:2]
+        t[[X_U, Y_V, N_R], i] = m.damping.d_lin
+        t[[X_UU, Y_VV, N_RR], i] = m.damping.d_quad
+        t[MUNK, i] = m.munk_factor
+    return t
 
-        nu_c is the ocean current in the body frame. For an irrotational constant current the
-        model holds in the relative velocity nu_r = nu - nu_c (Fossen 2011, Property 10.1):
-        M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau, and nu_dot = nu_r_dot + d(nu_c)/dt,
-        where the current turns in the body frame: d(nu_c)/dt = (r v_c, -r u_c, 0).
-        C(nu) nu for diagonal M, restricted to (u, v, r), is
-        [-(m + A22) v r, (m + A11) u r, (A22 - A11) u v] (Eqs. 2.18, 2.23, w = p = q = 0).
-        """
-        u_r = nu[:, 0] - nu_c[:, 0]
-        v_r = nu[:, 1] - nu_c[:, 1]
-        r = nu[:, 2]
-        m11 = self.m_rb[:, 0] + self.m_a[:, 0]
-        m22 = self.m_rb[:, 1] + self.m_a[:, 1]
-        nu_r = np.stack((u_r, v_r, r), axis=1)
-        rhs = tau - self.d_lin * nu_r - self.d_quad * np.abs(nu_r) * nu_r
-        rhs[:, 0] += m22 * v_r * r
-        rhs[:, 1] -= m11 * u_r * r
-        rhs[:, 2] -= self.munk * (self.m_a[:, 1] - self.m_a[:, 0]) * u_r * v_r
-        acc = rhs * self.inv_mass
-        acc[:, 0] += r * nu_c[:, 1]
-        acc[:, 1] -= r * nu_c[:, 0]
-        return acc
+
+@njit(cache=True)
+def nu_dot(h, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n):
+    """Body-frame acceleration (u_dot, v_dot, r_dot) of vessel i of hull table h.
+
+    (u_c, v_c) is the ocean current in the body frame. For an irrotational constant current
+    the model holds in the relative velocity nu_r = nu - nu_c (Fossen 2011, Property 10.1):
+    M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau, and nu_dot = nu_r_dot + d(nu_c)/dt, where
+    the current turns in the body frame: d(nu_c)/dt = (r v_c, -r u_c, 0).
+    C(nu) nu for diagonal M, restricted to (u, v, r), is
+    [-(m + A22) v r, (m + A11) u r, (A22 - A11) u v] (Eqs. 2.18, 2.23, w = p = q = 0); the
+    last term is scaled by the type's Munk factor.
+    """
+    u_r = u - u_c
+    v_r = v - v_c
+    fx = tau_x - h[X_U, i] * u_r - h[X_UU, i] * abs(u_r) * u_r + h[M22, i] * v_r * r
+    fy = tau_y - h[Y_V, i] * v_r - h[Y_VV, i] * abs(v_r) * v_r - h[M11, i] * u_r * r
+    fn = (tau_n - h[N_R, i] * r - h[N_RR, i] * abs(r) * r
+          - h[MUNK, i] * (h[A22, i] - h[A11, i]) * u_r * v_r)
+    return (fx / h[M11, i] + r * v_c, fy / h[M22, i] - r * u_c, fn / h[M66, i])

@@ -1,14 +1,18 @@
-"""Water jet, handlebar steering motor and digital throttle of N vessels, vectorised.
+"""Water jet, handlebar steering motor and digital throttle of one vessel, compiled.
 
 The chain a Rescuerunner's autopilot drives (thesis 3.5, 6.2.1, appendix B):
     throttle % -> digital potentiometer byte -> engine (first-order lag) -> jet thrust
     handlebar target -> bang-bang motor with IR pulse counter -> handlebar -> nozzle angle
     thrust and nozzle angle -> surge and sway force and yaw moment about the CG.
+Parameters and states of N vessels live in field-major tables, table[FIELD, vessel].
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 # Appendix B, potentiometerDefine.h: percToOhm and ohmToByte.
 POT_OHM_PER_PCT = 0.036
@@ -16,26 +20,41 @@ POT_OHM_IDLE = 0.9  # the idle resistance at which the engine can start
 POT_OHM_OFFSET = 0.0957
 POT_OHM_PER_BYTE = 0.0308
 
+# Parameter table: thrust at 0 % and 100 % throttle [N], engine lag [s], jet arm aft of the
+# CG [m], handlebar stop [rad], motor slew rate [rad/s], IR counts per radian of handlebar,
+# motor deadband [counts], nozzle angle per handlebar angle.
+T_IDLE, T_SPAN, ENGINE_TAU, JET_ARM, BAR_MAX, BAR_RATE, COUNTS_PER_RAD, DEADBAND, \
+    NOZZLE_RATIO = range(9)
+PARAM_FIELDS = 9
+# State table: jet thrust [N], true handlebar angle [rad] (+ = starboard), IR pulse count
+# (0 = centre), motor direction (-1 port, 0 stopped, +1 starboard), engine running (0/1).
+THRUST, HANDLEBAR, PULSE_COUNT, MOTOR_DIR, ENGINE_ON = range(5)
+STATE_FIELDS = 5
 
-def throttle_pct_to_pot_byte(throttle_pct: np.ndarray | float) -> np.ndarray:
+
+@njit(cache=True)
+def throttle_pct_to_pot_byte(throttle_pct):
     """The byte the Arduino writes to the digital potentiometer (int truncation as in C)."""
-    pct = np.clip(throttle_pct, 0.0, 100.0)
+    pct = min(max(throttle_pct, 0.0), 100.0)
     ohm = POT_OHM_PER_PCT * pct + POT_OHM_IDLE
-    return np.floor((ohm - POT_OHM_OFFSET) / POT_OHM_PER_BYTE).astype(np.int64)
+    return math.floor((ohm - POT_OHM_OFFSET) / POT_OHM_PER_BYTE)
 
 
-def pot_byte_to_throttle_pct(pot_byte: np.ndarray | int) -> np.ndarray:
+@njit(cache=True)
+def pot_byte_to_throttle_pct(pot_byte):
     """The throttle the engine sees for a potentiometer byte: the inverse mapping, clipped."""
-    ohm = np.asarray(pot_byte) * POT_OHM_PER_BYTE + POT_OHM_OFFSET
-    return np.clip((ohm - POT_OHM_IDLE) / POT_OHM_PER_PCT, 0.0, 100.0)
+    ohm = pot_byte * POT_OHM_PER_BYTE + POT_OHM_OFFSET
+    return min(max((ohm - POT_OHM_IDLE) / POT_OHM_PER_PCT, 0.0), 100.0)
 
 
-def quantise_throttle_pct(throttle_pct: np.ndarray) -> np.ndarray:
+@njit(cache=True)
+def quantise_throttle_pct(throttle_pct):
     """What reaches the engine of a commanded throttle: ~117 steps between idle and full."""
     return pot_byte_to_throttle_pct(throttle_pct_to_pot_byte(throttle_pct))
 
 
-def jet_forces(thrust: np.ndarray, nozzle: np.ndarray, jet_arm: np.ndarray) -> np.ndarray:
+@njit(cache=True)
+def jet_forces(thrust, nozzle, jet_arm):
     """tau = (X, Y, N) of a jet of thrust T [N] at nozzle angle delta [rad], jet_arm metres aft.
 
     delta > 0 turns the boat to starboard: the jet pushes the stern to port, so
@@ -43,62 +62,72 @@ def jet_forces(thrust: np.ndarray, nozzle: np.ndarray, jet_arm: np.ndarray) -> n
     The thesis's Eq. 3.33 prints F_y = F_T cos(psi_r), F_x = F_T sin(psi_r): sine and cosine
     are swapped there (straight ahead, delta = 0, would give pure sway force).
     """
-    s, c = np.sin(nozzle), np.cos(nozzle)
-    return np.stack((thrust * c, -thrust * s, jet_arm * thrust * s), axis=1)
+    s = math.sin(nozzle)
+    return thrust * math.cos(nozzle), -thrust * s, jet_arm * thrust * s
+
+
+@njit(cache=True)
+def propulsion_step(p, s, i, dt, throttle_pct, handlebar_target):
+    """Advance vessel i's engine and handlebar motor by dt; returns its jet forces (X, Y, N)."""
+    thrust_cmd = p[T_IDLE, i] + p[T_SPAN, i] * quantise_throttle_pct(throttle_pct) / 100.0
+    if s[ENGINE_ON, i] == 0.0:
+        thrust_cmd = 0.0
+    s[THRUST, i] += (thrust_cmd - s[THRUST, i]) * min(dt / p[ENGINE_TAU, i], 1.0)
+
+    # Bang-bang to the target within the deadband, as the firmware does: it knows the
+    # handlebar only through the pulse count, never the true angle.
+    bar_max = p[BAR_MAX, i]
+    target = min(max(handlebar_target, -bar_max), bar_max)
+    err_counts = target * p[COUNTS_PER_RAD, i] - s[PULSE_COUNT, i]
+    direction = 0.0
+    if abs(err_counts) > p[DEADBAND, i]:
+        direction = 1.0 if err_counts > 0 else -1.0
+    s[MOTOR_DIR, i] = direction
+    bar = s[HANDLEBAR, i] + direction * p[BAR_RATE, i] * dt
+    bar = min(max(bar, -bar_max), bar_max)
+    s[HANDLEBAR, i] = bar
+    s[PULSE_COUNT, i] = np.rint(bar * p[COUNTS_PER_RAD, i])
+    return jet_forces(s[THRUST, i], bar * p[NOZZLE_RATIO, i], p[JET_ARM, i])
 
 
 class Propulsion:
-    """Engines, jets and handlebar motors of N vessels (structure of arrays).
-
-    Parameters are (N,) arrays taken from each vessel's catalog type:
-      thrust_idle, thrust_max [N]   jet thrust at 0 % and 100 % throttle (engine running)
-      engine_tau [s]                first-order engine and jet lag
-      jet_arm [m]                   jet position aft of the CG
-      handlebar_max [rad]           mechanical handlebar stop
-      handlebar_rate [rad/s]        steering motor slew rate
-      counts_per_rad                IR pulse counts per radian of handlebar (0.66 deg/count)
-      deadband_counts               the motor stops when the count is this close to target
-      nozzle_ratio                  nozzle angle per handlebar angle
-    """
+    """Parameter and state tables of N vessels' engines, jets and handlebar motors."""
 
     def __init__(self, thrust_idle, thrust_max, engine_tau, jet_arm, handlebar_max,
                  handlebar_rate, counts_per_rad, deadband_counts, nozzle_ratio):
-        as_f = lambda a: np.asarray(a, dtype=np.float64)  # noqa: E731
-        self.thrust_idle = as_f(thrust_idle)
-        self.thrust_span = as_f(thrust_max) - self.thrust_idle
-        self.engine_tau = as_f(engine_tau)
-        self.jet_arm = as_f(jet_arm)
-        self.handlebar_max = as_f(handlebar_max)
-        self.handlebar_rate = as_f(handlebar_rate)
-        self.counts_per_rad = as_f(counts_per_rad)
-        self.deadband_counts = as_f(deadband_counts)
-        self.nozzle_ratio = as_f(nozzle_ratio)
-        n = self.thrust_idle.shape[0]
-        self.engine_on = np.ones(n, dtype=bool)
-        self.thrust = np.zeros(n)  # N, actual jet thrust
-        self.handlebar = np.zeros(n)  # rad, true handlebar angle, + = starboard
-        self.pulse_count = np.zeros(n, dtype=np.int64)  # IR counter, 0 = centre
-        self.motor_dir = np.zeros(n, dtype=np.int64)  # -1 port, 0 stopped, +1 starboard
+        cols = (thrust_idle, np.subtract(thrust_max, thrust_idle), engine_tau, jet_arm,
+                handlebar_max, handlebar_rate, counts_per_rad, deadband_counts, nozzle_ratio)
+        self.params = np.array([np.asarray(c, dtype=np.float64) for c in cols])
+        n = self.params.shape[1]
+        self.state = np.zeros((STATE_FIELDS, n))
+        self.state[ENGINE_ON] = 1.0
 
-    def step(self, dt: float, throttle_pct: np.ndarray, handlebar_target: np.ndarray) -> None:
-        """Advance engines and handlebar motors by dt for commanded throttle and handlebar."""
-        thrust_cmd = self.thrust_idle + self.thrust_span * quantise_throttle_pct(throttle_pct) / 100
-        thrust_cmd = np.where(self.engine_on, thrust_cmd, 0.0)
-        self.thrust += (thrust_cmd - self.thrust) * np.minimum(dt / self.engine_tau, 1.0)
+    def step(self, dt: float, throttle_pct, handlebar_target) -> np.ndarray:
+        """Advance every vessel (Python-level loop, for tests and tools); returns tau (N, 3)."""
+        return np.array([propulsion_step(self.params, self.state, i, dt, throttle_pct[i],
+                                         handlebar_target[i])
+                         for i in range(self.params.shape[1])])
 
-        # Bang-bang to the target within the deadband, as the firmware does: it knows the
-        # handlebar only through the pulse count, never the true angle.
-        target_counts = np.clip(handlebar_target, -self.handlebar_max, self.handlebar_max)
-        err_counts = target_counts * self.counts_per_rad - self.pulse_count
-        self.motor_dir = np.where(np.abs(err_counts) > self.deadband_counts,
-                                  np.sign(err_counts), 0).astype(np.int64)
-        self.handlebar = np.clip(self.handlebar + self.motor_dir * self.handlebar_rate * dt,
-                                 -self.handlebar_max, self.handlebar_max)
-        self.pulse_count = np.rint(self.handlebar * self.counts_per_rad).astype(np.int64)
+    @property
+    def thrust(self) -> np.ndarray:
+        return self.state[THRUST]
+
+    @property
+    def handlebar(self) -> np.ndarray:
+        return self.state[HANDLEBAR]
+
+    @property
+    def pulse_count(self) -> np.ndarray:
+        return self.state[PULSE_COUNT]
+
+    @property
+    def motor_dir(self) -> np.ndarray:
+        return self.state[MOTOR_DIR]
 
     @property
     def nozzle(self) -> np.ndarray:
-        return self.handlebar * self.nozzle_ratio
+        return self.state[HANDLEBAR] * self.params[NOZZLE_RATIO]
 
-    def forces(self) -> np.ndarray:
-        return jet_forces(self.thrust, self.nozzle, self.jet_arm)
+    @property
+    def engine_on(self) -> np.ndarray:
+        return self.state[ENGINE_ON]

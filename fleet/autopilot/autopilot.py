@@ -1,35 +1,34 @@
-"""The thesis's guidance and control chain (Fig. 3.1) for every vessel at once.
+"""The thesis's guidance and control chain (Fig. 3.1) for every vessel, in one compiled pass.
 
-waypoints -> switch (r_a, slip, Eq. 3.4 timeout) -> LOS angle -> continuous unwrap
--> Gaussian speed -> 3rd-order reference models -> scheduled PID heading and speed
+waypoints -> switch (r_a, slip, capture line, Eq. 3.4 timeout) -> LOS angle -> continuous
+unwrap -> Gaussian speed -> 3rd-order reference models -> scheduled PID heading and speed
 -> handlebar target and throttle per cent.
+
+`Autopilot` builds the parameter and state tables (fleet.autopilot.tables) from each vessel's
+plan; `control_step` runs the chain for all vessels on the state it is given.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from enum import IntEnum
 
 import numpy as np
+from numba import njit
 
-from fleet.autopilot.follow import FollowMe
-from fleet.autopilot.guidance import ContinuousAngle, gaussian_speed, los_angle, wrap_pi
-from fleet.autopilot.pid import ScheduledPID
-from fleet.autopilot.reference_model import ReferenceModel3
+from fleet.autopilot import tables as T
+from fleet.autopilot.follow import carrot, follow_speed
+from fleet.autopilot.guidance import gaussian_speed, los_angle, unwrap, wrap_pi
+from fleet.autopilot.pid import pid_step
+from fleet.autopilot.reference_model import coefficients, ref3_step
 from fleet.autopilot.settings import AutopilotSettings, FollowSettings
 from fleet.autopilot.tuning import heading_gains, speed_gains
-from fleet.autopilot.waypoints import WaypointTable
+from fleet.autopilot.waypoints import NO_SWITCH, append, switch
 from vessels.catalog import VesselType, steady_thrust
 
 BREADCRUMB_CAPACITY = 256
-TURN_RAMP_START = np.radians(15.0)  # heading error where the turn throttle starts to apply
-TURN_RAMP_WIDTH = np.radians(30.0)  # and over which it ramps to turn_throttle_pct
-
-
-class Mode(IntEnum):
-    HOLD = 0  # idle throttle, centred steering
-    ROUTE = 1  # a predefined route (thesis 3.1.1)
-    FOLLOW = 2  # follow-me behind a leader
+TURN_RAMP_START = math.radians(15.0)  # heading error where the turn throttle starts to apply
+TURN_RAMP_WIDTH = math.radians(30.0)  # and over which it ramps to turn_throttle_pct
 
 
 @dataclass
@@ -43,149 +42,178 @@ class VesselPlan:
     leader_index: int = -1
 
 
-@dataclass
-class StepEvents:
-    """What happened in one autopilot step; vessel indices and waypoint numbers."""
-
-    reached: np.ndarray
-    reached_wp: np.ndarray
-    reached_rule: np.ndarray  # 0 radius, 1 slip radius, 2 capture line
-    missed: np.ndarray
-    missed_wp: np.ndarray
-    mode_changed: np.ndarray  # vessel indices whose mode changed
+def _param_column(plan: VesselPlan) -> dict[int, float]:
+    x, t, f = plan.settings, plan.vtype, plan.follow
+    planing = x.planing_speed_mps or t.planing_speed
+    hg = [heading_gains(t, u0, x.heading.omega_b, x.heading.zeta)
+          for u0 in (x.displacement_speed_mps, planing)]
+    sg = [speed_gains(t, u0, x.speed.omega_b, x.speed.zeta)
+          for u0 in (x.displacement_speed_mps, planing)]
+    ha = coefficients(x.heading.reference_omega, x.heading.reference_zeta)
+    sa = coefficients(x.speed.reference_omega, x.speed.reference_zeta)
+    slip = (x.slip_radius_m or 2 * x.r_a_m) if x.switching == "slip" else 0.0
+    col = {
+        T.R_A: x.r_a_m, T.SLIP_RADIUS: slip, T.MISSED_K: x.missed_factor_k or math.inf,
+        T.V_MIN: x.v_min_mps, T.V_MAX: x.v_max_mps, T.SIGMA: x.sigma_rad,
+        T.TURN_THROTTLE: x.turn_throttle_pct,
+        T.MAX_HANDLEBAR: math.radians(x.max_handlebar_deg or t.handlebar_max_deg),
+        T.HEAD_A1: ha[0], T.HEAD_A2: ha[1], T.HEAD_A3: ha[2],
+        T.SPEED_A1: sa[0], T.SPEED_A2: sa[1], T.SPEED_A3: sa[2],
+        T.KP_H0: hg[0].kp, T.KP_H1: hg[1].kp, T.KI_H0: hg[0].ki, T.KI_H1: hg[1].ki,
+        T.KD_H0: hg[0].kd, T.KD_H1: hg[1].kd,
+        T.KP_S0: sg[0].kp, T.KP_S1: sg[1].kp, T.KI_S0: sg[0].ki, T.KI_S1: sg[1].ki,
+        T.U_DISPLACEMENT: x.displacement_speed_mps, T.U_PLANING: planing,
+        T.X_U: t.surge_damping[0], T.X_UU: t.surge_damping[1],
+        T.THRUST_IDLE: t.thrust_idle, T.THRUST_SPAN: t.thrust_max - t.thrust_idle,
+    }
+    if f is not None:
+        col |= {T.FOLLOW_DISTANCE: f.distance_m, T.FOLLOW_ANGLE: math.radians(f.angle_deg),
+                T.CRUMB_SPACING: f.breadcrumb_spacing_m or math.inf,
+                T.CRUMB_INTERVAL: f.breadcrumb_interval_s or math.inf,
+                T.GAP_GAIN: f.gap_gain, T.LOOKAHEAD: f.lookahead_m}
+    return col
 
 
 class Autopilot:
-    def __init__(self, plans: list[VesselPlan], pos: np.ndarray, psi: np.ndarray,
-                 u: np.ndarray):
+    """Parameter and state tables of N vessels' autopilots (see fleet.autopilot.tables)."""
+
+    def __init__(self, plans: list[VesselPlan], eta: np.ndarray, nu: np.ndarray):
         n = len(plans)
-        s = [p.settings for p in plans]
-        types = [p.vtype for p in plans]
-        f64 = lambda xs: np.array(xs, dtype=np.float64)  # noqa: E731
-        self.v_min = f64([x.v_min_mps for x in s])
-        self.v_max = f64([x.v_max_mps for x in s])
-        self.slow_off_course = np.array([x.slow_off_course for x in s])
-        self.turn_throttle = f64([x.turn_throttle_pct for x in s])
         capacity = max([BREADCRUMB_CAPACITY if p.follow else 1 for p in plans]
                        + [len(p.route) for p in plans if p.route is not None])
-        self.table = WaypointTable(
-            n, capacity,
-            r_a=f64([x.r_a_m for x in s]),
-            slip_radius=f64([(x.slip_radius_m or 2 * x.r_a_m) if x.switching == "slip" else 0.0
-                             for x in s]),
-            capture_line=np.array([(x.switching or ("capture_line" if p.follow else "radius"))
-                                   == "capture_line" for x, p in zip(s, plans, strict=True)]),
-            missed_k=f64([x.missed_factor_k if x.missed_factor_k else np.inf for x in s]),
-            v_min=self.v_min, v_max=self.v_max, sigma=f64([x.sigma_rad for x in s]),
-        )
-        self.mode = np.full(n, Mode.HOLD, dtype=np.int64)
-        for i, p in enumerate(plans):
-            self.table.leg_start[i] = pos[i]
-            if p.route is not None and len(p.route):
-                self.table.set_route(i, pos[i], p.route)
-                self.mode[i] = Mode.ROUTE
-            elif p.follow is not None:
-                self.mode[i] = Mode.FOLLOW
+        self.params = np.zeros((T.PARAM_FIELDS, n))
+        self.state = np.zeros((T.STATE_FIELDS, n))
+        self.ints = np.zeros((T.INT_FIELDS, n), dtype=np.int64)
+        self.points = np.zeros((n, capacity, 2))
+        self.leg_speed = np.zeros((n, capacity))
+        for i, plan in enumerate(plans):
+            for field, value in _param_column(plan).items():
+                self.params[field, i] = value
+        s, si = self.state, self.ints
+        s[T.LEG_X], s[T.LEG_Y] = eta[:, 0], eta[:, 1]
+        s[T.CLOSEST] = math.inf
+        s[T.DIST_AT_START] = math.nan
+        s[T.LOS_ACC] = eta[:, 2]  # psi_d starts on the branch nearest the vessel's heading
+        s[T.LOS_PREV] = [wrap_pi(a) for a in eta[:, 2]]
+        s[T.HEAD_REF] = eta[:, 2]
+        s[T.SPEED_REF] = nu[:, 0]
+        s[T.DROP_X] = s[T.DROP_Y] = math.nan
+        s[T.DROP_T] = -math.inf
+        si[T.LEADER] = [p.leader_index for p in plans]
+        si[T.SLOW_OFF_COURSE] = [p.settings.slow_off_course for p in plans]
+        si[T.CAPTURE_LINE] = [(p.settings.switching or ("capture_line" if p.follow else "radius"))
+                              == "capture_line" for p in plans]
+        for i, plan in enumerate(plans):
+            if plan.route is not None and len(plan.route):
+                for x, y in plan.route:
+                    append(i, x, y, self.params, s, si, self.points, self.leg_speed)
+                si[T.MODE, i] = T.ROUTE
+            elif plan.follow is not None:
+                si[T.MODE, i] = T.FOLLOW
+        self.events = np.zeros((3, 4 * n + 4), dtype=np.int64)  # room for every kind at once
 
-        fol = [i for i, p in enumerate(plans) if p.follow is not None]
-        fs = [plans[i].follow for i in fol]
-        self.follow = FollowMe(
-            followers=np.array(fol, dtype=np.int64),
-            leaders=np.array([plans[i].leader_index for i in fol], dtype=np.int64),
-            distance=f64([x.distance_m for x in fs]),
-            angle_rad=np.radians(f64([x.angle_deg for x in fs])),
-            spacing=f64([x.breadcrumb_spacing_m or np.inf for x in fs]),
-            interval=f64([x.breadcrumb_interval_s or np.inf for x in fs]),
-            gap_gain=f64([x.gap_gain for x in fs]),
-            lookahead=f64([x.lookahead_m for x in fs]),
-        )
+    @property
+    def mode(self) -> np.ndarray:
+        return self.ints[T.MODE]
 
-        # Gain scheduling: gains designed at the displacement and at the planing speed,
-        # interpolated linearly in surge speed between the two and held beyond them.
-        self.planing_speed = f64([x.planing_speed_mps or t.planing_speed
-                                  for x, t in zip(s, types, strict=True)])
-        self.displacement_speed = f64([x.displacement_speed_mps for x in s])
-        hg = [[heading_gains(t, u0, x.heading.omega_b, x.heading.zeta)
-               for u0 in (x.displacement_speed_mps, ps)]
-              for x, t, ps in zip(s, types, self.planing_speed, strict=True)]
-        sg = [[speed_gains(t, u0, x.speed.omega_b, x.speed.zeta)
-               for u0 in (x.displacement_speed_mps, ps)]
-              for x, t, ps in zip(s, types, self.planing_speed, strict=True)]
-        max_bar = np.radians(f64([x.max_handlebar_deg or t.handlebar_max_deg
-                                  for x, t in zip(s, types, strict=True)]))
-        self.heading_pid = ScheduledPID(
-            kp=[[g.kp for g in row] for row in hg], ki=[[g.ki for g in row] for row in hg],
-            kd=[[g.kd for g in row] for row in hg], out_min=-max_bar, out_max=max_bar)
-        self.speed_pid = ScheduledPID(
-            kp=[[g.kp for g in row] for row in sg], ki=[[g.ki for g in row] for row in sg],
-            kd=np.zeros((n, 2)), out_min=np.zeros(n), out_max=np.full(n, 100.0))
-        # Speed feed-forward: the throttle whose steady thrust holds the reference speed.
-        self.x_u = f64([t.surge_damping[0] for t in types])
-        self.x_uu = f64([t.surge_damping[1] for t in types])
-        self.thrust_idle = f64([t.thrust_idle for t in types])
-        self.thrust_span = f64([t.thrust_max - t.thrust_idle for t in types])
+    @property
+    def count(self) -> np.ndarray:
+        return self.ints[T.COUNT]
 
-        self.los = ContinuousAngle(psi)
-        self.heading_ref = ReferenceModel3(psi, f64([x.heading.reference_omega for x in s]),
-                                           f64([x.heading.reference_zeta for x in s]))
-        self.speed_ref = ReferenceModel3(u, f64([x.speed.reference_omega for x in s]),
-                                         f64([x.speed.reference_zeta for x in s]))
-        self.desired_speed = np.zeros(n)
+    @property
+    def active(self) -> np.ndarray:
+        return self.ints[T.ACTIVE]
 
-    # -------------------------------------------------------------------------------------------
-    def add_breadcrumbs(self, t: float, pos: np.ndarray, psi: np.ndarray):
-        """Leaders drop breadcrumbs into their followers' queues; returns skipped (overflow)."""
-        k, points = self.follow.drops(t, pos, psi)
-        if not k.size:
-            return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-        vessels = self.follow.followers[k]
-        overflow = self.table.append(vessels, points)
-        return overflow, self.table.skip_oldest(overflow)
+    @property
+    def has_target(self) -> np.ndarray:
+        return self.ints[T.ACTIVE] < self.ints[T.COUNT]
 
-    def step(self, dt: float, pos: np.ndarray, psi: np.ndarray, u: np.ndarray, r: np.ndarray,
-             sog: np.ndarray) -> tuple[np.ndarray, np.ndarray, StepEvents]:
-        """One control step on the (true or estimated) state.
+    @property
+    def followers(self) -> np.ndarray:
+        return np.flatnonzero(self.ints[T.LEADER] >= 0)
 
-        Returns the handlebar target [rad], the throttle [%] and what happened.
-        """
-        sw = self.table.switch(pos, sog, dt)
-        previous_mode = self.mode.copy()
-        route_done = (self.mode == Mode.ROUTE) & ~self.table.has_target
-        self.mode[route_done] = Mode.HOLD
+    def control(self, eta: np.ndarray, nu: np.ndarray, dt: float) -> int:
+        """One control step on (true or estimated) eta, nu; returns the number of events."""
+        return control_step(self.params, self.state, self.ints, self.points, self.leg_speed,
+                            eta, nu, dt, self.events)
 
-        target = self.table.target()
-        desired = self.table.target_speed()
-        fol = self.follow.followers
-        if fol.size:
-            queued = self.table.has_target[fol]
-            target[fol] = np.where(queued[:, None], target[fol], self.follow.carrot(pos, psi))
-            v_follow = self.follow.speed(pos, psi, sog, self.v_min[fol], self.v_max[fol])
-            desired[fol] = np.where(queued, np.minimum(v_follow, desired[fol]), v_follow)
 
-        steering = self.mode != Mode.HOLD
-        psi_los = los_angle(pos, target)
-        psi_d = self.los.update(psi_los, active=steering)
-        off_course = np.abs(wrap_pi(psi_los - psi))
-        desired = np.where(self.slow_off_course, np.minimum(desired, gaussian_speed(
-            off_course, self.v_min, self.v_max, self.table.sigma)), desired)
-        desired = np.where(steering, desired, 0.0)
-        self.desired_speed = desired
+@njit(cache=True)
+def _event(events, n, kind, vessel, waypoint):
+    events[T.EVENT_KIND, n] = kind
+    events[T.EVENT_VESSEL, n] = vessel
+    events[T.EVENT_WAYPOINT, n] = waypoint
+    return n + 1
 
-        psi_ref = self.heading_ref.step(np.where(steering, psi_d, psi), dt)
-        u_ref = self.speed_ref.step(desired, dt)
-        planing = np.clip((u - self.displacement_speed)
-                          / (self.planing_speed - self.displacement_speed), 0.0, 1.0)
+
+@njit(cache=True)
+def control_step(p, s, si, points, leg_speed, eta, nu, dt, events):
+    """Handlebar targets into s[HANDLEBAR_CMD], throttles into s[THROTTLE_CMD]."""
+    n_events = 0
+    cap = points.shape[1]
+    for i in range(eta.shape[0]):
+        x, y, psi = eta[i, 0], eta[i, 1], eta[i, 2]
+        u, r = nu[i, 0], nu[i, 2]
+        sog = math.hypot(nu[i, 0], nu[i, 1])
+        kind = switch(i, x, y, sog, dt, p, s, si, points)
+        if kind != NO_SWITCH:
+            n_events = _event(events, n_events, kind, i, si[T.ACTIVE, i] - 1)
+        has_target = si[T.ACTIVE, i] < si[T.COUNT, i]
+        if si[T.MODE, i] == T.ROUTE and not has_target:
+            si[T.MODE, i] = T.HOLD
+            n_events = _event(events, n_events, T.MODE_CHANGED, i, -1)
+
+        if si[T.MODE, i] == T.HOLD:  # idle, centred; the references track the vessel
+            ref3_step(s, T.HEAD_REF, i, psi, p[T.HEAD_A1, i], p[T.HEAD_A2, i],
+                      p[T.HEAD_A3, i], dt)
+            ref3_step(s, T.SPEED_REF, i, 0.0, p[T.SPEED_A1, i], p[T.SPEED_A2, i],
+                      p[T.SPEED_A3, i], dt)
+            s[T.DESIRED_SPEED, i] = 0.0
+            s[T.HANDLEBAR_CMD, i] = 0.0
+            s[T.THROTTLE_CMD, i] = 0.0
+            continue
+
+        lead = si[T.LEADER, i]
+        if has_target:
+            k = si[T.ACTIVE, i] % cap
+            tx, ty = points[i, k, 0], points[i, k, 1]
+            desired = leg_speed[i, k]
+            if lead >= 0:
+                desired = min(desired, follow_speed(i, lead, eta, nu, p))
+        else:  # a follower that has caught up
+            tx, ty = carrot(i, lead, eta, p)
+            desired = follow_speed(i, lead, eta, nu, p)
+
+        psi_los = los_angle(tx - x, ty - y)
+        s[T.LOS_ACC, i] = unwrap(s[T.LOS_ACC, i], s[T.LOS_PREV, i], psi_los)
+        s[T.LOS_PREV, i] = psi_los
+        if si[T.SLOW_OFF_COURSE, i]:  # off course, slow down (thesis 3.4)
+            desired = min(desired, gaussian_speed(abs(wrap_pi(psi_los - psi)), p[T.V_MIN, i],
+                                                  p[T.V_MAX, i], p[T.SIGMA, i]))
+        s[T.DESIRED_SPEED, i] = desired
+
+        psi_ref = ref3_step(s, T.HEAD_REF, i, s[T.LOS_ACC, i], p[T.HEAD_A1, i],
+                            p[T.HEAD_A2, i], p[T.HEAD_A3, i], dt)
+        u_ref = ref3_step(s, T.SPEED_REF, i, desired, p[T.SPEED_A1, i], p[T.SPEED_A2, i],
+                          p[T.SPEED_A3, i], dt)
+        # Gain scheduling: interpolate linearly in surge speed between the operating points.
+        blend = (u - p[T.U_DISPLACEMENT, i]) / (p[T.U_PLANING, i] - p[T.U_DISPLACEMENT, i])
+        blend = min(max(blend, 0.0), 1.0)
 
         e_psi = wrap_pi(psi_ref - psi)
-        handlebar = self.heading_pid.step(e_psi, self.heading_ref.rate - r, planing, dt)
-        ff_thrust = steady_thrust(self.x_u, self.x_uu, u_ref)
-        ff = 100.0 * (ff_thrust - self.thrust_idle) / self.thrust_span
-        throttle = self.speed_pid.step(u_ref - u, np.zeros_like(u), planing, dt, feedforward=ff)
-        turning = np.clip((np.abs(e_psi) - TURN_RAMP_START) / TURN_RAMP_WIDTH, 0.0, 1.0)
-        throttle = np.maximum(throttle, self.turn_throttle * turning)
-
-        handlebar = np.where(steering, handlebar, 0.0)
-        throttle = np.where(steering, throttle, 0.0)
-        events = StepEvents(sw.reached, sw.reached_wp, sw.reached_rule, sw.missed,
-                            sw.missed_wp, np.flatnonzero(self.mode != previous_mode))
-        return handlebar, throttle, events
+        bar_max = p[T.MAX_HANDLEBAR, i]
+        handlebar, s[T.INT_HEADING, i] = pid_step(
+            e_psi, s[T.HEAD_REF_RATE, i] - r, s[T.INT_HEADING, i], blend, p[T.KP_H0, i],
+            p[T.KP_H1, i], p[T.KI_H0, i], p[T.KI_H1, i], p[T.KD_H0, i], p[T.KD_H1, i],
+            -bar_max, bar_max, dt, 0.0)
+        # Speed feed-forward: the throttle whose steady thrust holds the reference speed.
+        ff = 100.0 * (steady_thrust(p[T.X_U, i], p[T.X_UU, i], u_ref) - p[T.THRUST_IDLE, i]) \
+            / p[T.THRUST_SPAN, i]
+        throttle, s[T.INT_SPEED, i] = pid_step(
+            u_ref - u, 0.0, s[T.INT_SPEED, i], blend, p[T.KP_S0, i], p[T.KP_S1, i],
+            p[T.KI_S0, i], p[T.KI_S1, i], 0.0, 0.0, 0.0, 100.0, dt, ff)
+        # A water jet steers with thrust: well off course, keep the turn throttle.
+        turning = min(max((abs(e_psi) - TURN_RAMP_START) / TURN_RAMP_WIDTH, 0.0), 1.0)
+        s[T.HANDLEBAR_CMD, i] = handlebar
+        s[T.THROTTLE_CMD, i] = max(throttle, p[T.TURN_THROTTLE, i] * turning)
+    return n_events

@@ -1,72 +1,94 @@
-"""Follow-me for the followers among N vessels (thesis 3.1.2, 5.4; MOOS-IvP's convoy scheme).
+"""Follow-me (thesis 3.1.2, 5.4; MOOS-IvP's convoy scheme), compiled, per follower.
 
 The leader drops breadcrumbs, every so many metres it travels and/or seconds: each one is the
 station point at that moment, the point at the chosen distance and bearing from the leader
 (angle clockwise from the leader's bow, 180 = dead astern). The follower steers through them
-with the ordinary waypoint switch and, having caught up, to a point `lookahead_m` ahead of the
+with the ordinary waypoint switch and, having caught up, to a point LOOKAHEAD ahead of the
 live station point along the leader's heading (aiming at the station itself would make the
-line of sight spin once the follower is on it). Its speed
-is the leader's speed plus gap_gain times how far the station lies ahead along the leader's
-heading, between v_min and v_max. A follower can lead others: convoys.
+line of sight spin once the follower is on it). Its speed is the leader's speed plus GAP_GAIN
+times how far the station lies ahead along the leader's heading, between v_min and v_max.
+A follower can lead others: convoys.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import math
+
+from numba import njit
+
+from fleet.autopilot.tables import (
+    ACTIVE,
+    CRUMB_INTERVAL,
+    CRUMB_SPACING,
+    DROP_T,
+    DROP_X,
+    DROP_Y,
+    EVENT_KIND,
+    EVENT_VESSEL,
+    EVENT_WAYPOINT,
+    FOLLOW_ANGLE,
+    FOLLOW_DISTANCE,
+    GAP_GAIN,
+    LEADER,
+    LOOKAHEAD,
+    MISSED_QUEUE_FULL,
+    V_MAX,
+    V_MIN,
+)
+from fleet.autopilot.waypoints import advance, append
 
 
-class FollowMe:
-    def __init__(self, followers: np.ndarray, leaders: np.ndarray, distance, angle_rad,
-                 spacing, interval, gap_gain, lookahead):
-        self.followers = np.asarray(followers, dtype=np.int64)  # vessel indices
-        self.leaders = np.asarray(leaders, dtype=np.int64)
-        self.distance = np.asarray(distance, dtype=np.float64)
-        self.angle = np.asarray(angle_rad, dtype=np.float64)
-        self.spacing = np.asarray(spacing, dtype=np.float64)  # inf: no distance trigger
-        self.interval = np.asarray(interval, dtype=np.float64)  # inf: no time trigger
-        self.gap_gain = np.asarray(gap_gain, dtype=np.float64)
-        self.lookahead = np.asarray(lookahead, dtype=np.float64)
-        self.last_drop_pos = np.full((self.followers.size, 2), np.nan)
-        self.last_drop_t = np.full(self.followers.size, -np.inf)
+@njit(cache=True)
+def station(i, lead, eta, p):
+    """Follower i's station point from its leader's pose."""
+    bearing = eta[lead, 2] + p[FOLLOW_ANGLE, i]
+    d = p[FOLLOW_DISTANCE, i]
+    return eta[lead, 0] + d * math.cos(bearing), eta[lead, 1] + d * math.sin(bearing)
 
-    def station(self, pos: np.ndarray, psi: np.ndarray) -> np.ndarray:
-        """Station points (F, 2) from the leaders' poses."""
-        lead_psi = psi[self.leaders]
-        bearing = lead_psi + self.angle
-        return pos[self.leaders] + self.distance[:, None] * np.stack(
-            (np.cos(bearing), np.sin(bearing)), axis=1)
 
-    def carrot(self, pos: np.ndarray, psi: np.ndarray) -> np.ndarray:
-        """The point a caught-up follower steers to: lookahead ahead of its station."""
-        lead_psi = psi[self.leaders]
-        return self.station(pos, psi) + self.lookahead[:, None] * np.stack(
-            (np.cos(lead_psi), np.sin(lead_psi)), axis=1)
+@njit(cache=True)
+def carrot(i, lead, eta, p):
+    """The point a caught-up follower steers to: LOOKAHEAD ahead of its station."""
+    sx, sy = station(i, lead, eta, p)
+    psi = eta[lead, 2]
+    return sx + p[LOOKAHEAD, i] * math.cos(psi), sy + p[LOOKAHEAD, i] * math.sin(psi)
 
-    def drops(self, t: float, pos: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Which followers get a breadcrumb now (indices into self.followers) and where.
 
-        A breadcrumb that would land behind its follower (measured along the leader's heading:
-        the follower is ahead of its station) is not given to it; turning back for it would
-        take the follower away from its station.
-        """
-        lead_pos = pos[self.leaders]
-        moved = np.hypot(*(lead_pos - self.last_drop_pos).T)
-        due = ~(moved < self.spacing) | (t - self.last_drop_t >= self.interval)
-        k = np.flatnonzero(due)
-        if not k.size:
-            return k, np.empty((0, 2))
-        self.last_drop_pos[k] = lead_pos[k]
-        self.last_drop_t[k] = t
-        points = self.station(pos, psi)[k]
-        lead_psi = psi[self.leaders[k]]
-        ahead = points - pos[self.followers[k]]
-        keep = ahead[:, 0] * np.cos(lead_psi) + ahead[:, 1] * np.sin(lead_psi) > 0.0
-        return k[keep], points[keep]
+@njit(cache=True)
+def follow_speed(i, lead, eta, nu, p):
+    """Desired speed of follower i: the leader's speed plus the gap gain times the gap."""
+    sx, sy = station(i, lead, eta, p)
+    psi = eta[lead, 2]
+    gap = (sx - eta[i, 0]) * math.cos(psi) + (sy - eta[i, 1]) * math.sin(psi)
+    lead_sog = math.hypot(nu[lead, 0], nu[lead, 1])
+    return min(max(lead_sog + p[GAP_GAIN, i] * gap, p[V_MIN, i]), p[V_MAX, i])
 
-    def speed(self, pos: np.ndarray, psi: np.ndarray, sog: np.ndarray,
-              v_min: np.ndarray, v_max: np.ndarray) -> np.ndarray:
-        """Desired speed of each follower (F,)."""
-        lead_psi = psi[self.leaders]
-        ahead = self.station(pos, psi) - pos[self.followers]
-        gap = ahead[:, 0] * np.cos(lead_psi) + ahead[:, 1] * np.sin(lead_psi)
-        return np.clip(sog[self.leaders] + self.gap_gain * gap, v_min, v_max)
+
+@njit(cache=True)
+def drop_breadcrumbs(t, p, s, si, points, leg_speed, eta, events, n_events):
+    """Every leader drops what is due into its followers' queues; returns the event count.
+
+    A breadcrumb that would land behind its follower (measured along the leader's heading:
+    the follower is ahead of its station) is not given to it; turning back for it would take
+    the follower away from its station. A full queue skips its oldest waypoint (an event).
+    """
+    for i in range(eta.shape[0]):
+        lead = si[LEADER, i]
+        if lead < 0:
+            continue
+        moved = math.hypot(eta[lead, 0] - s[DROP_X, i], eta[lead, 1] - s[DROP_Y, i])
+        if not (moved >= p[CRUMB_SPACING, i] or math.isnan(moved)
+                or t - s[DROP_T, i] >= p[CRUMB_INTERVAL, i]):
+            continue
+        s[DROP_X, i], s[DROP_Y, i], s[DROP_T, i] = eta[lead, 0], eta[lead, 1], t
+        sx, sy = station(i, lead, eta, p)
+        psi = eta[lead, 2]
+        if (sx - eta[i, 0]) * math.cos(psi) + (sy - eta[i, 1]) * math.sin(psi) <= 0.0:
+            continue
+        if append(i, sx, sy, p, s, si, points, leg_speed):
+            events[EVENT_KIND, n_events] = MISSED_QUEUE_FULL
+            events[EVENT_VESSEL, n_events] = i
+            events[EVENT_WAYPOINT, n_events] = si[ACTIVE, i]
+            n_events += 1
+            advance(i, s, si, points)
+    return n_events

@@ -1,33 +1,24 @@
-"""PID controllers of N vessels with gain scheduling and integrator anti-windup (Eq. 3.23)."""
+"""PID with gain scheduling and integrator anti-windup (Eq. 3.23), one vessel per call."""
 
 from __future__ import annotations
 
-import numpy as np
+from numba import njit
 
 
-class ScheduledPID:
-    """u = K_p e + K_i int(e) + K_d e_dot, gains scheduled per vessel each step.
+@njit(cache=True)
+def pid_step(e, e_dot, integral, blend, kp0, kp1, ki0, ki1, kd0, kd1, lo, hi, dt, feedforward):
+    """u = ff + K_p e + K_i int(e) + K_d e_dot; returns (u, the new integral).
 
-    Gains are (N, 2) arrays: column 0 designed at the displacement speed, column 1 at the
-    planing speed; `blend` in [0, 1] interpolates between them. Anti-windup by conditional
-    integration: the integrator holds while the output is saturated in the direction the error
-    would push it further. Output limits are (N,) arrays.
+    Gains designed at the displacement (0) and planing (1) operating points are interpolated
+    by `blend` in [0, 1]. Anti-windup by conditional integration: the integrator holds while
+    the output is saturated in the direction the error would push it further.
     """
-
-    def __init__(self, kp, ki, kd, out_min, out_max):
-        self.kp = np.asarray(kp, dtype=np.float64)
-        self.ki = np.asarray(ki, dtype=np.float64)
-        self.kd = np.asarray(kd, dtype=np.float64)
-        self.out_min = np.asarray(out_min, dtype=np.float64)
-        self.out_max = np.asarray(out_max, dtype=np.float64)
-        self.integral = np.zeros(self.kp.shape[0])
-
-    def step(self, e, e_dot, blend, dt, feedforward=0.0) -> np.ndarray:
-        kp = self.kp[:, 0] + blend * (self.kp[:, 1] - self.kp[:, 0])
-        ki = self.ki[:, 0] + blend * (self.ki[:, 1] - self.ki[:, 0])
-        kd = self.kd[:, 0] + blend * (self.kd[:, 1] - self.kd[:, 0])
-        raw = feedforward + kp * e + kd * e_dot + ki * self.integral
-        out = np.clip(raw, self.out_min, self.out_max)
-        winding = ((raw > self.out_max) & (e > 0)) | ((raw < self.out_min) & (e < 0))
-        self.integral += np.where(winding, 0.0, e * dt)
-        return out
+    kp = kp0 + blend * (kp1 - kp0)
+    ki = ki0 + blend * (ki1 - ki0)
+    kd = kd0 + blend * (kd1 - kd0)
+    raw = feedforward + kp * e + kd * e_dot + ki * integral
+    out = min(max(raw, lo), hi)
+    winding = (raw > hi and e > 0.0) or (raw < lo and e < 0.0)
+    if not winding:
+        integral += e * dt
+    return out, integral

@@ -1,4 +1,4 @@
-"""Third-order reference model (thesis 3.3, Eqs. 3.13-3.22) for N signals at once.
+"""Third-order reference model (thesis 3.3, Eqs. 3.13-3.22), one vessel's signal per call.
 
 A first-order low-pass filter in series with a mass-spring-damper,
     x_d / r = w^3 / (s^3 + (2 zeta + 1) w s^2 + (2 zeta + 1) w^2 s + w^3),
@@ -8,33 +8,22 @@ input (final value theorem, Eq. 3.16) and gives the controllers smooth desired r
 
 from __future__ import annotations
 
-import numpy as np
+from numba import njit
 
 
-class ReferenceModel3:
-    def __init__(self, initial: np.ndarray, omega: np.ndarray, zeta: np.ndarray):
-        n = np.asarray(initial).shape[0]
-        self.x = np.zeros((n, 3))
-        self.x[:, 0] = initial
-        omega = np.asarray(omega, dtype=np.float64)
-        zeta = np.asarray(zeta, dtype=np.float64)
-        self.a1 = (2.0 * zeta + 1.0) * omega  # Eq. 3.17
-        self.a2 = (2.0 * zeta + 1.0) * omega**2
-        self.a3 = omega**3
+def coefficients(omega: float, zeta: float) -> tuple[float, float, float]:
+    """(a1, a2, a3) of Eq. 3.17."""
+    return (2 * zeta + 1) * omega, (2 * zeta + 1) * omega**2, omega**3
 
-    def step(self, r: np.ndarray, dt: float) -> np.ndarray:
-        """Advance by dt toward input r (Eq. 3.20); semi-implicit Euler, stable for w dt < 1."""
-        x = self.x
-        jerk = self.a3 * (r - x[:, 0]) - self.a2 * x[:, 1] - self.a1 * x[:, 2]
-        x[:, 2] += jerk * dt
-        x[:, 1] += x[:, 2] * dt
-        x[:, 0] += x[:, 1] * dt
-        return x[:, 0]
 
-    @property
-    def value(self) -> np.ndarray:
-        return self.x[:, 0]
+@njit(cache=True)
+def ref3_step(s, base, i, r, a1, a2, a3, dt):
+    """Advance the states s[base:base+3, i] toward input r (Eq. 3.20); returns x_d.
 
-    @property
-    def rate(self) -> np.ndarray:
-        return self.x[:, 1]
+    Semi-implicit Euler: stable for w dt well below 1.
+    """
+    jerk = a3 * (r - s[base, i]) - a2 * s[base + 1, i] - a1 * s[base + 2, i]
+    s[base + 2, i] += jerk * dt
+    s[base + 1, i] += s[base + 2, i] * dt
+    s[base, i] += s[base + 1, i] * dt
+    return s[base, i]

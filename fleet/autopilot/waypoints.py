@@ -1,8 +1,9 @@
-"""Waypoint queues of N vessels in one padded ring buffer, and the waypoint switch.
+"""Waypoint queues in one padded ring buffer, and the waypoint switch; compiled, per vessel.
 
 A predefined route is appended once at the start; breadcrumbs dropped by a leader are appended
-as they come. Slot k of vessel i holds waypoint number k of that vessel modulo the capacity.
-`count` is how many were ever appended, `active` the number of the one being steered to.
+as they come. points[i, k % capacity] holds waypoint number k of vessel i; COUNT is how many
+were ever appended, ACTIVE the number of the one being steered to. leg_speed holds the
+Eq. 3.12 speed of the leg into each waypoint, known once the waypoint after it is.
 
 Switching (thesis 3.2.1 and MOOS-IvP's waypoint behaviour):
   - reached when inside the radius of acceptance, s < r_a (Eq. 3.2);
@@ -20,134 +21,114 @@ Switching (thesis 3.2.1 and MOOS-IvP's waypoint behaviour):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
-import numpy as np
+from numba import njit
 
 from fleet.autopilot.guidance import gaussian_speed, turn_angle
+from fleet.autopilot.tables import (
+    ACTIVE,
+    CAPTURE_LINE,
+    CLOSEST,
+    COUNT,
+    DIST_AT_START,
+    LEG_X,
+    LEG_Y,
+    MISSED_K,
+    MISSED_TIMEOUT,
+    R_A,
+    REACHED_CAPTURE_LINE,
+    REACHED_RADIUS,
+    REACHED_SLIP,
+    SIGMA,
+    SLIP_RADIUS,
+    TIME_ON_WP,
+    V_MAX,
+    V_MIN,
+)
 
 SOG_FLOOR = 0.5  # m/s: below this Eq. 3.4's allowed time is computed with this speed
 SLIP_HYSTERESIS = 0.05  # m: distance growth that counts as "moving away again"
+NO_SWITCH = -1
 
 
-@dataclass
-class SwitchResult:
-    reached: np.ndarray  # vessel indices whose active waypoint was reached this step
-    reached_wp: np.ndarray  # the numbers of those waypoints
-    reached_rule: np.ndarray  # per reached entry: 0 radius, 1 slip radius, 2 capture line
-    missed: np.ndarray
-    missed_wp: np.ndarray
+@njit(cache=True)
+def append(i, px, py, p, s, si, points, leg_speed):
+    """Append waypoint (px, py) to vessel i's queue; True if the queue overflowed (then the
+    oldest unvisited waypoint was overwritten and the caller must skip it)."""
+    cap = points.shape[1]
+    k = si[COUNT, i]
+    points[i, k % cap, 0] = px
+    points[i, k % cap, 1] = py
+    leg_speed[i, k % cap] = p[V_MAX, i]
+    if k >= 1:  # the turn at the previous waypoint is known now that its outgoing leg is
+        prev_x, prev_y = points[i, (k - 1) % cap, 0], points[i, (k - 1) % cap, 1]
+        if k >= 2:
+            before_x, before_y = points[i, (k - 2) % cap, 0], points[i, (k - 2) % cap, 1]
+        else:
+            before_x, before_y = s[LEG_X, i], s[LEG_Y, i]
+        alpha = turn_angle(prev_x - before_x, prev_y - before_y, px - prev_x, py - prev_y)
+        leg_speed[i, (k - 1) % cap] = gaussian_speed(alpha, p[V_MIN, i], p[V_MAX, i],
+                                                     p[SIGMA, i])
+    si[COUNT, i] = k + 1
+    return si[COUNT, i] - si[ACTIVE, i] > cap
 
 
-class WaypointTable:
-    def __init__(self, n: int, capacity: int, r_a, slip_radius, capture_line, missed_k, v_min,
-                 v_max, sigma):
-        self.capacity = capacity
-        self.points = np.zeros((n, capacity, 2))
-        self.leg_speed = np.zeros((n, capacity))  # Eq. 3.12 speed for the leg into each slot
-        self.count = np.zeros(n, dtype=np.int64)
-        self.active = np.zeros(n, dtype=np.int64)
-        self.leg_start = np.zeros((n, 2))  # where the current leg began
-        self.time_on_wp = np.zeros(n)
-        self.closest = np.full(n, np.inf)
-        self.distance_at_start = np.full(n, np.nan)  # distance to the waypoint on activation
-        self.r_a = np.asarray(r_a, dtype=np.float64)
-        self.slip_radius = np.asarray(slip_radius, dtype=np.float64)  # 0 disables
-        self.capture_line = np.asarray(capture_line, dtype=bool)
-        self.missed_k = np.asarray(missed_k, dtype=np.float64)  # inf disables
-        self.v_min = np.asarray(v_min, dtype=np.float64)
-        self.v_max = np.asarray(v_max, dtype=np.float64)
-        self.sigma = np.asarray(sigma, dtype=np.float64)
-        self._rows = np.arange(n)
+@njit(cache=True)
+def advance(i, s, si, points):
+    """Make the next waypoint active; the one passed or missed starts the new leg."""
+    cap = points.shape[1]
+    k = si[ACTIVE, i]
+    s[LEG_X, i] = points[i, k % cap, 0]
+    s[LEG_Y, i] = points[i, k % cap, 1]
+    si[ACTIVE, i] = k + 1
+    s[TIME_ON_WP, i] = 0.0
+    s[CLOSEST, i] = math.inf
+    s[DIST_AT_START, i] = math.nan
 
-    # -- filling ------------------------------------------------------------------------------
-    def append(self, vessels: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """Append one waypoint to each of `vessels` (indices, (M,)); points is (M, 2).
 
-        Returns the vessels whose oldest unvisited waypoint was overwritten (queue full): that
-        waypoint is skipped and counts as missed by the caller.
-        """
-        k = self.count[vessels]
-        self.points[vessels, k % self.capacity] = points
-        self.leg_speed[vessels, k % self.capacity] = self.v_max[vessels]
-        # The turn at the previous waypoint is known now that its outgoing leg is.
-        has_prev = k >= 1
-        v, kp = vessels[has_prev], k[has_prev] - 1
-        before = np.where((kp >= 1)[:, None], self.points[v, (kp - 1) % self.capacity],
-                          self.leg_start[v])
-        prev = self.points[v, kp % self.capacity]
-        alpha = turn_angle(prev - before, points[has_prev] - prev)
-        self.leg_speed[v, kp % self.capacity] = gaussian_speed(
-            alpha, self.v_min[v], self.v_max[v], self.sigma[v])
-        self.count[vessels] = k + 1
-        overflow = vessels[self.count[vessels] - self.active[vessels] > self.capacity]
-        return overflow
+@njit(cache=True)
+def switch(i, x, y, sog, dt, p, s, si, points):
+    """Test vessel i's active waypoint; returns an event kind (REACHED_*, MISSED_TIMEOUT) and
+    advances the queue, or returns NO_SWITCH."""
+    cap = points.shape[1]
+    k = si[ACTIVE, i]
+    if k >= si[COUNT, i]:
+        return NO_SWITCH
+    tx, ty = points[i, k % cap, 0], points[i, k % cap, 1]
+    dist = math.hypot(tx - x, ty - y)
+    leg_x, leg_y = tx - s[LEG_X, i], ty - s[LEG_Y, i]
+    s[TIME_ON_WP, i] += dt
+    kind = NO_SWITCH
+    if dist < p[R_A, i]:
+        kind = REACHED_RADIUS
+    elif dist < p[SLIP_RADIUS, i] and dist > s[CLOSEST, i] + SLIP_HYSTERESIS:
+        kind = REACHED_SLIP
+    elif si[CAPTURE_LINE, i] and (tx - x) * leg_x + (ty - y) * leg_y < 0.0:
+        kind = REACHED_CAPTURE_LINE
+    s[CLOSEST, i] = min(s[CLOSEST, i], dist)
+    if math.isnan(s[DIST_AT_START, i]):
+        s[DIST_AT_START, i] = dist
+    if kind == NO_SWITCH:
+        length = max(math.hypot(leg_x, leg_y), s[DIST_AT_START, i])
+        if s[TIME_ON_WP, i] > p[MISSED_K, i] * length / max(sog, SOG_FLOOR):
+            kind = MISSED_TIMEOUT
+    if kind != NO_SWITCH:
+        advance(i, s, si, points)
+    return kind
 
-    def set_route(self, vessel: int, start: np.ndarray, route: np.ndarray) -> None:
-        self.leg_start[vessel] = start
-        for p in route:
-            self.append(np.array([vessel]), p[None, :])
 
-    # -- reading ------------------------------------------------------------------------------
-    @property
-    def has_target(self) -> np.ndarray:
-        return self.active < self.count
-
-    def target(self) -> np.ndarray:
-        return self.points[self._rows, self.active % self.capacity]
-
-    def target_speed(self) -> np.ndarray:
-        return self.leg_speed[self._rows, self.active % self.capacity]
-
-    def cross_track(self, pos: np.ndarray) -> np.ndarray:
-        """Distance of each vessel from the line of its current leg (0 without a target)."""
-        leg = self.target() - self.leg_start
-        length = np.hypot(leg[:, 0], leg[:, 1])
-        rel = pos - self.leg_start
-        cross = np.abs(leg[:, 0] * rel[:, 1] - leg[:, 1] * rel[:, 0])
-        e = np.where(length > 1e-9, cross / np.maximum(length, 1e-9),
-                     np.hypot(rel[:, 0], rel[:, 1]))
-        return np.where(self.has_target, e, 0.0)
-
-    # -- switching ----------------------------------------------------------------------------
-    def switch(self, pos: np.ndarray, sog: np.ndarray, dt: float) -> SwitchResult:
-        live = self.has_target
-        tgt = self.target()
-        s = np.hypot(tgt[:, 0] - pos[:, 0], tgt[:, 1] - pos[:, 1])
-        self.time_on_wp += dt
-        inside = live & (s < self.r_a)
-        passed = (live & ~inside & (s < self.slip_radius)
-                   & (s > self.closest + SLIP_HYSTERESIS))
-        leg = tgt - self.leg_start
-        beyond = ((tgt[:, 0] - pos[:, 0]) * leg[:, 0] + (tgt[:, 1] - pos[:, 1]) * leg[:, 1]) < 0
-        passed |= live & ~inside & self.capture_line & beyond
-        self.closest = np.minimum(self.closest, s)
-        self.distance_at_start = np.where(np.isnan(self.distance_at_start), s,
-                                          self.distance_at_start)
-        leg_len = np.maximum(np.hypot(leg[:, 0], leg[:, 1]), self.distance_at_start)
-        allowed = self.missed_k * leg_len / np.maximum(sog, SOG_FLOOR)
-        missed = live & ~inside & ~passed & (self.time_on_wp > allowed)
-
-        reached = inside | passed
-        done = reached | missed
-        idx = np.flatnonzero(done)
-        if idx.size:
-            self.leg_start[idx] = tgt[idx]
-            self.active[idx] += 1
-            self.time_on_wp[idx] = 0.0
-            self.closest[idx] = np.inf
-            self.distance_at_start[idx] = np.nan
-        r_idx = np.flatnonzero(reached)
-        m_idx = np.flatnonzero(missed)
-        rule = np.where(inside, 0, np.where(self.capture_line, 2, 1))
-        return SwitchResult(r_idx, self.active[r_idx] - 1, rule[r_idx], m_idx,
-                            self.active[m_idx] - 1)
-
-    def skip_oldest(self, vessels: np.ndarray) -> np.ndarray:
-        """Drop the oldest unvisited waypoint of `vessels`; returns the waypoint numbers."""
-        skipped = self.active[vessels].copy()
-        self.active[vessels] += 1
-        self.time_on_wp[vessels] = 0.0
-        self.closest[vessels] = np.inf
-        self.distance_at_start[vessels] = np.nan
-        return skipped
+@njit(cache=True)
+def cross_track(i, x, y, s, si, points):
+    """Distance of vessel i from the line of its current leg (0 without a target)."""
+    cap = points.shape[1]
+    k = si[ACTIVE, i]
+    if k >= si[COUNT, i]:
+        return 0.0
+    lx = points[i, k % cap, 0] - s[LEG_X, i]
+    ly = points[i, k % cap, 1] - s[LEG_Y, i]
+    rx, ry = x - s[LEG_X, i], y - s[LEG_Y, i]
+    length = math.hypot(lx, ly)
+    if length < 1e-9:
+        return math.hypot(rx, ry)
+    return abs(lx * ry - ly * rx) / length

@@ -15,7 +15,7 @@ from typing import Annotated, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from fleet.autopilot.settings import AutopilotSettings, FollowSettings
 from fleet.geo import Origin
@@ -23,7 +23,7 @@ from vessels.catalog import CATALOG
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Geodetic(Strict):
@@ -31,13 +31,26 @@ class Geodetic(Strict):
     lon: float = Field(ge=-180, le=180, description="degrees, WGS84")
 
 
-class Local(Strict):
-    x: float = Field(description="metres north of the origin")
-    y: float = Field(description="metres east of the origin")
+class PointSpec(Strict):
+    """A position as a mapping: {x, y} in local NED metres or {lat, lon} in degrees."""
+
+    x: float | None = Field(None, description="metres north of the origin")
+    y: float | None = Field(None, description="metres east of the origin")
+    lat: float | None = Field(None, ge=-90, le=90)
+    lon: float | None = Field(None, ge=-180, le=180)
+
+    @model_validator(mode="after")
+    def _one_pair(self) -> PointSpec:
+        local = self.x is not None and self.y is not None
+        geo = self.lat is not None and self.lon is not None
+        given = sum(v is not None for v in (self.x, self.y, self.lat, self.lon))
+        if not ((local or geo) and given == 2):
+            raise ValueError("a position is {x: .., y: ..} or {lat: .., lon: ..}")
+        return self
 
 
 XY = Annotated[tuple[float, float], Field(description="[x north m, y east m]")]
-Point = XY | Local | Geodetic
+Point = XY | PointSpec
 
 
 class Start(Strict):
@@ -47,6 +60,12 @@ class Start(Strict):
     lon: float | None = Field(None, ge=-180, le=180)
     heading_deg: float = 0.0
     speed_mps: float = Field(0.0, ge=0)
+
+    @model_validator(mode="after")
+    def _lat_lon_together(self) -> Start:
+        if (self.lat is None) != (self.lon is None):
+            raise ValueError("give lat and lon together (or x and y)")
+        return self
 
 
 class Route(Strict):
@@ -131,7 +150,7 @@ def _shifted(v: VesselConfig, prefix: str, group_ids: set[str], dx: float, dy: f
     update: dict = {"id": prefix + v.id, "start": start}
     if v.route is not None:
         shifted = [(p[0] + dx, p[1] + dy) if isinstance(p, tuple)
-                   else Local(x=p.x + dx, y=p.y + dy) if isinstance(p, Local) else p
+                   else PointSpec(x=p.x + dx, y=p.y + dy) if p.x is not None else p
                    for p in v.route.waypoints]
         update["route"] = Route(waypoints=shifted)
     if v.follow is not None and v.follow.leader in group_ids:
@@ -140,10 +159,10 @@ def _shifted(v: VesselConfig, prefix: str, group_ids: set[str], dx: float, dy: f
 
 
 # -- resolving positions ----------------------------------------------------------------------
-def point_ned(p, origin: Origin) -> tuple[float, float]:
+def point_ned(p: XY | PointSpec, origin: Origin) -> tuple[float, float]:
     if isinstance(p, tuple):
         return p
-    if isinstance(p, Local):
+    if p.x is not None:
         return (p.x, p.y)
     return origin.to_ned(p.lat, p.lon)
 
@@ -203,7 +222,7 @@ def _line_of(node: yaml.Node | None, loc: tuple) -> int:
     return line
 
 
-_UNION_TAG = re.compile(r"^(tuple|list|dict|function-|Local|Geodetic|json-or-python)")
+_UNION_TAG = re.compile(r"^(tuple|list|dict|function-|PointSpec|json-or-python)")
 
 
 def _message(err: dict) -> str:
@@ -211,7 +230,31 @@ def _message(err: dict) -> str:
         return "unknown field"
     if err["type"] == "missing":
         return "required field is missing"
+    if err["type"] == "string_pattern_mismatch":
+        return "use letters, digits, '_', '.' and '-' only"
     return err["msg"].removeprefix("Value error, ")
+
+
+_BRANCH_MISMATCH = {"model_type", "dict_type", "tuple_type", "model_attributes_type"}
+
+
+def _union_resolved(errors: list[dict]) -> list[tuple[tuple, str]]:
+    """Located messages, one per problem: a value that may take one of several forms (a
+    waypoint: [x, y], {x, y} or {lat, lon}) fails every form; report the form it came closest
+    to (the deepest error), or say which forms are allowed when it fits none of them."""
+    located = [(tuple(p for p in e["loc"] if not (isinstance(p, str) and _UNION_TAG.match(p))),
+                e) for e in errors]
+    out = []
+    for loc, err in located:
+        if err["type"] in _BRANCH_MISMATCH:
+            if any(other[:len(loc)] == loc and e2["type"] not in _BRANCH_MISMATCH
+                   for other, e2 in located):
+                continue
+            if len(loc) >= 2 and loc[-2] == "waypoints":
+                out.append((loc, "a waypoint is [x, y], {x: .., y: ..} or {lat: .., lon: ..}"))
+                continue
+        out.append((loc, _message(err)))
+    return out
 
 
 def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
@@ -259,16 +302,18 @@ def parse_scenario(text: str, filename: str = "<scenario>") -> Scenario:
         mark = exc.problem_mark
         line = mark.line + 1 if mark is not None else 1
         raise ScenarioError([f"{filename}:{line}: yaml: {exc.problem}"]) from None
+    except yaml.reader.ReaderError as exc:  # a character YAML does not allow
+        line = text.count("\n", 0, exc.position) + 1
+        raise ScenarioError([f"{filename}:{line}: yaml: {exc.reason} "
+                             f"(character #x{exc.character:04x})"]) from None
     if not isinstance(data, dict):
         raise ScenarioError([f"{filename}:1: (top level): expected a mapping of scenario fields"])
     try:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
         problems = []
-        for err in exc.errors():
-            loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and _UNION_TAG.match(p)))
-            problems.append(f"{filename}:{_line_of(root, loc)}: {_field_path(loc)}: "
-                            f"{_message(err)}")
+        for loc, msg in _union_resolved(exc.errors()):
+            problems.append(f"{filename}:{_line_of(root, loc)}: {_field_path(loc)}: {msg}")
         raise ScenarioError(list(dict.fromkeys(problems))) from None
     cross = _cross_checks(sc)
     if cross:

@@ -106,17 +106,7 @@ class World:
         self.nu[:, 0] = start[:, 3]
         self.current = (float(current_ned[0]), float(current_ned[1]))
         self.hull = hull_table([t.model3 for t in types])
-        self.prop = Propulsion(
-            thrust_idle=[t.thrust_idle for t in types],
-            thrust_max=[t.thrust_max for t in types],
-            engine_tau=[t.engine_tau for t in types],
-            jet_arm=[t.jet_arm for t in types],
-            handlebar_max=np.radians([t.handlebar_max_deg for t in types]),
-            handlebar_rate=np.radians([t.handlebar_rate_deg_s for t in types]),
-            counts_per_rad=[np.degrees(1.0) / t.deg_per_count for t in types],
-            deadband_counts=[t.deadband_counts for t in types],
-            nozzle_ratio=[t.nozzle_ratio for t in types],
-        )
+        self.prop = Propulsion.for_types(types)
         # Start with the engine already delivering the thrust that holds the start speed.
         self.prop.state[THRUST] = [max(steady_thrust(*t.surge_damping, u), t.thrust_idle)
                                    for t, u in zip(types, start[:, 3], strict=True)]

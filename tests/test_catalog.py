@@ -10,9 +10,7 @@ from vessels.waterjet import Propulsion, propulsion_step
 
 def steady_speed(vt, throttle_pct: float, seconds: float = 200.0) -> float:
     hull = hull_table([vt.model3])
-    prop = Propulsion([vt.thrust_idle], [vt.thrust_max], [vt.engine_tau], [vt.jet_arm],
-                      np.radians([vt.handlebar_max_deg]), np.radians([vt.handlebar_rate_deg_s]),
-                      [np.degrees(1) / vt.deg_per_count], [vt.deadband_counts], [vt.nozzle_ratio])
+    prop = Propulsion.for_types([vt])
     nu = np.zeros(3)
     for _ in range(int(seconds / 0.02)):
         tau = propulsion_step(prop.params, prop.state, 0, 0.02, throttle_pct, 0.0)

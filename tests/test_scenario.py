@@ -4,7 +4,10 @@ import subprocess
 import sys
 
 import pytest
+import yaml
 from conftest import ROOT
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from fleet.scenario import ScenarioError, load_scenario, parse_scenario
 
@@ -131,3 +134,33 @@ def test_validate_exits_2_without_a_traceback(tmp_path):
     assert out.returncode == 2
     assert "Traceback" not in out.stderr
     assert f"{bad}:11: vessels[1].autopilot.r_a_m:" in out.stderr
+
+
+SCALARS = st.one_of(st.none(), st.booleans(), st.integers(-5, 5), st.floats(allow_nan=True),
+                    st.text(max_size=5))
+FIELDS = st.sampled_from(["name", "duration", "dt", "vessels", "id", "type", "route",
+                          "waypoints", "follow", "leader", "autopilot", "r_a_m", "start",
+                          "groups", "count", "x", "y", "lat", "bogus"])
+DOCUMENTS = st.recursive(SCALARS, lambda kids: st.one_of(
+    st.lists(kids, max_size=4), st.dictionaries(FIELDS, kids, max_size=5)), max_leaves=25)
+
+
+@settings(max_examples=300, deadline=None)
+@given(DOCUMENTS)
+def test_any_document_is_a_scenario_or_a_located_error(doc):
+    """Whatever the YAML holds, the loader answers with a scenario or FILE:LINE: problems."""
+    text = yaml.safe_dump(doc)
+    try:
+        parse_scenario(text, "f.yaml")
+    except ScenarioError as exc:
+        assert exc.problems
+        assert all(p.startswith("f.yaml:") and p.count(": ") >= 2 for p in exc.problems)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(max_size=200))
+def test_any_text_is_a_scenario_or_a_located_error(text):
+    try:
+        parse_scenario(text, "f.yaml")
+    except ScenarioError as exc:
+        assert all(p.startswith("f.yaml:") for p in exc.problems)

@@ -14,6 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
+from vessels.catalog import VesselType
+
 # Appendix B, potentiometerDefine.h: percToOhm and ohmToByte.
 POT_OHM_PER_PCT = 0.036
 POT_OHM_IDLE = 0.9  # the idle resistance at which the engine can start
@@ -101,6 +103,21 @@ class Propulsion:
         n = self.params.shape[1]
         self.state = np.zeros((STATE_FIELDS, n))
         self.state[ENGINE_ON] = 1.0
+
+    @classmethod
+    def for_types(cls, types: list[VesselType]) -> Propulsion:
+        """The propulsion of vessels of the given catalog types, engines running."""
+        return cls(
+            thrust_idle=[t.thrust_idle for t in types],
+            thrust_max=[t.thrust_max for t in types],
+            engine_tau=[t.engine_tau for t in types],
+            jet_arm=[t.jet_arm for t in types],
+            handlebar_max=np.radians([t.handlebar_max_deg for t in types]),
+            handlebar_rate=np.radians([t.handlebar_rate_deg_s for t in types]),
+            counts_per_rad=[np.degrees(1.0) / t.deg_per_count for t in types],
+            deadband_counts=[t.deadband_counts for t in types],
+            nozzle_ratio=[t.nozzle_ratio for t in types],
+        )
 
     def step(self, dt: float, throttle_pct, handlebar_target) -> np.ndarray:
         """Advance every vessel (Python-level loop, for tests and tools); returns tau (N, 3)."""

@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 class LoopTuning(BaseModel):
     """Pole placement and reference-model bandwidth of one loop (heading or speed)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     omega_b: float = Field(gt=0, description="closed-loop bandwidth, rad/s (Eq. 3.29)")
     zeta: float = Field(0.8, gt=0, le=1.0, description="relative damping ratio")
     reference_omega: float = Field(gt=0, description="reference model natural frequency, rad/s")
@@ -20,7 +20,7 @@ class LoopTuning(BaseModel):
 class AutopilotSettings(BaseModel):
     """The thesis's guidance and control knobs (chapter 3), per vessel."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     r_a_m: float = Field(8.0, gt=0, description="radius of acceptance, Eq. 3.2")
     switching: Literal["radius", "slip", "capture_line"] | None = Field(
         None, description="the radius rule alone, or with MOOS-IvP's slip radius or capture "
@@ -62,7 +62,7 @@ class AutopilotSettings(BaseModel):
 class FollowSettings(BaseModel):
     """Follow-me: station at a distance and relative bearing from a leader, along its trail."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     leader: str = Field(description="id of the vessel to follow")
     distance_m: float = Field(20.0, ge=0, description="distance from the leader")
     angle_deg: float = Field(

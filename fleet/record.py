@@ -37,7 +37,6 @@ class TrackRecorder:
         self.buf = {f: np.zeros((CHUNK_SAMPLES, self.n)) for f in TRACK_FIELDS}
         self.times = np.zeros(CHUNK_SAMPLES)
         self.fill = 0
-        self.samples = 0
         self._writer: pq.ParquetWriter | None = None
         self._vessel_col = pa.DictionaryArray.from_arrays(
             pa.array(np.tile(np.arange(self.n, dtype=np.int32), CHUNK_SAMPLES)),
@@ -49,7 +48,6 @@ class TrackRecorder:
         for f in TRACK_FIELDS:
             self.buf[f][k] = values[f]
         self.fill += 1
-        self.samples += 1
         if self.fill == CHUNK_SAMPLES:
             self._flush()
 

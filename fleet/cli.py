@@ -88,6 +88,30 @@ def cmd_thesis(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from fleet.sweep import SweepError, parse_set, run_sweep
+
+    try:
+        overrides = [parse_set(x) for x in args.set]
+    except SweepError as exc:
+        print(f"fleet sweep: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    name = Path(args.scenario).stem
+    out = Path(args.out) if args.out else default_out_dir(f"sweep-{name}")
+    rows = run_sweep(Path(args.scenario), overrides, args.repeats, out, args.scheduler,
+                     args.workers, progress=not args.quiet)
+    failed = sum(r.get("status") != "completed" for r in rows)
+    print(f"{len(rows)} runs ({failed} failed): {out / 'results.parquet'}")
+    return EXIT_OK
+
+
+def _count(text: str) -> int:
+    value = _seed(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be 1 or more: {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fleet", description=(
         "Multi-vessel simulator for autonomous Rescuerunners following a lead rescue boat."))
@@ -104,6 +128,17 @@ def build_parser() -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="check scenario files without running them")
     val.add_argument("files", nargs="+", help="scenario YAML files")
     val.set_defaults(func=cmd_validate)
+
+    sw = sub.add_parser("sweep", help="a grid of overrides x seeds on Dask distributed")
+    sw.add_argument("scenario", help="scenario YAML file")
+    sw.add_argument("--set", action="append", default=[], metavar="PATH=V1,V2,...",
+                    help="override a scenario field with each value in turn (repeatable)")
+    sw.add_argument("--repeats", type=_count, default=1, help="seeds per grid point")
+    sw.add_argument("--out", help="output folder (default runs/sweep-NAME-TIMESTAMP)")
+    sw.add_argument("--scheduler", help="a Dask scheduler address (default: a LocalCluster)")
+    sw.add_argument("--workers", type=_count, default=2, help="LocalCluster worker processes")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=cmd_sweep)
 
     th = sub.add_parser("thesis", help="run the twelve simulation tests of thesis Table 6.1")
     th.add_argument("--out", help="output folder (default runs/thesis-TIMESTAMP)")

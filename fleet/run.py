@@ -14,6 +14,7 @@ from tqdm import tqdm
 from fleet.autopilot import tables as T
 from fleet.autopilot.autopilot import VesselPlan
 from fleet.autopilot.follow import drop_breadcrumbs
+from fleet.geo import Origin
 from fleet.record import EventLog, Metrics, TrackRecorder
 from fleet.scenario import Scenario, VesselConfig, current_ned, dump_scenario, route_ned, start_ned
 from fleet.world import BlowUp, Contact, World
@@ -24,6 +25,20 @@ REACHED_RULES = {T.REACHED_RADIUS: "radius", T.REACHED_SLIP: "slip_radius",
 MISSED_RULES = {T.MISSED_TIMEOUT: "timeout", T.MISSED_QUEUE_FULL: "queue_full"}
 
 
+def vessel_plan(v: VesselConfig, origin: Origin, leader_index: int) -> VesselPlan:
+    """What an autopilot is to do with vessel v: its route, Follow me behind the vessel at
+    leader_index, a course (a networked vessel in semi-manual mode), or hold."""
+    mode = v.controller.mode if v.controller else "auto"
+    course = None
+    if mode == "semi_manual":
+        course = (math.radians(v.controller.heading_deg), v.controller.speed_mps)
+    auto = mode == "auto"
+    return VesselPlan(vtype=CATALOG[v.type], settings=v.autopilot,
+                      route=route_ned(v, origin) if auto else None,
+                      follow=v.follow if auto else None,
+                      leader_index=leader_index if auto and v.follow else -1, course=course)
+
+
 def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None) -> World:
     vessels = vessels if vessels is not None else sc.all_vessels()
     origin = sc.origin_frame()
@@ -31,11 +46,11 @@ def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None) -> Worl
     types = [CATALOG[v.type] for v in vessels]
     start = np.array([(*start_ned(v.start, origin), math.radians(v.start.heading_deg),
                        v.start.speed_mps) for v in vessels], dtype=np.float64).reshape(-1, 4)
-    plans = [VesselPlan(vtype=t, settings=v.autopilot, route=route_ned(v, origin),
-                        follow=v.follow,
-                        leader_index=index[v.follow.leader] if v.follow else -1)
-             for v, t in zip(vessels, types, strict=True)]
-    return World(types, start, plans, sc.dt, current_ned(sc.environment))
+    plans = [vessel_plan(v, origin, index[v.follow.leader] if v.follow else -1)
+             for v in vessels]
+    engine_on = np.array([v.start.engine_running if v.start.engine_running is not None
+                          else v.control_loop != "networked" for v in vessels], dtype=float)
+    return World(types, start, plans, sc.dt, current_ned(sc.environment), engine_on)
 
 
 @dataclass
@@ -64,6 +79,13 @@ class Run:
         self.events = EventLog(out_dir / "events.jsonl" if out_dir else None)
         self.metrics = Metrics(self.ids)
         self.sample_every = max(1, round(sc.outputs.track_interval_s / sc.dt))
+        self.networked = None
+        if any(v.control_loop == "networked" for v in self.vessels):
+            from fleet.networked import NetworkedLoop
+
+            origin = sc.origin_frame()
+            self.networked = NetworkedLoop(sc, self.vessels, self.world,
+                                           lambda v, lead: vessel_plan(v, origin, lead))
 
     # -- per step -----------------------------------------------------------------------------
     def _log_events(self, t: float, count: int) -> None:
@@ -93,6 +115,13 @@ class Run:
         if count:
             self._log_events(t, count)
 
+    def _exchange(self, t: float) -> None:
+        net = self.networked
+        net.exchange(t)
+        for et, kind, i, fields in net.events:
+            self.events.emit(et, kind, self.ids[i], **fields)
+        net.events.clear()
+
     def _sample(self) -> None:
         w, ap = self.world, self.world.autopilot
         self.tracks.sample(w.t, {
@@ -116,12 +145,16 @@ class Run:
                    desc=self.sc.name)
         try:
             for k in range(1, n_steps + 1):
+                if self.networked is not None:
+                    self.networked.actuate()
                 contacts = w.step()
                 if w.n_events:
                     self._log_events(w.t, w.n_events)
                 if contacts:
                     self._log_contacts(w.t, contacts)
                 self._breadcrumbs(w.t)
+                if self.networked is not None:
+                    self._exchange(w.t)
                 self.metrics.update(w.eta, w.nu, ap)
                 if k % self.sample_every == 0:
                     self._sample()
@@ -144,10 +177,30 @@ class Run:
             "duration_s": w.t, "steps": w.steps,
             "vessels": self.metrics.summary(ap.count, ap.followers),
         }
+        if self.networked is not None:
+            metrics["links"] = self.networked.link_metrics()
+            if self.out_dir is not None:
+                write_link_log(self.out_dir / "links.parquet", self.networked)
         if self.out_dir is not None:
             (self.out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n",
                                                       encoding="utf-8")
         return RunResult(self.out_dir, status, error, metrics, w.steps)
+
+
+def write_link_log(path: Path, net) -> None:
+    """links.parquet: one row per Wi-Fi datagram: what the radio decided."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    rows = net.net.log
+    cols = list(zip(*rows, strict=True)) if rows else [[]] * 8
+    names = [net.link_names[k] for k in cols[1]]
+    pq.write_table(pa.table({
+        "t": pa.array(cols[0], pa.float64()), "link": pa.array(names, pa.string()),
+        "distance_m": pa.array(cols[2], pa.float64()), "rssi_dbm": pa.array(cols[3], pa.float64()),
+        "snr_db": pa.array(cols[4], pa.float64()), "delivered": pa.array(cols[5], pa.bool_()),
+        "latency_ms": pa.array([x * 1000 for x in cols[6]], pa.float64()),
+        "attempts": pa.array(cols[7], pa.int32())}), path, compression="zstd")
 
 
 def run_scenario(sc: Scenario, out_dir: Path | None, duration: float | None = None,

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from fleet.autopilot.settings import AutopilotSettings, FollowSettings
 from fleet.geo import Origin
+from links.radio import LinkParams
 from vessels.catalog import CATALOG
 
 
@@ -60,6 +61,9 @@ class Start(Strict):
     lon: float | None = Field(None, ge=-180, le=180)
     heading_deg: float = 0.0
     speed_mps: float = Field(0.0, ge=0)
+    engine_running: bool | None = Field(
+        None, description="default: running, except on a networked Rescuerunner, whose "
+        "controller starts it with RRstart")
 
     @model_validator(mode="after")
     def _lat_lon_together(self) -> Start:
@@ -88,8 +92,13 @@ class VesselConfig(Strict):
     route: Route | None = None
     follow: FollowSettings | None = None
     autopilot: AutopilotSettings = AutopilotSettings()
-    control_loop: Literal["ideal"] = Field(
-        "ideal", description="ideal: the autopilot reads the true state every physics step")
+    control_loop: Literal["ideal", "networked"] = Field(
+        "ideal", description="ideal: the autopilot reads the true state every physics step; "
+        "networked: the controller on the router's boat polls the boards and sends setNav "
+        "over the simulated link (links:)")
+    controller: ControllerMode | None = Field(
+        None, description="networked only: what the controller does with this vessel; default "
+        "its route or follow target (auto)")
 
     @field_validator("type")
     @classmethod
@@ -98,6 +107,44 @@ class VesselConfig(Strict):
             known = ", ".join(sorted(CATALOG))
             raise ValueError(f"unknown vessel type {v!r}; known types: {known}")
         return v
+
+
+class ControllerMode(Strict):
+    """The thesis GUI's modes (appendix C, 5.4) for one networked vessel."""
+
+    mode: Literal["auto", "semi_manual", "manual"] = Field(
+        "auto", description="auto: the vessel's route or Follow me; semi_manual: hold "
+        "heading_deg at speed_mps; manual: the rider (relays and steering to manual)")
+    heading_deg: float = 0.0
+    speed_mps: float = Field(3.0, ge=0)
+
+
+class ControllerSettings(Strict):
+    rate_hz: float = Field(3.0, gt=0, le=50, description="polls and setNav per second")
+    reply_wait_s: float = Field(
+        0.05, ge=0, description="after polling, wait this long for the answers, then steer")
+
+
+class OnboardSettings(Strict):
+    failsafe_timeout_s: float = Field(
+        1.0, gt=0, description="automatic mode without setNav this long: idle and centre")
+    gps_rate_hz: float = Field(5.0, gt=0, le=50)
+    gps_sigma_m: float = Field(1.5, ge=0)
+    gps_speed_sigma_mps: float = Field(0.05, ge=0)
+    imu_sigma_deg: float = Field(2.0, ge=0)
+
+
+class Links(Strict):
+    """The thesis's network: a router (and the controller host) on one vessel, Wi-Fi to the
+    networked boats, Ethernet on the router's boat."""
+
+    router: str | None = Field(None, description="vessel carrying the router; default the "
+                               "first egoboat")
+    radio: LinkParams = LinkParams()
+    per_link: dict[str, LinkParams] = Field(
+        {}, description="a vessel id's own Wi-Fi link parameters, replacing `radio`")
+    controller: ControllerSettings = ControllerSettings()
+    onboard: OnboardSettings = OnboardSettings()
 
 
 class Group(Strict):
@@ -126,6 +173,7 @@ class Scenario(Strict):
     environment: Environment = Environment()
     vessels: list[VesselConfig] = []
     groups: list[Group] = []
+    links: Links = Links()
     outputs: Outputs = Outputs()
 
     def all_vessels(self) -> list[VesselConfig]:
@@ -282,6 +330,24 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
             elif v.follow.leader not in known:
                 problems.append(((*loc, "follow", "leader"),
                                  f"no vessel with id {v.follow.leader!r}"))
+    networked = [(i, v) for i, v in enumerate(vessels) if v.control_loop == "networked"]
+    router = sc.links.router or next((v.id for v in vessels if v.type == "egoboat"), None)
+    if networked and router is None:
+        problems.append((("links", "router"), "networked vessels need a router: name the "
+                         "vessel that carries it, or add an egoboat"))
+    elif sc.links.router is not None and sc.links.router not in by_id:
+        problems.append((("links", "router"), f"no vessel with id {sc.links.router!r}"))
+    for i, v in networked:
+        loc = ("vessels", i) if i < len(sc.vessels) else ("groups",)
+        if v.type != "rescuerunner":
+            problems.append(((*loc, "control_loop"), "only a rescuerunner has the Arduino "
+                             "a networked loop talks to"))
+        elif v.id == router:
+            problems.append(((*loc, "control_loop"), "the router's own vessel cannot be "
+                             "networked"))
+    for name in sc.links.per_link:
+        if name not in by_id:
+            problems.append((("links", "per_link", name), f"no vessel with id {name!r}"))
     for v in vessels:  # a follow chain must end at a vessel that follows no one
         chain, cur = [v.id], v
         while cur.follow is not None and cur.follow.leader in by_id:

@@ -25,7 +25,7 @@ from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.tables import HANDLEBAR_CMD, THROTTLE_CMD
 from vessels.catalog import VesselType, steady_thrust
 from vessels.hull import hull_table, nu_dot
-from vessels.waterjet import THRUST, Propulsion, propulsion_step
+from vessels.waterjet import ENGINE_ON, THRUST, Propulsion, propulsion_step
 
 _POSE_FIELDS = (pb.BodyFields.POSITION | pb.BodyFields.ANGLE | pb.BodyFields.VELOCITY
                 | pb.BodyFields.ANGULAR_VELOCITY)
@@ -96,7 +96,8 @@ def _read_back(rows, order, pos_col, angle_col, vel_col, angvel_col, eta, nu, sp
 
 class World:
     def __init__(self, types: list[VesselType], start: np.ndarray, plans: list[VesselPlan],
-                 dt: float, current_ned: tuple[float, float] = (0.0, 0.0)):
+                 dt: float, current_ned: tuple[float, float] = (0.0, 0.0),
+                 engine_on: np.ndarray | None = None):
         """start is (N, 4): x, y, psi, u (surge speed) at t = 0."""
         n = len(types)
         self.n, self.dt, self.t, self.steps = n, dt, 0.0, 0
@@ -110,8 +111,15 @@ class World:
         # Start with the engine already delivering the thrust that holds the start speed.
         self.prop.state[THRUST] = [max(steady_thrust(*t.surge_damping, u), t.thrust_idle)
                                    for t, u in zip(types, start[:, 3], strict=True)]
+        if engine_on is not None:
+            self.prop.state[ENGINE_ON] = engine_on
         self.speed_limit = SPEED_LIMIT_FACTOR * np.array([t.top_speed for t in types])
         self.autopilot = Autopilot(plans, self.eta, self.nu)
+        # Vessels whose actuators are commanded from outside (networked boards): the world's
+        # autopilot still judges their waypoints on the true state, but does not steer them.
+        self.external = np.empty(0, dtype=np.int64)
+        self.external_handlebar = np.zeros(n)  # rad
+        self.external_throttle = np.zeros(n)  # %
         self.world_vel = np.zeros((n, 2))  # NED velocity before the contact step
         self.n_events = 0
         self._build_space()
@@ -169,6 +177,10 @@ class World:
         """Advance dt. Autopilot events are in autopilot.events[:, :self.n_events]."""
         dt = self.dt
         self.n_events = self.autopilot.control(self.eta, self.nu, dt)
+        if self.external.size:
+            ext = self.external
+            self.autopilot.state[HANDLEBAR_CMD, ext] = self.external_handlebar[ext]
+            self.autopilot.state[THROTTLE_CMD, ext] = self.external_throttle[ext]
         _physics(self.eta, self.nu, self.hull, self.prop.params, self.prop.state,
                  self.autopilot.state, self.current[0], self.current[1], dt, self._vel_rows,
                  self.row_of, self._vel_col, self._angvel_col, self.world_vel)

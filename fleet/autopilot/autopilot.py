@@ -29,6 +29,7 @@ from vessels.catalog import VesselType, steady_thrust
 BREADCRUMB_CAPACITY = 256
 TURN_RAMP_START = math.radians(15.0)  # heading error where the turn throttle starts to apply
 TURN_RAMP_WIDTH = math.radians(30.0)  # and over which it ramps to turn_throttle_pct
+COURSE_CARROT_M = 10_000.0  # the COURSE mode steers to a point this far along its heading
 
 
 @dataclass
@@ -40,6 +41,7 @@ class VesselPlan:
     route: np.ndarray | None = None  # (K, 2) NED waypoints
     follow: FollowSettings | None = None
     leader_index: int = -1
+    course: tuple[float, float] | None = None  # (heading rad, speed m/s): hold it
 
 
 def _param_column(plan: VesselPlan) -> dict[int, float]:
@@ -66,6 +68,8 @@ def _param_column(plan: VesselPlan) -> dict[int, float]:
         T.X_U: t.surge_damping[0], T.X_UU: t.surge_damping[1],
         T.THRUST_IDLE: t.thrust_idle, T.THRUST_SPAN: t.thrust_max - t.thrust_idle,
     }
+    if plan.course is not None:
+        col |= {T.COURSE_HEADING: plan.course[0], T.COURSE_SPEED: plan.course[1]}
     if f is not None:
         col |= {T.FOLLOW_DISTANCE: f.distance_m, T.FOLLOW_ANGLE: math.radians(f.angle_deg),
                 T.CRUMB_SPACING: f.breadcrumb_spacing_m or math.inf,
@@ -110,6 +114,8 @@ class Autopilot:
                 si[T.MODE, i] = T.ROUTE
             elif plan.follow is not None:
                 si[T.MODE, i] = T.FOLLOW
+            elif plan.course is not None:
+                si[T.MODE, i] = T.COURSE
         self.events = np.zeros((3, 4 * n + 4), dtype=np.int64)  # room for every kind at once
 
     @property
@@ -174,7 +180,11 @@ def control_step(p, s, si, points, leg_speed, eta, nu, dt, events):
             continue
 
         lead = si[T.LEADER, i]
-        if has_target:
+        if si[T.MODE, i] == T.COURSE:  # a point far ahead on the course
+            tx = x + COURSE_CARROT_M * math.cos(p[T.COURSE_HEADING, i])
+            ty = y + COURSE_CARROT_M * math.sin(p[T.COURSE_HEADING, i])
+            desired = p[T.COURSE_SPEED, i]
+        elif has_target:
             k = si[T.ACTIVE, i] % cap
             tx, ty = points[i, k, 0], points[i, k, 1]
             desired = leg_speed[i, k]

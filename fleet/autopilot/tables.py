@@ -6,13 +6,14 @@ The compiled step reads table[FIELD, vessel]; each field is one contiguous numpy
 
 # Parameters, set once (float): switching, speed profile, steering limits, reference-model
 # coefficients (a1, a2, a3 of Eq. 3.17), scheduled gains (0: displacement, 1: planing),
-# operating points, speed feed-forward, follow-me.
+# operating points, speed feed-forward, follow-me, the course of the COURSE mode.
 (R_A, SLIP_RADIUS, MISSED_K, V_MIN, V_MAX, SIGMA, TURN_THROTTLE, MAX_HANDLEBAR,
  HEAD_A1, HEAD_A2, HEAD_A3, SPEED_A1, SPEED_A2, SPEED_A3,
  KP_H0, KP_H1, KI_H0, KI_H1, KD_H0, KD_H1, KP_S0, KP_S1, KI_S0, KI_S1,
  U_DISPLACEMENT, U_PLANING, X_U, X_UU, THRUST_IDLE, THRUST_SPAN,
- FOLLOW_DISTANCE, FOLLOW_ANGLE, CRUMB_SPACING, CRUMB_INTERVAL, GAP_GAIN, LOOKAHEAD) = range(36)
-PARAM_FIELDS = 36
+ FOLLOW_DISTANCE, FOLLOW_ANGLE, CRUMB_SPACING, CRUMB_INTERVAL, GAP_GAIN, LOOKAHEAD,
+ COURSE_HEADING, COURSE_SPEED) = range(38)
+PARAM_FIELDS = 38
 
 # Float state: the current leg, the switch's timers, the continuous LOS angle, the two
 # reference models (value, rate, acceleration), the integrators, the outputs, the last
@@ -28,9 +29,9 @@ STATE_FIELDS = 21
 COUNT, ACTIVE, MODE, LEADER, CAPTURE_LINE, SLOW_OFF_COURSE = range(6)
 INT_FIELDS = 6
 
-# Modes
-HOLD, ROUTE, FOLLOW = range(3)
-MODE_NAMES = ("hold", "route", "follow")
+# Modes: COURSE holds a heading at a speed (the thesis GUI's Semi manual).
+HOLD, ROUTE, FOLLOW, COURSE = range(4)
+MODE_NAMES = ("hold", "route", "follow", "course")
 
 # Events the compiled steps report: rows KIND, VESSEL, WAYPOINT of an event buffer.
 (REACHED_RADIUS, REACHED_SLIP, REACHED_CAPTURE_LINE, MISSED_TIMEOUT, MISSED_QUEUE_FULL,

@@ -1,0 +1,145 @@
+"""The controller host on the ego boat: the thesis's GUI program (appendix C) as a network node.
+
+For each networked Rescuerunner it connects, starts the engine, initialises the steering,
+takes the steering and the throttle (each command resent every control period until its ACK
+arrives), then every period polls RR_getData (and the leader's getData when following),
+waits `reply_wait_s` for the answers and sends setNav from the autopilot of fleet.autopilot,
+run on what it received, never on the true state: positions from GPS, heading from the IMU
+(the leader's from its GPS course), yaw rate from successive IMU headings. Modes (5.4):
+Manual (the rider: only polling), Semi manual (hold a heading at a speed) and auto (the
+vessel's route, or Follow me behind its leader, with breadcrumbs from the leader's GPS).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fleet.autopilot import tables as T
+from fleet.autopilot.autopilot import Autopilot, VesselPlan
+from fleet.autopilot.follow import drop_breadcrumbs
+from fleet.geo import Origin
+from links.arduino import BoatData, Op, ack, connected, encode, parse_data, set_nav
+
+AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_RELAY_AUT)
+MANUAL_STARTUP = (Op.RR_CONNECT,)
+CONTROL_SUBSTEP_S = 0.02  # the autopilot's reference models integrate in steps this long
+
+
+@dataclass
+class Controlled:
+    """One networked vessel as the controller sees it."""
+
+    row: int  # its row in the controller's autopilot tables
+    node: str  # its board's node name
+    manual: bool
+    leader_row: int = -1
+    leader_node: str | None = None
+    startup: tuple[Op, ...] = AUTO_STARTUP
+    phase: int = 0  # index into startup; len(startup): running
+    leader_connected: bool = False
+    poll_sent_t: float = math.nan
+    rtts_s: list[float] = field(default_factory=list)
+    last_imu_deg: float | None = None
+    last_imu_t: float = 0.0
+
+
+class Controller:
+    def __init__(self, name: str, controlled: list[Controlled], rows: list[VesselPlan],
+                 node_of_row: dict[int, str], start_eta: np.ndarray, origin: Origin,
+                 rate_hz: float, reply_wait_s: float):
+        """rows: the autopilot plans of every vessel the controller tracks (the controlled
+        ones and their leaders, whose plans hold); start_eta their poses at t = 0, the
+        controller's first estimate."""
+        self.name = name
+        self.controlled = controlled
+        self.by_node = {node: row for row, node in node_of_row.items()}
+        self.origin = origin
+        self.period = 1.0 / rate_hz
+        self.reply_wait = reply_wait_s
+        self.eta = np.array(start_eta, dtype=np.float64)
+        self.nu = np.zeros_like(self.eta)
+        self.autopilot = Autopilot(rows, self.eta, self.nu)
+        self.next_poll_t = 0.0
+        self.next_steer_t = math.inf
+        self.events: list[tuple[float, str, str, dict]] = []  # (t, type, node, fields)
+
+    # -- receiving ----------------------------------------------------------------------------
+    def receive(self, t: float, src: str, payload: bytes) -> None:
+        for c in self.controlled:
+            if src == c.node:
+                self._from_boat(t, c, payload)
+            if src == c.leader_node:
+                self._from_leader(t, c, payload)
+
+    def _from_boat(self, t: float, c: Controlled, payload: bytes) -> None:
+        if c.phase < len(c.startup):
+            op = c.startup[c.phase]
+            want = connected(op) if op is Op.RR_CONNECT else ack(op)
+            if payload == want:
+                c.phase += 1
+                if c.phase == len(c.startup):
+                    self.events.append((t, "mode", c.node, {"mode": "manual" if c.manual
+                                                           else "networked"}))
+                return
+        data = parse_data(payload)
+        if isinstance(data, BoatData):
+            if not math.isnan(c.poll_sent_t):
+                c.rtts_s.append(t - c.poll_sent_t)
+                c.poll_sent_t = math.nan
+            self._estimate(t, c.row, data, c)
+
+    def _from_leader(self, t: float, c: Controlled, payload: bytes) -> None:
+        if payload in (b"EBconnected", b"RRconnected"):
+            c.leader_connected = True
+            return
+        data = parse_data(payload)
+        if isinstance(data, BoatData):
+            self._estimate(t, c.leader_row, data, None)
+
+    def _estimate(self, t: float, row: int, d: BoatData, c: Controlled | None) -> None:
+        x, y = self.origin.to_ned(d.lat_e7 / 1e7, d.lon_e7 / 1e7)
+        heading = d.heading_imu_deg if d.heading_imu_deg is not None else d.heading_deg
+        self.eta[row, 0], self.eta[row, 1] = x, y
+        self.eta[row, 2] = math.radians(heading)
+        self.nu[row, 0] = d.speed_cms / 100.0
+        if c is not None and d.heading_imu_deg is not None:
+            if c.last_imu_deg is not None and t > c.last_imu_t:
+                turn = (d.heading_imu_deg - c.last_imu_deg + 180) % 360 - 180
+                self.nu[row, 2] = math.radians(turn) / (t - c.last_imu_t)
+            c.last_imu_deg, c.last_imu_t = d.heading_imu_deg, t
+
+    # -- sending ------------------------------------------------------------------------------
+    def tick(self, t: float, send) -> None:
+        """Call every world step; send(t, src, dst, payload) puts a datagram on the network."""
+        if t + 1e-9 >= self.next_poll_t:
+            self.next_poll_t += self.period
+            for c in self.controlled:
+                if c.leader_node is not None:
+                    kind = "EB" if c.leader_node.startswith("eb:") else "RR"
+                    op = (Op.EB_CONNECT if kind == "EB" else Op.RR_CONNECT) \
+                        if not c.leader_connected else \
+                        (Op.EB_GET_DATA if kind == "EB" else Op.RR_GET_DATA)
+                    send(t, self.name, c.leader_node, encode(op))
+                if c.phase < len(c.startup):  # resend until acknowledged
+                    send(t, self.name, c.node, encode(c.startup[c.phase]))
+                else:
+                    c.poll_sent_t = t
+                    send(t, self.name, c.node, encode(Op.RR_GET_DATA))
+            self.next_steer_t = t + self.reply_wait
+        if t + 1e-9 >= self.next_steer_t:
+            self.next_steer_t = math.inf
+            self._steer(t, send)
+
+    def _steer(self, t: float, send) -> None:
+        ap = self.autopilot
+        drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, self.eta,
+                         ap.events, 0)
+        for _ in range(max(1, round(self.period / CONTROL_SUBSTEP_S))):
+            ap.control(self.eta, self.nu, CONTROL_SUBSTEP_S)
+        for c in self.controlled:
+            if c.phase == len(c.startup) and not c.manual:
+                steering = math.degrees(ap.state[T.HANDLEBAR_CMD, c.row])
+                send(t, self.name, c.node, set_nav(steering, ap.state[T.THROTTLE_CMD, c.row]))

@@ -1,0 +1,179 @@
+"""The thesis's real architecture inside the world: boards, radio, network and controller.
+
+For every networked Rescuerunner: its board (vessels.onboard) drives its actuators; the
+controller host on the router's vessel (fleet.controller) talks to the boards over
+links.network, whose Wi-Fi hop between each boat and the router is decided by links.radio.
+Vessels the controller polls as leaders get a board too (sensors and replies only).
+Per world step: actuators from the boards -> world.step() -> boards read their sensors ->
+datagrams due are handled (boards answer, the controller listens) -> the controller's tick
+-> the network decides what was sent.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fleet.controller import AUTO_STARTUP, MANUAL_STARTUP, Controlled, Controller
+from fleet.scenario import Scenario, VesselConfig, start_ned
+from fleet.world import World
+from links.network import Node, SimNetwork
+from links.radio import RadioLinks, link_generators
+from vessels.onboard import EgoBoatBoard, RescuerunnerBoard, SensorSettings
+from vessels.waterjet import ENGINE_ON
+
+CONTROLLER = "ctl"
+
+
+def node_name(v: VesselConfig) -> str:
+    return ("eb:" if v.type == "egoboat" else "rr:") + v.id
+
+
+class NetworkedLoop:
+    def __init__(self, sc: Scenario, vessels: list[VesselConfig], world: World, plan_of):
+        """plan_of(vessel, leader_row) gives a vessel's autopilot plan (fleet.run)."""
+        self.world = world
+        index = {v.id: i for i, v in enumerate(vessels)}
+        self.origin = sc.origin_frame()
+        links = sc.links
+        router = links.router or next(v.id for v in vessels if v.type == "egoboat")
+        self.router = index[router]
+        networked = [i for i, v in enumerate(vessels) if v.control_loop == "networked"]
+        polled = sorted({index[vessels[i].follow.leader] for i in networked
+                         if vessels[i].follow is not None} - set(networked))
+        self.networked = np.array(networked, dtype=np.int64)
+        world.external = self.networked
+
+        # Deterministic streams: boards first, then links, from the run's seed.
+        root = np.random.SeedSequence(sc.seed)
+        board_seq, link_seq = root.spawn(2)
+        boarded = networked + polled
+        board_rngs = [np.random.default_rng(s) for s in board_seq.spawn(len(boarded))]
+        o = links.onboard
+        sensors = SensorSettings(gps_rate_hz=o.gps_rate_hz, gps_sigma_m=o.gps_sigma_m,
+                                 gps_speed_sigma_mps=o.gps_speed_sigma_mps,
+                                 imu_sigma_deg=o.imu_sigma_deg)
+        self.boards: dict[int, RescuerunnerBoard | EgoBoatBoard] = {}
+        for i, rng in zip(boarded, board_rngs, strict=True):
+            vt = world.types[i]
+            self.boards[i] = (EgoBoatBoard(rng, sensors) if vessels[i].type == "egoboat" else
+                              RescuerunnerBoard(rng, sensors, o.failsafe_timeout_s,
+                                                vt.handlebar_max_deg, vt.handlebar_rate_deg_s))
+        self.node_of = {i: node_name(vessels[i]) for i in boarded}
+        self.vessel_of_node = {n: i for i, n in self.node_of.items()}
+
+        # Wi-Fi links: one per boarded vessel away from the router's boat.
+        wifi = [i for i in boarded if i != self.router]
+        self.link_vessel = np.array(wifi, dtype=np.int64)
+        link_index = {i: k for k, i in enumerate(wifi)}
+        params = [links.per_link.get(vessels[i].id, links.radio) for i in wifi]
+        self.radio = RadioLinks(params, link_generators(link_seq, len(wifi)))
+        nodes = [Node(CONTROLLER, "192.168.0.10", 0)] + [
+            Node(self.node_of[i], f"192.168.0.{101 + k}", 2390 if vessels[i].type ==
+                 "rescuerunner" else 2391, link_index.get(i, -1))
+            for k, i in enumerate(boarded)]
+        self.net = SimNetwork(nodes, self.radio, self._geometry)
+        self.link_names = [vessels[i].id for i in wifi]
+
+        # The controller tracks the networked vessels and their leaders, in its own tables.
+        rows = networked + polled
+        row_of = {i: r for r, i in enumerate(rows)}
+        plans, controlled = [], []
+        for i in rows:
+            v = vessels[i]
+            lead = index[v.follow.leader] if v.follow is not None else -1
+            if i in networked:
+                plans.append(plan_of(v, row_of.get(lead, -1)))
+                manual = v.controller is not None and v.controller.mode == "manual"
+                controlled.append(Controlled(
+                    row=row_of[i], node=self.node_of[i], manual=manual,
+                    leader_row=row_of.get(lead, -1),
+                    leader_node=self.node_of.get(lead) if v.follow is not None else None,
+                    startup=MANUAL_STARTUP if manual else AUTO_STARTUP))
+            else:
+                plans.append(plan_of(VesselConfig(id=v.id, type=v.type), -1))  # hold
+        start = np.array([(*start_ned(vessels[i].start, self.origin),
+                           math.radians(vessels[i].start.heading_deg)) for i in rows])
+        c = links.controller
+        self.controller = Controller(CONTROLLER, controlled, plans,
+                                     {row_of[i]: self.node_of[i] for i in rows}, start,
+                                     self.origin, c.rate_hz, c.reply_wait_s)
+        self.events: list[tuple[float, str, int, dict]] = []  # (t, type, vessel, fields)
+        self._logged = 0  # datagrams of net.log already looked at for losses
+
+    def _geometry(self, link: int) -> tuple[float, float]:
+        w, i, r = self.world, self.link_vessel[link], self.router
+        d = float(np.hypot(*(w.eta[i, :2] - w.eta[r, :2])))
+        return d, float(np.hypot(*(w.world_vel[i] - w.world_vel[r])))
+
+    # -- per step -----------------------------------------------------------------------------
+    def actuate(self) -> None:
+        """The boards' outputs onto the world's actuators (before world.step())."""
+        w = self.world
+        for i in self.networked:
+            b = self.boards[i]
+            target = b.handlebar_target_deg
+            w.external_handlebar[i] = math.radians(target) if target is not None else 0.0
+            w.external_throttle[i] = b.throttle_pct
+            w.prop.state[ENGINE_ON, i] = float(b.engine_on)
+
+    def exchange(self, t: float) -> None:
+        """Sensors, deliveries, the controller and the network (after world.step())."""
+        w = self.world
+        idx = np.fromiter(self.boards, dtype=np.int64)
+        lat, lon = self.origin.to_geodetic(w.eta[idx, 0], w.eta[idx, 1])
+        cog = np.arctan2(w.world_vel[idx, 1], w.world_vel[idx, 0])
+        sog = np.hypot(w.world_vel[idx, 0], w.world_vel[idx, 1])
+        for k, i in enumerate(idx):
+            b = self.boards[i]
+            b.step(t, float(lat[k]), float(lon[k]), float(sog[k]), float(cog[k]),
+                   float(w.eta[i, 2]))
+            if isinstance(b, RescuerunnerBoard) and b.events:
+                self.events += [(et, kind, int(i), f) for et, kind, f in b.events]
+                b.events.clear()
+        self.controller.tick(t, self.net.send)
+        self.net.flush(t)
+        # Datagrams are handled at their delivery time, and answers sent then: a request and
+        # its answer can both arrive within one world step (the field's 6 ms round trip).
+        while due := self.net.due(t):
+            for d in due:
+                if d.dst == CONTROLLER:
+                    self.controller.receive(d.deliver_t, d.src, d.payload)
+                    continue
+                reply = self.boards[self.vessel_of_node[d.dst]].handle(d.deliver_t, d.payload)
+                if reply is not None:
+                    self.net.send(d.deliver_t, d.dst, d.src, reply)
+            self.net.flush(t)
+        for et, kind, node, f in self.controller.events:
+            self.events.append((et, kind, self.vessel_of_node[node], f))
+        self.controller.events.clear()
+        for sent_t, k, dist, _, snr, ok, _, tries in self.net.log[self._logged:]:
+            if not ok:
+                self.events.append((sent_t, "packet_lost", int(self.link_vessel[k]),
+                                    {"distance_m": round(dist, 1), "attempts": tries}))
+        self._logged = len(self.net.log)
+
+    # -- results ------------------------------------------------------------------------------
+    def link_metrics(self) -> list[dict]:
+        log = np.array([row[1:3] + (row[5],) for row in self.net.log], dtype=float) \
+            if self.net.log else np.zeros((0, 3))
+        rtt = {c.node: c.rtts_s for c in self.controller.controlled}
+        out = []
+        for k, name in enumerate(self.link_names):
+            c = self.net.counters[k]
+            mine = log[log[:, 0] == k] if log.size else log
+            by_range = {}
+            if mine.size:
+                bins = (mine[:, 1] // 10).astype(int)
+                for b in np.unique(bins):
+                    sel = bins == b
+                    by_range[f"{b * 10}-{b * 10 + 10}"] = round(
+                        100.0 * float(1 - mine[sel, 2].mean()), 2)
+            node = self.node_of[int(self.link_vessel[k])]
+            rtts = rtt.get(node, [])
+            out.append({"link": name, "packets_sent": c.sent, "packets_received": c.delivered,
+                        "loss_pct": round(100.0 * c.lost / c.sent, 3) if c.sent else 0.0,
+                        "rtt_mean_ms": round(1000 * float(np.mean(rtts)), 3) if rtts else None,
+                        "loss_pct_by_range": by_range})
+        return out

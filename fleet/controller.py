@@ -5,7 +5,9 @@ takes the steering and the throttle (each command resent every control period un
 arrives), then every period polls RR_getData (and the leader's getData when following),
 waits `reply_wait_s` for the answers and sends setNav from the autopilot of fleet.autopilot,
 run on what it received, never on the true state: positions from GPS, heading from the IMU
-(the leader's from its GPS course), yaw rate from successive IMU headings. Modes (5.4):
+(the leader's from its GPS course), and between fixes each estimate predicted to the moment
+of steering (heading and yaw rate by the Nomoto model under the handlebar it commanded).
+Modes (5.4):
 Manual (the rider: only polling), Semi manual (hold a heading at a speed) and auto (the
 vessel's route, or Follow me behind its leader, with breadcrumbs from the leader's GPS).
 """
@@ -21,11 +23,13 @@ from fleet.autopilot import tables as T
 from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.follow import drop_breadcrumbs
 from fleet.geo import Origin
-from links.arduino import BoatData, Op, ack, connected, encode, parse_data, set_nav
+from links.arduino import BoatData, Op, ack, connected, encode, parse, parse_data, set_nav
 
 AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_RELAY_AUT)
 MANUAL_STARTUP = (Op.RR_CONNECT,)
-CONTROL_SUBSTEP_S = 0.02  # the autopilot's reference models integrate in steps this long
+CONTROL_SUBSTEP_S = 0.02
+YAW_RATE_GAIN = 0.3  # beta of the alpha-beta heading estimate
+YAW_RATE_SMOOTHING = 1.0
 
 
 @dataclass
@@ -42,8 +46,9 @@ class Controlled:
     leader_connected: bool = False
     poll_sent_t: float = math.nan
     rtts_s: list[float] = field(default_factory=list)
-    last_imu_deg: float | None = None
-    last_imu_t: float = 0.0
+    nomoto: object = None  # (u) -> (K, T) of the vessel type, for the heading prediction
+    handlebar_rad: float = 0.0  # what the last setNav asked for
+    last_fix_t: float = -math.inf
 
 
 class Controller:
@@ -61,6 +66,7 @@ class Controller:
         self.reply_wait = reply_wait_s
         self.eta = np.array(start_eta, dtype=np.float64)
         self.nu = np.zeros_like(self.eta)
+        self.estimate_t = np.zeros(len(self.eta))  # when each row's estimate was last moved
         self.autopilot = Autopilot(rows, self.eta, self.nu)
         self.next_poll_t = 0.0
         self.next_steer_t = math.inf
@@ -100,16 +106,21 @@ class Controller:
             self._estimate(t, c.leader_row, data, None)
 
     def _estimate(self, t: float, row: int, d: BoatData, c: Controlled | None) -> None:
+        """A fix replaces position, heading and speed; a controlled boat's yaw rate stays the
+        Nomoto prediction (differencing 2-degree IMU noise at 3 Hz gives ~9 deg/s of noise)."""
+        self._predict(t, row, c)
         x, y = self.origin.to_ned(d.lat_e7 / 1e7, d.lon_e7 / 1e7)
-        heading = d.heading_imu_deg if d.heading_imu_deg is not None else d.heading_deg
+        heading = math.radians(d.heading_imu_deg if d.heading_imu_deg is not None
+                               else d.heading_deg)
+        if c is not None:  # the prediction's heading error corrects its yaw rate (alpha-beta)
+            miss = (heading - self.eta[row, 2] + math.pi) % (2 * math.pi) - math.pi
+            since = t - c.last_fix_t
+            if 0.0 < since < 2.0:
+                self.nu[row, 2] += YAW_RATE_GAIN * miss / since
+            c.last_fix_t = t
         self.eta[row, 0], self.eta[row, 1] = x, y
-        self.eta[row, 2] = math.radians(heading)
+        self.eta[row, 2] = heading
         self.nu[row, 0] = d.speed_cms / 100.0
-        if c is not None and d.heading_imu_deg is not None:
-            if c.last_imu_deg is not None and t > c.last_imu_t:
-                turn = (d.heading_imu_deg - c.last_imu_deg + 180) % 360 - 180
-                self.nu[row, 2] = math.radians(turn) / (t - c.last_imu_t)
-            c.last_imu_deg, c.last_imu_t = d.heading_imu_deg, t
 
     # -- sending ------------------------------------------------------------------------------
     def tick(self, t: float, send) -> None:
@@ -133,7 +144,34 @@ class Controller:
             self.next_steer_t = math.inf
             self._steer(t, send)
 
+    def _predict(self, t: float, row: int, c: Controlled | None) -> None:
+        """Move row's estimate to time t: position along its heading at its speed; for a
+        controlled boat the heading and yaw rate by the first-order Nomoto model under the
+        handlebar last commanded, r -> K delta with time constant T (Eq. 3.26). Without it an
+        answer lost during a turn leaves the heading 10-20 degrees stale and the loop
+        overshoots; a leader's heading is held."""
+        age = t - self.estimate_t[row]
+        if age <= 0.0:
+            return
+        psi0 = self.eta[row, 2]
+        if c is not None:
+            k, tau = c.nomoto(max(self.nu[row, 0], 1.0))
+            r_ss, r0 = k * c.handlebar_rad, self.nu[row, 2]
+            decay = math.exp(-age / tau)
+            self.eta[row, 2] += r_ss * age + (r0 - r_ss) * tau * (1.0 - decay)
+            self.nu[row, 2] = r_ss + (r0 - r_ss) * decay
+        mid = 0.5 * (psi0 + self.eta[row, 2])
+        self.eta[row, 0] += self.nu[row, 0] * math.cos(mid) * age
+        self.eta[row, 1] += self.nu[row, 0] * math.sin(mid) * age
+        self.estimate_t[row] = t
+
+    def _dead_reckon(self, t: float) -> None:
+        by_row = {c.row: c for c in self.controlled}
+        for row in range(len(self.eta)):
+            self._predict(t, row, by_row.get(row))
+
     def _steer(self, t: float, send) -> None:
+        self._dead_reckon(t)
         ap = self.autopilot
         drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, self.eta,
                          ap.events, 0)
@@ -141,5 +179,7 @@ class Controller:
             ap.control(self.eta, self.nu, CONTROL_SUBSTEP_S)
         for c in self.controlled:
             if c.phase == len(c.startup) and not c.manual:
-                steering = math.degrees(ap.state[T.HANDLEBAR_CMD, c.row])
-                send(t, self.name, c.node, set_nav(steering, ap.state[T.THROTTLE_CMD, c.row]))
+                datagram = set_nav(math.degrees(ap.state[T.HANDLEBAR_CMD, c.row]),
+                                   ap.state[T.THROTTLE_CMD, c.row])
+                c.handlebar_rad = math.radians(parse(datagram).steering_deg)
+                send(t, self.name, c.node, datagram)

@@ -11,10 +11,12 @@ datagrams due are handled (boards answer, the controller listens) -> the control
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
+from fleet.autopilot.tuning import nomoto_first_order
 from fleet.controller import AUTO_STARTUP, MANUAL_STARTUP, Controlled, Controller
 from fleet.scenario import Scenario, VesselConfig, start_ned
 from fleet.world import World
@@ -24,6 +26,23 @@ from vessels.onboard import EgoBoatBoard, RescuerunnerBoard, SensorSettings
 from vessels.waterjet import ENGINE_ON
 
 CONTROLLER = "ctl"
+
+
+# A loop closed at the controller's rate through the link: its heading bandwidth at most a
+# sixth, its reference model at most a third, of the rate (rad/s per Hz). At 3 Hz: 0.5 and
+# 1.0 rad/s; the 0.8 and 2.0 rad/s of the continuous loop make the handlebar bang between
+# its stops (it needs 1.3 s from one to the other).
+BANDWIDTH_PER_HZ = 1.0 / 6.0
+REFERENCE_PER_HZ = 1.0 / 3.0
+
+
+def sampled(v: VesselConfig, rate_hz: float) -> VesselConfig:
+    """v with its heading loop slowed to what a loop sampled at rate_hz can hold."""
+    h = v.autopilot.heading
+    heading = h.model_copy(update={
+        "omega_b": min(h.omega_b, BANDWIDTH_PER_HZ * rate_hz),
+        "reference_omega": min(h.reference_omega, REFERENCE_PER_HZ * rate_hz)})
+    return v.model_copy(update={"autopilot": v.autopilot.model_copy(update={"heading": heading})})
 
 
 def node_name(v: VesselConfig) -> str:
@@ -84,10 +103,12 @@ class NetworkedLoop:
             v = vessels[i]
             lead = index[v.follow.leader] if v.follow is not None else -1
             if i in networked:
-                plans.append(plan_of(v, row_of.get(lead, -1)))
+                plans.append(plan_of(sampled(v, links.controller.rate_hz),
+                                     row_of.get(lead, -1)))
                 manual = v.controller is not None and v.controller.mode == "manual"
                 controlled.append(Controlled(
                     row=row_of[i], node=self.node_of[i], manual=manual,
+                    nomoto=functools.partial(nomoto_first_order, world.types[i]),
                     leader_row=row_of.get(lead, -1),
                     leader_node=self.node_of.get(lead) if v.follow is not None else None,
                     startup=MANUAL_STARTUP if manual else AUTO_STARTUP))
@@ -119,7 +140,8 @@ class NetworkedLoop:
             w.prop.state[ENGINE_ON, i] = float(b.engine_on)
 
     def exchange(self, t: float) -> None:
-        """Sensors, deliveries, the controller and the network (after world.step())."""
+        """Deliveries, sensors and timers, the controller, the network (after world.step())."""
+        self._deliver(t)  # what arrived during the step, before the boards' timers run
         w = self.world
         idx = np.fromiter(self.boards, dtype=np.int64)
         lat, lon = self.origin.to_geodetic(w.eta[idx, 0], w.eta[idx, 1])
@@ -134,8 +156,19 @@ class NetworkedLoop:
                 b.events.clear()
         self.controller.tick(t, self.net.send)
         self.net.flush(t)
-        # Datagrams are handled at their delivery time, and answers sent then: a request and
-        # its answer can both arrive within one world step (the field's 6 ms round trip).
+        for et, kind, node, f in self.controller.events:
+            self.events.append((et, kind, self.vessel_of_node[node], f))
+        self.controller.events.clear()
+        for rec in self.net.log[self._logged:]:
+            if not rec.delivered:
+                self.events.append((rec.t, "packet_lost", int(self.link_vessel[rec.link]),
+                                    {"distance_m": round(rec.distance_m, 1),
+                                     "attempts": rec.attempts}))
+        self._logged = len(self.net.log)
+
+    def _deliver(self, t: float) -> None:
+        """Handle every datagram due by t at its delivery time, answers sent then: a request
+        and its answer can both arrive within one world step (the field's 6 ms round trip)."""
         while due := self.net.due(t):
             for d in due:
                 if d.dst == CONTROLLER:
@@ -145,19 +178,11 @@ class NetworkedLoop:
                 if reply is not None:
                     self.net.send(d.deliver_t, d.dst, d.src, reply)
             self.net.flush(t)
-        for et, kind, node, f in self.controller.events:
-            self.events.append((et, kind, self.vessel_of_node[node], f))
-        self.controller.events.clear()
-        for sent_t, k, dist, _, snr, ok, _, tries in self.net.log[self._logged:]:
-            if not ok:
-                self.events.append((sent_t, "packet_lost", int(self.link_vessel[k]),
-                                    {"distance_m": round(dist, 1), "attempts": tries}))
-        self._logged = len(self.net.log)
 
     # -- results ------------------------------------------------------------------------------
     def link_metrics(self) -> list[dict]:
-        log = np.array([row[1:3] + (row[5],) for row in self.net.log], dtype=float) \
-            if self.net.log else np.zeros((0, 3))
+        log = np.array([(r.link, r.distance_m, r.delivered) for r in self.net.log],
+                       dtype=float).reshape(-1, 3)
         rtt = {c.node: c.rtts_s for c in self.controller.controlled}
         out = []
         for k, name in enumerate(self.link_names):

@@ -81,6 +81,9 @@ def plot_run(out_dir: Path, sc: Scenario) -> list[Path]:
     fig.savefig(written[-1], dpi=120, bbox_inches="tight")
     plt.close(fig)
 
+    if (out_dir / "links.parquet").exists():
+        written.append(plot_links(out_dir / "links.parquet", plots / "links.png", sc.name))
+
     for vid in list(tracks)[: sc.outputs.plot_vessels_max]:
         ap = vessels[vid].autopilot
         fig, ax = plt.subplots(figsize=(8, 3.5))
@@ -89,3 +92,31 @@ def plot_run(out_dir: Path, sc: Scenario) -> list[Path]:
         fig.savefig(written[-1], dpi=110, bbox_inches="tight")
         plt.close(fig)
     return written
+
+
+def plot_links(path: Path, out: Path, name: str) -> Path:
+    """Link quality against range: SNR of every Wi-Fi datagram, lost ones marked, and the
+    loss rate per 10 m."""
+    t = pq.read_table(path, columns=["distance_m", "snr_db", "delivered"])
+    d = t.column("distance_m").to_numpy()
+    snr = t.column("snr_db").to_numpy()
+    ok = t.column("delivered").to_numpy(zero_copy_only=False)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    a1.scatter(d[ok], snr[ok], s=3, alpha=0.4, label="delivered")
+    a1.scatter(d[~ok], snr[~ok], s=8, color="r", label="lost")
+    a1.set_ylabel("SNR of first attempt [dB]")
+    a1.set_title(f"{name}: link quality against range", fontsize=10)
+    a1.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    if d.size:
+        bins = np.arange(0, d.max() + 10, 10)
+        which = np.digitize(d, bins) - 1
+        loss = [100 * (1 - ok[which == b].mean()) if (which == b).any() else 0.0
+                for b in range(len(bins))]
+        a2.bar(bins + 5, loss, width=9)
+    a2.set_xlabel("distance to the router [m]")
+    a2.set_ylabel("loss [%]")
+    a2.grid(alpha=0.3)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out

@@ -192,15 +192,16 @@ def write_link_log(path: Path, net) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    rows = net.net.log
-    cols = list(zip(*rows, strict=True)) if rows else [[]] * 8
-    names = [net.link_names[k] for k in cols[1]]
+    log = net.net.log
     pq.write_table(pa.table({
-        "t": pa.array(cols[0], pa.float64()), "link": pa.array(names, pa.string()),
-        "distance_m": pa.array(cols[2], pa.float64()), "rssi_dbm": pa.array(cols[3], pa.float64()),
-        "snr_db": pa.array(cols[4], pa.float64()), "delivered": pa.array(cols[5], pa.bool_()),
-        "latency_ms": pa.array([x * 1000 for x in cols[6]], pa.float64()),
-        "attempts": pa.array(cols[7], pa.int32())}), path, compression="zstd")
+        "t": pa.array([r.t for r in log], pa.float64()),
+        "link": pa.array([net.link_names[r.link] for r in log], pa.string()),
+        "distance_m": pa.array([r.distance_m for r in log], pa.float64()),
+        "rssi_dbm": pa.array([r.rssi_dbm for r in log], pa.float64()),
+        "snr_db": pa.array([r.snr_db for r in log], pa.float64()),
+        "delivered": pa.array([r.delivered for r in log], pa.bool_()),
+        "latency_ms": pa.array([r.latency_s * 1000 for r in log], pa.float64()),
+        "attempts": pa.array([r.attempts for r in log], pa.int32())}), path, compression="zstd")
 
 
 def run_scenario(sc: Scenario, out_dir: Path | None, duration: float | None = None,

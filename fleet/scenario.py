@@ -127,7 +127,8 @@ class ControllerSettings(Strict):
 
 class OnboardSettings(Strict):
     failsafe_timeout_s: float = Field(
-        1.0, gt=0, description="automatic mode without setNav this long: idle and centre")
+        1.5, gt=0, description="automatic mode without setNav this long: idle and centre "
+        "(1.5 s: four commands in a row lost at 3 Hz)")
     gps_rate_hz: float = Field(5.0, gt=0, le=50)
     gps_sigma_m: float = Field(1.5, ge=0)
     gps_speed_sigma_mps: float = Field(0.05, ge=0)

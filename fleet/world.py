@@ -113,6 +113,7 @@ class World:
                                    for t, u in zip(types, start[:, 3], strict=True)]
         if engine_on is not None:
             self.prop.state[ENGINE_ON] = engine_on
+            self.prop.state[THRUST] *= engine_on
         self.speed_limit = SPEED_LIMIT_FACTOR * np.array([t.top_speed for t in types])
         self.autopilot = Autopilot(plans, self.eta, self.nu)
         # Vessels whose actuators are commanded from outside (networked boards): the world's

@@ -17,6 +17,7 @@ import heapq
 import selectors
 import socket
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -43,6 +44,19 @@ class Datagram:
     sent_t: float = field(compare=False, default=0.0)
 
 
+class LinkRecord(NamedTuple):
+    """One Wi-Fi datagram as the radio decided it."""
+
+    t: float
+    link: int
+    distance_m: float
+    rssi_dbm: float
+    snr_db: float
+    delivered: bool
+    latency_s: float
+    attempts: int
+
+
 @dataclass
 class LinkCounters:
     sent: int = 0
@@ -61,7 +75,7 @@ class SimNetwork:
         self.queue: list[Datagram] = []
         self.seq = 0
         self.counters = [LinkCounters() for _ in range(radio.n if radio else 0)]
-        self.log: list[tuple] = []  # (t, link, distance, rssi, snr, delivered, latency, tries)
+        self.log: list[LinkRecord] = []
         self._pending: dict[int, list[tuple]] = {}
 
     def send(self, t: float, src: str, dst: str, payload: bytes) -> None:
@@ -90,9 +104,9 @@ class SimNetwork:
                 ok = bool(out.delivered[j])
                 c.delivered += ok
                 c.lost += not ok
-                self.log.append((sent_t, int(k), float(dist[j]), float(out.rssi_dbm[j]),
-                                 float(out.snr_db[j]), ok, float(out.latency_s[j]),
-                                 int(out.attempts[j])))
+                self.log.append(LinkRecord(sent_t, int(k), float(dist[j]),
+                                           float(out.rssi_dbm[j]), float(out.snr_db[j]), ok,
+                                           float(out.latency_s[j]), int(out.attempts[j])))
                 if ok:
                     self._enqueue(sent_t + 2 * WIRED_LATENCY_S + float(out.latency_s[j]),
                                   sent_t, src, dst, payload)

@@ -73,7 +73,7 @@ class RescuerunnerBoard:
     None when the rider steers)."""
 
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None,
-                 failsafe_timeout_s: float = 1.0, handlebar_max_deg: float = 30.0,
+                 failsafe_timeout_s: float = 1.5, handlebar_max_deg: float = 30.0,
                  handlebar_rate_deg_s: float = 45.0):
         self.sensors = _GpsImu(rng, sensors or SensorSettings())
         self.failsafe_timeout_s = failsafe_timeout_s

@@ -73,6 +73,9 @@ class LinkParams(BaseModel):
     # disc and fixed
     drop_pct: float = Field(0.0, ge=0, le=100)
     latency_ms: float = Field(5.0, ge=0)
+    # any model
+    outages_s: list[tuple[float, float]] = Field(
+        [], description="[start, end] windows of simulated time in which nothing gets through")
 
 
 @dataclass
@@ -182,6 +185,7 @@ class RadioLinks:
         self.host_ms, self.jitter_ms = col("host_delay_ms"), col("host_jitter_mean_ms")
         self.range_m, self.drop = col("range_m"), col("drop_pct") / 100.0
         self.fixed_latency_s = col("latency_ms") / 1000.0
+        self.outages = [p.outages_s for p in params]
         # channel state
         self.last_t = np.full(self.n, -np.inf)
         self.shadow_db = np.zeros(self.n)
@@ -210,6 +214,9 @@ class RadioLinks:
             if sel.any():
                 fn(sel, links[sel], t, d[sel], v[sel], size[sel], normals[sel], uniforms[sel],
                    None if bcast is None else bcast[sel], out)
+        for j, k in enumerate(links):
+            if any(a <= t <= b for a, b in self.outages[k]):
+                out.delivered[j] = False
         self.last_t[links] = t
         return out
 

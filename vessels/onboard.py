@@ -156,7 +156,8 @@ class RescuerunnerBoard:
 
     @property
     def engine_on(self) -> bool:
-        return self.engine in ("cranking", "running")
+        """The engine drives the jet: not yet while the starter cranks."""
+        return self.engine == "running"
 
     @property
     def throttle_pct(self) -> float:

@@ -1,0 +1,185 @@
+"""The thesis's real architecture in the world: controller, boards, radio and network."""
+
+import json
+import socket
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from conftest import ROOT, scenario
+
+from fleet.run import run_scenario
+from fleet.scenario import load_scenario
+from links.network import Node, SimNetwork, UdpNetwork
+from links.radio import LinkParams, RadioLinks, link_generators
+
+FOLLOW = """
+name: networked-follow
+seed: {seed}
+duration: 120
+vessels:
+  - id: eb
+    type: egoboat
+    start: {{speed_mps: 4}}
+    route: {{waypoints: [[200, 0], [300, 100], [300, 250]]}}
+    autopilot: {{r_a_m: 15, v_max_mps: 5, v_min_mps: 3, sigma_rad: 1.5}}
+  - id: rr
+    type: rescuerunner
+    control_loop: networked
+    start: {{x: -25}}
+    follow: {{leader: eb, distance_m: 25, angle_deg: 180}}
+    autopilot: {{r_a_m: 10, v_max_mps: 10}}
+links:
+  radio: {{model: fixed, drop_pct: {loss}, latency_ms: 3, outages_s: {outages}}}
+"""
+
+
+def events(folder):
+    return [json.loads(x) for x in (folder / "events.jsonl").read_text().splitlines()]
+
+
+def settled_distance(folder, after_s=40.0):
+    """Median follower-leader distance once caught up (the follower starts engine off)."""
+    t = pq.read_table(folder / "tracks.parquet")
+    v = np.array(t.column("vessel").to_pylist())
+    time, x, y = (t.column(c).to_numpy() for c in ("t", "x", "y"))
+    d = np.hypot(x[v == "rr"] - x[v == "eb"], y[v == "rr"] - y[v == "eb"])
+    return float(np.median(d[time[v == "rr"] > after_s]))
+
+
+def test_networked_follower_follows_over_the_link(tmp_path):
+    result = run_scenario(scenario(FOLLOW.format(seed=12, loss=0, outages=[])), tmp_path)
+    assert settled_distance(tmp_path) == pytest.approx(25, rel=0.4)
+    assert result.metrics["vessels"]["rr"]["waypoints_missed"] <= 2
+    (link,) = result.metrics["links"]
+    assert link["link"] == "rr" and link["loss_pct"] == 0.0
+    assert link["packets_sent"] > 3 * 3 * 100  # polls, answers and setNav, 3 a second
+    assert 6.0 < link["rtt_mean_ms"] < 8.0  # 2 x (3 ms + wired hops) + a world step at most
+    ev = events(tmp_path)
+    startup = next(e for e in ev if e["type"] == "mode" and e.get("mode") == "networked")
+    assert startup["t"] < 3.0  # connect, start, init, steering and relays acknowledged
+    # the engine was started by RRstart: nothing moves for the 4 s crank
+    t = pq.read_table(tmp_path / "tracks.parquet")
+    rr_rows = np.array(t.column("vessel").to_pylist()) == "rr"
+    sog = t.column("sog").to_numpy()[rr_rows]
+    time = t.column("t").to_numpy()[rr_rows]
+    assert sog[time < 4.0].max() < 0.5 and sog[time > 20].mean() > 3.0
+
+
+def test_following_degrades_gracefully_as_loss_grows(tmp_path):
+    def follow(loss):
+        out = tmp_path / str(loss)
+        result = run_scenario(scenario(FOLLOW.format(seed=12, loss=loss, outages=[])), out,
+                              plots=False)
+        assert result.status == "completed"
+        return settled_distance(out), result.metrics["links"][0]["loss_pct"]
+
+    clean, _ = follow(0)
+    lossy, loss20 = follow(20)
+    bad, loss60 = follow(60)
+    assert loss20 == pytest.approx(20, abs=3) and loss60 == pytest.approx(60, abs=4)
+    assert lossy < 1.5 * clean  # a fifth of the datagrams lost: it still holds its station
+    assert bad > 2 * clean  # most of them lost: it falls behind, but nothing breaks
+
+
+def test_failsafe_fires_when_the_link_dies_and_clears_when_it_returns(tmp_path):
+    text = FOLLOW.format(seed=12, loss=0, outages=[[30.0, 36.0]])
+    run_scenario(scenario(text), tmp_path, plots=False)
+    fs = [e for e in events(tmp_path) if e["type"] == "failsafe"]
+    assert [e["state"] for e in fs] == ["active", "cleared"]
+    assert fs[0]["vessel"] == "rr"
+    # 1.5 s (the default) after the last setNav, which came at most one period before 30 s
+    assert 30.0 + 1.5 - 0.34 <= fs[0]["t"] <= 30.0 + 1.5 + 0.05
+    assert 36.0 <= fs[1]["t"] <= 36.5  # the next setNav after the outage
+    t = pq.read_table(tmp_path / "tracks.parquet")
+    rr = np.array(t.column("vessel").to_pylist()) == "rr"
+    time, thr = t.column("t").to_numpy()[rr], t.column("throttle").to_numpy()[rr]
+    # the world-side throttle column is what reached the engine: idle during the failsafe
+    assert thr[(time > 31.6) & (time < 35.9)].max() == 0.0
+    lost = [e for e in events(tmp_path) if e["type"] == "packet_lost"]
+    assert lost and all(30.0 <= e["t"] <= 36.0 for e in lost)
+
+
+def test_range_test_scenario_reports_its_links(tmp_path):
+    sc = load_scenario(ROOT / "scenarios" / "range_test.yaml")
+    result = run_scenario(sc, tmp_path, duration=60.0)
+    (link,) = result.metrics["links"]
+    assert {"link", "packets_sent", "packets_received", "loss_pct", "rtt_mean_ms",
+            "loss_pct_by_range"} <= set(link)
+    assert link["packets_received"] <= link["packets_sent"]
+    assert all("-" in k for k in link["loss_pct_by_range"])
+    assert link["loss_pct_by_range"].get("70-80", 0.0) == 0.0
+    table = pq.read_table(tmp_path / "links.parquet")
+    assert table.num_rows == link["packets_sent"]
+    assert set(table.column_names) >= {"t", "link", "distance_m", "rssi_dbm", "snr_db",
+                                       "delivered", "latency_ms", "attempts"}
+    assert (tmp_path / "plots" / "links.png").exists()
+
+
+def test_sim_network_orders_deliveries_and_wired_hops_are_lossless():
+    radio = RadioLinks([LinkParams(model="fixed", drop_pct=100)],
+                       link_generators(np.random.SeedSequence(0), 1))
+    nodes = [Node("ctl", "10.0.0.1", 1), Node("eb:eb", "10.0.0.2", 2391),
+             Node("rr:rr", "10.0.0.3", 2390, wifi_link=0)]
+    net = SimNetwork(nodes, radio, lambda k: (50.0, 0.0))
+    net.send(0.0, "ctl", "eb:eb", b"EB_getData")
+    net.send(0.0, "ctl", "eb:eb", b"EBconnect")
+    net.send(0.0, "ctl", "rr:rr", b"RR_getData")  # over the dead Wi-Fi link
+    net.flush(0.0)
+    assert net.due(0.0) == []
+    got = net.due(1.0)
+    assert [d.payload for d in got] == [b"EB_getData", b"EBconnect"]  # send order kept
+    assert net.counters[0].lost == 1 and net.counters[0].sent == 1
+
+
+def free_ports(n):
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+def test_udp_network_carries_the_protocol_over_real_sockets():
+    from vessels.onboard import RescuerunnerBoard
+
+    p_ctl, p_rr = free_ports(2)
+    net = UdpNetwork([Node("ctl", "127.0.0.1", p_ctl), Node("rr", "127.0.0.1", p_rr)])
+    board = RescuerunnerBoard(np.random.default_rng(0))
+    try:
+        net.send(0.0, "ctl", "rr", b"RRconnect")
+        got = []
+        for _ in range(50):  # bounded: at most 50 x 20 ms
+            for d in net.due(0.0, timeout_s=0.02):
+                if d.dst == "rr":
+                    net.send(0.0, "rr", d.src, board.handle(0.0, d.payload))
+                else:
+                    got.append(d)
+            if got:
+                break
+        assert [(d.src, d.payload) for d in got] == [("rr", b"RRconnected")]
+    finally:
+        net.close()
+
+
+def test_two_point_sweep_on_a_local_cluster(tmp_path):
+    from fleet.sweep import parse_set, run_sweep
+
+    path = tmp_path / "s.yaml"
+    path.write_text(FOLLOW.format(seed=3, loss=0, outages=[]).replace("duration: 120",
+                                                                     "duration: 20"))
+    rows = run_sweep(path, [parse_set("links.radio.drop_pct=0,50"),
+                            parse_set("vessels.rr.autopilot.r_a_m=10,-1")], 1,
+                     tmp_path / "out", progress=False)
+    table = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
+    assert len(table) == len(rows) == 4
+    ok = [r for r in table if r["status"] == "completed"]
+    bad = [r for r in table if r["status"] == "failed"]
+    assert len(ok) == 2 and len(bad) == 2  # r_a_m = -1 is invalid: recorded, not fatal
+    assert all("r_a_m" in r["error"] for r in bad)
+    assert {r["set.links.radio.drop_pct"] for r in ok} == {0, 50}
+    assert all(r["seed"] == 3 and "vessels.rr.mean_follow_distance_m" in r for r in ok)
+    loss = {r["set.links.radio.drop_pct"]: r["links.rr.loss_pct"] for r in ok}
+    assert loss[0] == 0.0 and loss[50] > 30.0

@@ -60,6 +60,11 @@ class Controller:
         controller's first estimate."""
         self.name = name
         self.controlled = controlled
+        self.as_boat = {c.node: c for c in controlled}
+        self.as_leader: dict[str, list[Controlled]] = {}
+        for c in controlled:
+            if c.leader_node is not None:
+                self.as_leader.setdefault(c.leader_node, []).append(c)
         self.by_node = {node: row for row, node in node_of_row.items()}
         self.origin = origin
         self.period = 1.0 / rate_hz
@@ -74,11 +79,10 @@ class Controller:
 
     # -- receiving ----------------------------------------------------------------------------
     def receive(self, t: float, src: str, payload: bytes) -> None:
-        for c in self.controlled:
-            if src == c.node:
-                self._from_boat(t, c, payload)
-            if src == c.leader_node:
-                self._from_leader(t, c, payload)
+        if src in self.as_boat:
+            self._from_boat(t, self.as_boat[src], payload)
+        for c in self.as_leader.get(src, ()):
+            self._from_leader(t, c, payload)
 
     def _from_boat(self, t: float, c: Controlled, payload: bytes) -> None:
         if c.phase < len(c.startup):

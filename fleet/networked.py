@@ -2,7 +2,8 @@
 
 For every networked Rescuerunner: its board (vessels.onboard) drives its actuators; the
 controller host on the router's vessel (fleet.controller) talks to the boards over
-links.network, whose Wi-Fi hop between each boat and the router is decided by links.radio.
+links.network, whose Wi-Fi hop between each boat and its router is decided by links.radio.
+A Rescuerunner's router is the ego boat it follows (up a convoy), else links.router.
 Vessels the controller polls as leaders get a board too (sensors and replies only).
 Per world step: actuators from the boards -> world.step() -> boards read their sensors ->
 datagrams due are handled (boards answer, the controller listens) -> the controller's tick
@@ -45,6 +46,24 @@ def sampled(v: VesselConfig, rate_hz: float) -> VesselConfig:
     return v.model_copy(update={"autopilot": v.autopilot.model_copy(update={"heading": heading})})
 
 
+def router_of(i: int, vessels: list[VesselConfig], index: dict[str, int],
+              default: str | None) -> int:
+    """The vessel whose router a board talks to: the first ego boat up its follow chain (a
+    Rescuerunner and the rescue boat it follows form one network), else links.router, else
+    the first ego boat. An ego boat carries its own router."""
+    seen, cur = set(), i
+    while cur not in seen:
+        seen.add(cur)
+        if vessels[cur].type == "egoboat":
+            return cur
+        if vessels[cur].follow is None:
+            break
+        cur = index[vessels[cur].follow.leader]
+    if default is not None:
+        return index[default]
+    return next(k for k, v in enumerate(vessels) if v.type == "egoboat")
+
+
 def node_name(v: VesselConfig) -> str:
     return ("eb:" if v.type == "egoboat" else "rr:") + v.id
 
@@ -56,8 +75,6 @@ class NetworkedLoop:
         index = {v.id: i for i, v in enumerate(vessels)}
         self.origin = sc.origin_frame()
         links = sc.links
-        router = links.router or next(v.id for v in vessels if v.type == "egoboat")
-        self.router = index[router]
         networked = [i for i, v in enumerate(vessels) if v.control_loop == "networked"]
         polled = sorted({index[vessels[i].follow.leader] for i in networked
                          if vessels[i].follow is not None} - set(networked))
@@ -82,9 +99,11 @@ class NetworkedLoop:
         self.node_of = {i: node_name(vessels[i]) for i in boarded}
         self.vessel_of_node = {n: i for i, n in self.node_of.items()}
 
-        # Wi-Fi links: one per boarded vessel away from the router's boat.
-        wifi = [i for i in boarded if i != self.router]
+        # Wi-Fi links: one per boarded vessel that is not itself a router's boat, to its router.
+        routers = {i: router_of(i, vessels, index, links.router) for i in boarded}
+        wifi = [i for i in boarded if routers[i] != i]
         self.link_vessel = np.array(wifi, dtype=np.int64)
+        self.link_router = np.array([routers[i] for i in wifi], dtype=np.int64)
         link_index = {i: k for k, i in enumerate(wifi)}
         params = [links.per_link.get(vessels[i].id, links.radio) for i in wifi]
         self.radio = RadioLinks(params, link_generators(link_seq, len(wifi)))
@@ -124,7 +143,7 @@ class NetworkedLoop:
         self._logged = 0  # datagrams of net.log already looked at for losses
 
     def _geometry(self, link: int) -> tuple[float, float]:
-        w, i, r = self.world, self.link_vessel[link], self.router
+        w, i, r = self.world, self.link_vessel[link], self.link_router[link]
         d = float(np.hypot(*(w.eta[i, :2] - w.eta[r, :2])))
         return d, float(np.hypot(*(w.world_vel[i] - w.world_vel[r])))
 

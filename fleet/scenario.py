@@ -139,8 +139,10 @@ class Links(Strict):
     """The thesis's network: a router (and the controller host) on one vessel, Wi-Fi to the
     networked boats, Ethernet on the router's boat."""
 
-    router: str | None = Field(None, description="vessel carrying the router; default the "
-                               "first egoboat")
+    router: str | None = Field(
+        None, description="vessel carrying the router for networked vessels that follow no "
+        "ego boat; a Rescuerunner's router is otherwise the ego boat it follows; default the "
+        "first egoboat")
     radio: LinkParams = LinkParams()
     per_link: dict[str, LinkParams] = Field(
         {}, description="a vessel id's own Wi-Fi link parameters, replacing `radio`")
@@ -343,9 +345,6 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
         if v.type != "rescuerunner":
             problems.append(((*loc, "control_loop"), "only a rescuerunner has the Arduino "
                              "a networked loop talks to"))
-        elif v.id == router:
-            problems.append(((*loc, "control_loop"), "the router's own vessel cannot be "
-                             "networked"))
     for name in sc.links.per_link:
         if name not in by_id:
             problems.append((("links", "per_link", name), f"no vessel with id {name!r}"))

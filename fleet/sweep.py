@@ -9,7 +9,7 @@ YAML scalars. Run k of a grid point has seed = the scenario's seed + k. Every ru
 and run in memory on a worker; a run that fails (bad override, blow-up, worker lost) is a row
 with status `failed` and its error, and the sweep goes on. Outputs: DIR/results.parquet (one
 row per run: the overrides, seed, status, error and every metric, flattened as
-`vessels.ID.NAME` and `links.ID.NAME`) and DIR/plots/ (each key metric against each override,
+`vessels.ID.NAME`, `links.ID.NAME` and `links.ID.loss_pct_by_range.BIN`) and DIR/plots/ (each key metric against each override,
 or its distribution over seeds when nothing is overridden).
 """
 
@@ -79,8 +79,11 @@ def flatten(metrics: dict) -> dict:
     for vid, m in metrics.get("vessels", {}).items():
         row |= {f"vessels.{vid}.{k}": v for k, v in m.items()}
     for link in metrics.get("links", []):
-        row |= {f"links.{link['link']}.{k}": v for k, v in link.items()
+        name = link["link"]
+        row |= {f"links.{name}.{k}": v for k, v in link.items()
                 if k not in ("link", "loss_pct_by_range")}
+        row |= {f"links.{name}.loss_pct_by_range.{b}": v
+                for b, v in link.get("loss_pct_by_range", {}).items()}
     return row
 
 

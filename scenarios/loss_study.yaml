@@ -21,7 +21,7 @@ vessels:
     control_loop: networked
     start: {x: -25, y: 0, heading_deg: 0, speed_mps: 0}
     follow: {leader: eb, distance_m: 25, angle_deg: 180}
-    autopilot: {r_a_m: 10, v_max_mps: 10}
+    autopilot: {r_a_m: 15, v_max_mps: 10}  # a 3 Hz loop needs a longer reach than 10 m
 links:
   router: eb
   radio: {model: fixed, drop_pct: 0, latency_ms: 3}

@@ -28,7 +28,7 @@ vessels:
     control_loop: networked
     start: {{x: -25}}
     follow: {{leader: eb, distance_m: 25, angle_deg: 180}}
-    autopilot: {{r_a_m: 10, v_max_mps: 10}}
+    autopilot: {{r_a_m: 15, v_max_mps: 10}}
 links:
   radio: {{model: fixed, drop_pct: {loss}, latency_ms: 3, outages_s: {outages}}}
 """
@@ -49,7 +49,7 @@ def settled_distance(folder, after_s=40.0):
 
 def test_networked_follower_follows_over_the_link(tmp_path):
     result = run_scenario(scenario(FOLLOW.format(seed=12, loss=0, outages=[])), tmp_path)
-    assert settled_distance(tmp_path) == pytest.approx(25, rel=0.4)
+    assert settled_distance(tmp_path) == pytest.approx(25, rel=0.2)
     assert result.metrics["vessels"]["rr"]["waypoints_missed"] <= 2
     (link,) = result.metrics["links"]
     assert link["link"] == "rr" and link["loss_pct"] == 0.0
@@ -78,7 +78,7 @@ def test_following_degrades_gracefully_as_loss_grows(tmp_path):
     lossy, loss20 = follow(20)
     bad, loss60 = follow(60)
     assert loss20 == pytest.approx(20, abs=3) and loss60 == pytest.approx(60, abs=4)
-    assert lossy < 1.5 * clean  # a fifth of the datagrams lost: it still holds its station
+    assert lossy < 1.2 * clean  # a fifth of the datagrams lost: it still holds its station
     assert bad > 2 * clean  # most of them lost: it falls behind, but nothing breaks
 
 

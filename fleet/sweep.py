@@ -9,8 +9,9 @@ YAML scalars. Run k of a grid point has seed = the scenario's seed + k. Every ru
 and run in memory on a worker; a run that fails (bad override, blow-up, worker lost) is a row
 with status `failed` and its error, and the sweep goes on. Outputs: DIR/results.parquet (one
 row per run: the overrides, seed, status, error and every metric, flattened as
-`vessels.ID.NAME`, `links.ID.NAME` and `links.ID.loss_pct_by_range.BIN`) and DIR/plots/ (each key metric against each override,
-or its distribution over seeds when nothing is overridden).
+`vessels.ID.NAME`, `links.ID.NAME` and `links.ID.loss_pct_by_range.BIN`) and DIR/plots/
+(each key metric against each override, or its distribution over seeds when nothing is
+overridden).
 """
 
 from __future__ import annotations

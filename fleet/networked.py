@@ -108,8 +108,8 @@ class NetworkedLoop:
         params = [links.per_link.get(vessels[i].id, links.radio) for i in wifi]
         self.radio = RadioLinks(params, link_generators(link_seq, len(wifi)))
         nodes = [Node(CONTROLLER, "192.168.0.10", 0)] + [
-            Node(self.node_of[i], f"192.168.0.{101 + k}", 2390 if vessels[i].type ==
-                 "rescuerunner" else 2391, link_index.get(i, -1))
+            Node(self.node_of[i], f"192.168.{k // 100}.{101 + k % 100}",
+                 2390 if vessels[i].type == "rescuerunner" else 2391, link_index.get(i, -1))
             for k, i in enumerate(boarded)]
         self.net = SimNetwork(nodes, self.radio, self._geometry)
         self.link_names = [vessels[i].id for i in wifi]

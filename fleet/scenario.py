@@ -345,6 +345,10 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
         if v.type != "rescuerunner":
             problems.append(((*loc, "control_loop"), "only a rescuerunner has the Arduino "
                              "a networked loop talks to"))
+    for loc, v, _ in templates:
+        if v.controller is not None and v.control_loop != "networked":
+            problems.append(((*loc, "controller"), "controller modes apply to networked "
+                             "vessels only (control_loop: networked)"))
     for name in sc.links.per_link:
         if name not in by_id:
             problems.append((("links", "per_link", name), f"no vessel with id {name!r}"))

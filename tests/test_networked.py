@@ -183,3 +183,38 @@ def test_two_point_sweep_on_a_local_cluster(tmp_path):
     assert all(r["seed"] == 3 and "vessels.rr.mean_follow_distance_m" in r for r in ok)
     loss = {r["set.links.radio.drop_pct"]: r["links.rr.loss_pct"] for r in ok}
     assert loss[0] == 0.0 and loss[50] > 30.0
+
+
+MODES = """
+name: modes
+duration: 40
+vessels:
+  - {{id: eb, type: egoboat, start: {{engine_running: false}}}}
+  - id: rr
+    type: rescuerunner
+    control_loop: networked
+    start: {{x: 20}}
+    controller: {controller}
+"""
+
+
+def test_semi_manual_holds_the_heading_and_speed_the_user_set(tmp_path):
+    run_scenario(scenario(MODES.format(controller="{mode: semi_manual, heading_deg: 90, "
+                                       "speed_mps: 4}")), tmp_path, plots=False)
+    t = pq.read_table(tmp_path / "tracks.parquet")
+    rr = np.array(t.column("vessel").to_pylist()) == "rr"
+    time = t.column("t").to_numpy()[rr]
+    late = time > 25
+    psi = np.degrees(t.column("psi").to_numpy()[rr][late]) % 360
+    assert np.median(psi) == pytest.approx(90, abs=5)
+    assert np.median(t.column("sog").to_numpy()[rr][late]) == pytest.approx(4.0, abs=0.6)
+
+
+def test_manual_mode_leaves_the_boat_to_its_rider(tmp_path):
+    run_scenario(scenario(MODES.format(controller="{mode: manual}")), tmp_path, plots=False)
+    ev = events(tmp_path)
+    assert any(e["type"] == "mode" and e.get("mode") == "manual" for e in ev)
+    t = pq.read_table(tmp_path / "tracks.parquet")
+    rr = np.array(t.column("vessel").to_pylist()) == "rr"
+    assert t.column("sog").to_numpy()[rr].max() < 0.1  # engine never started by the GUI
+    assert t.column("throttle").to_numpy()[rr].max() == 0.0

@@ -164,3 +164,17 @@ def test_any_text_is_a_scenario_or_a_located_error(text):
         parse_scenario(text, "f.yaml")
     except ScenarioError as exc:
         assert all(p.startswith("f.yaml:") for p in exc.problems)
+
+
+def test_networked_vessels_are_checked():
+    found = problems("""name: x
+duration: 5
+vessels:
+  - {id: eb, type: egoboat, control_loop: networked}
+  - {id: rr, type: rescuerunner, controller: {mode: manual}}
+links: {router: nowhere, per_link: {ghost: {model: fixed}}}
+""")
+    assert any("vessels[0].control_loop: only a rescuerunner" in p for p in found)
+    assert any("vessels[1].controller: controller modes apply to networked" in p for p in found)
+    assert any("links.router: no vessel with id 'nowhere'" in p for p in found)
+    assert any("links.per_link.ghost: no vessel with id 'ghost'" in p for p in found)

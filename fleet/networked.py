@@ -96,6 +96,9 @@ class NetworkedLoop:
             self.boards[i] = (EgoBoatBoard(rng, sensors) if vessels[i].type == "egoboat" else
                               RescuerunnerBoard(rng, sensors, o.failsafe_timeout_s,
                                                 vt.handlebar_max_deg, vt.handlebar_rate_deg_s))
+        self.board_vessels = np.array(boarded, dtype=np.int64)
+        self.board_slot = {i: k for k, i in enumerate(boarded)}
+        self.due_t = np.zeros(len(boarded))  # each board's next_due_t()
         self.node_of = {i: node_name(vessels[i]) for i in boarded}
         self.vessel_of_node = {n: i for i, n in self.node_of.items()}
 
@@ -142,10 +145,12 @@ class NetworkedLoop:
         self.events: list[tuple[float, str, int, dict]] = []  # (t, type, vessel, fields)
         self._logged = 0  # datagrams of net.log already looked at for losses
 
-    def _geometry(self, link: int) -> tuple[float, float]:
-        w, i, r = self.world, self.link_vessel[link], self.link_router[link]
-        d = float(np.hypot(*(w.eta[i, :2] - w.eta[r, :2])))
-        return d, float(np.hypot(*(w.world_vel[i] - w.world_vel[r])))
+    def _geometry(self, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance and relative speed of the two ends of each of `links`."""
+        w, i, r = self.world, self.link_vessel[links], self.link_router[links]
+        d = np.hypot(w.eta[i, 0] - w.eta[r, 0], w.eta[i, 1] - w.eta[r, 1])
+        return d, np.hypot(w.world_vel[i, 0] - w.world_vel[r, 0],
+                           w.world_vel[i, 1] - w.world_vel[r, 1])
 
     # -- per step -----------------------------------------------------------------------------
     def actuate(self) -> None:
@@ -162,16 +167,18 @@ class NetworkedLoop:
         """Deliveries, sensors and timers, the controller, the network (after world.step())."""
         self._deliver(t)  # what arrived during the step, before the boards' timers run
         w = self.world
-        idx = np.fromiter(self.boards, dtype=np.int64)
+        slots = np.flatnonzero(self.due_t <= t + 1e-9)  # boards with a fix or a timer due
+        idx = self.board_vessels[slots]
         lat, lon = self.origin.to_geodetic(w.eta[idx, 0], w.eta[idx, 1])
         cog = np.arctan2(w.world_vel[idx, 1], w.world_vel[idx, 0])
         sog = np.hypot(w.world_vel[idx, 0], w.world_vel[idx, 1])
-        for k, i in enumerate(idx):
+        for k, (slot, i) in enumerate(zip(slots.tolist(), idx.tolist(), strict=True)):
             b = self.boards[i]
             b.step(t, float(lat[k]), float(lon[k]), float(sog[k]), float(cog[k]),
                    float(w.eta[i, 2]))
+            self.due_t[slot] = b.next_due_t()
             if isinstance(b, RescuerunnerBoard) and b.events:
-                self.events += [(et, kind, int(i), f) for et, kind, f in b.events]
+                self.events += [(et, kind, i, f) for et, kind, f in b.events]
                 b.events.clear()
         self.controller.tick(t, self.net.send)
         self.net.flush(t)
@@ -193,7 +200,9 @@ class NetworkedLoop:
                 if d.dst == CONTROLLER:
                     self.controller.receive(d.deliver_t, d.src, d.payload)
                     continue
-                reply = self.boards[self.vessel_of_node[d.dst]].handle(d.deliver_t, d.payload)
+                i = self.vessel_of_node[d.dst]
+                reply = self.boards[i].handle(d.deliver_t, d.payload)
+                self.due_t[self.board_slot[i]] = self.boards[i].next_due_t()
                 if reply is not None:
                     self.net.send(d.deliver_t, d.dst, d.src, reply)
             self.net.flush(t)

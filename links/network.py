@@ -65,8 +65,8 @@ class LinkCounters:
 
 
 class SimNetwork:
-    """Delivery in simulated time. geometry(link) must give (distance m, relative speed m/s)
-    of a Wi-Fi link's two ends at the time of sending."""
+    """Delivery in simulated time. geometry(links) must give (distance m, relative speed m/s)
+    arrays of the Wi-Fi links' two ends at the time of sending."""
 
     def __init__(self, nodes: list[Node], radio: RadioLinks | None, geometry):
         self.nodes = {n.name: n for n in nodes}
@@ -94,7 +94,7 @@ class SimNetwork:
         for r in range(rounds):  # one datagram per link per radio call
             batch = [(k, v[r]) for k, v in sorted(pending.items()) if r < len(v)]
             links = np.array([k for k, _ in batch])
-            dist, speed = zip(*(self.geometry(k) for k in links), strict=True)
+            dist, speed = self.geometry(links)
             sizes = [len(item[3]) for _, item in batch]
             sent = min(item[0] for _, item in batch)
             out: Delivery = self.radio.transmit(links, sent, dist, speed, sizes)

@@ -27,3 +27,15 @@ def test_the_resolved_scenario_reruns_to_the_same_tracks(tmp_path):
     run_scenario(again, tmp_path / "second", duration=30.0, plots=False)
     assert digest(tmp_path / "first" / "tracks.parquet") == \
         digest(tmp_path / "second" / "tracks.parquet")
+
+
+def test_networked_runs_are_deterministic(tmp_path):
+    """Boards, radio, network and controller: the same seed gives the same bytes."""
+    sc = load_scenario(ROOT / "scenarios" / "range_test.yaml")
+    for name in ("a", "b"):
+        run_scenario(sc, tmp_path / name, duration=40.0, plots=False)
+    for f in ("tracks.parquet", "events.jsonl", "metrics.json", "links.parquet"):
+        assert digest(tmp_path / "a" / f) == digest(tmp_path / "b" / f), f
+    other = sc.model_copy(update={"seed": sc.seed + 1})
+    run_scenario(other, tmp_path / "c", duration=40.0, plots=False)
+    assert digest(tmp_path / "a" / "links.parquet") != digest(tmp_path / "c" / "links.parquet")

@@ -4,8 +4,8 @@
 start (a 4 s crank) and stop, the steering initialisation (handlebar full left, count pulses
 back to centre), setNav targets, a link-loss failsafe, GPS fixes and an IMU heading, and the
 replies of docs/protocol.md. `EgoBoatBoard`: EBconnect and EB_getData.
-Both take datagrams through `handle(t, datagram)` and advance with `step(...)`; neither does
-I/O. Rejected datagrams are counted by reason.
+Both take datagrams through `handle(t, datagram)` and advance with `step(...)`, which has
+work only at `next_due_t()`; neither does I/O. Rejected datagrams are counted by reason.
 """
 
 from __future__ import annotations
@@ -154,6 +154,17 @@ class RescuerunnerBoard:
                                                 "silence_s": round(t - self.last_set_nav_t, 3)}))
         self.sensors.step(t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
 
+    def next_due_t(self) -> float:
+        """The earliest time at which step() has something to do (a fix, a timer)."""
+        due = self.sensors.next_fix_t
+        if self.engine == "cranking":
+            due = min(due, self.crank_until)
+        if self.init_until >= 0:
+            due = min(due, self.init_until)
+        if self.throttle_auto and not self.failsafe:
+            due = min(due, self.last_set_nav_t + self.failsafe_timeout_s)
+        return due
+
     @property
     def engine_on(self) -> bool:
         """The engine drives the jet: not yet while the starter cranks."""
@@ -198,3 +209,6 @@ class EgoBoatBoard:
 
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
         self.sensors.step(t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
+
+    def next_due_t(self) -> float:
+        return self.sensors.next_fix_t

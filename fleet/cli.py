@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
             print(problem, file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("fleet: interrupted", file=sys.stderr)
+        print("fleet: interrupted; what had finished is written", file=sys.stderr)
         return 130
 
 

@@ -7,7 +7,8 @@ PATH is a dotted path into the scenario file; a vessel can be named by its id
 (`vessels.rr1.autopilot.r_a_m=5,8,15`, `links.radio.drop_pct=0,20,40`). Values are read as
 YAML scalars. Run k of a grid point has seed = the scenario's seed + k. Every run is validated
 and run in memory on a worker; a run that fails (bad override, blow-up, worker lost) is a row
-with status `failed` and its error, and the sweep goes on. Outputs: DIR/results.parquet (one
+with status `failed` and its error, and the sweep goes on; Ctrl-C writes what has finished
+(the rest `cancelled`). Outputs: DIR/results.parquet (one
 row per run: the overrides, seed, status, error and every metric, flattened as
 `vessels.ID.NAME`, `links.ID.NAME` and `links.ID.loss_pct_by_range.BIN`) and DIR/plots/
 (each key metric against each override, or its distribution over seeds when nothing is
@@ -129,6 +130,7 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
         n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
         dashboard_address=None)
     rows: list[dict] = [{} for _ in jobs]  # in grid order, whatever order they finish in
+    interrupted = False
     try:
         with Client(scheduler or cluster) as client:
             futures = {client.submit(run_one, text, ov, seed, pure=False): k
@@ -142,11 +144,19 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
                     ov, seed = jobs[k]
                     rows[k] = {**{f"set.{p}": v for p, v in ov.items()}, "seed": seed,
                                "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+    except KeyboardInterrupt:  # keep what has finished; the rest is marked cancelled
+        interrupted = True
     finally:
         if cluster is not None:
             cluster.close()
+    for k, (ov, seed) in enumerate(jobs):
+        if not rows[k]:
+            rows[k] = {**{f"set.{p}": v for p, v in ov.items()}, "seed": seed,
+                       "status": "cancelled", "error": "the sweep was interrupted"}
     write_results(out_dir / "results.parquet", rows)
     plot_sweep(out_dir, rows, [o.path for o in overrides])
+    if interrupted:
+        raise KeyboardInterrupt
     return rows
 
 

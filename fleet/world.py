@@ -167,10 +167,6 @@ class World:
         return np.hypot(self.nu[:, 0], self.nu[:, 1])
 
     @property
-    def handlebar_cmd(self) -> np.ndarray:
-        return self.autopilot.state[HANDLEBAR_CMD]
-
-    @property
     def throttle_cmd(self) -> np.ndarray:
         return self.autopilot.state[THROTTLE_CMD]
 

@@ -167,7 +167,6 @@ class RadioLinks:
         col = lambda name: np.array([getattr(p, name) for p in params], dtype=float)  # noqa: E731
         self.kind = np.array([("wifi", "disc", "fixed").index(p.model) for p in params])
         self.freq = col("frequency_hz")
-        self.lam = C_LIGHT / self.freq
         self.h_a, self.h_b = col("antenna_height_a_m"), col("antenna_height_b_m")
         self.wave = col("wave_height_sigma_m")
         self.budget = col("tx_power_dbm") + col("tx_gain_dbi") + col("rx_gain_dbi") \
@@ -246,7 +245,7 @@ class RadioLinks:
                                                          self.freq[k], self.wave[k])
                    + self.shadow_db[k] - self.blocked[k] * self.block_loss[k])
         # Fast fading: the scattered part is complex Gaussian, AR(1) with the coherence time.
-        coherence = CLARKE * self.lam[k] / np.maximum(np.abs(v), 0.1)  # coherence_time_s
+        coherence = coherence_time_s(v, self.freq[k])
         frame = frame_time_us(size)
         attempts = self.attempts[k] if broadcast is None else np.where(broadcast, 1,
                                                                        self.attempts[k])
@@ -290,11 +289,6 @@ def link_generators(seed_sequence: np.random.SeedSequence, n: int) -> list[np.ra
     return [np.random.default_rng(s) for s in seed_sequence.spawn(n)]
 
 
-def rssi_to_sik(dbm) -> np.ndarray:
-    """MAVLink RADIO_STATUS units, SiK convention: clip(round(1.9 (dBm + 127)), 0, 254)."""
-    return np.clip(np.round(1.9 * (np.asarray(dbm) + 127.0)), 0, 254).astype(int)
-
-
-def coherence_time_s(speed_mps: float, frequency_hz: float = 2.437e9) -> float:
+def coherence_time_s(speed_mps, frequency_hz=2.437e9):
     """Channel coherence time at a relative speed (Clarke): ~10 ms at 5 m/s."""
-    return CLARKE * C_LIGHT / frequency_hz / max(abs(speed_mps), 0.1)
+    return CLARKE * C_LIGHT / frequency_hz / np.maximum(np.abs(speed_mps), 0.1)

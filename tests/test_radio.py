@@ -14,7 +14,6 @@ from links.radio import (
     frame_time_us,
     link_generators,
     packet_error_rate,
-    rssi_to_sik,
     two_ray_path_loss_db,
 )
 
@@ -49,7 +48,6 @@ def test_packet_error_rate_logistic_and_length_scaling():
 def test_timing_figures():
     assert frame_time_us(100) == pytest.approx(166.0)  # ~166 us for 100 B at 6 Mb/s
     assert coherence_time_s(5.0) == pytest.approx(0.0104, rel=0.02)  # ~10 ms at 5 m/s
-    assert rssi_to_sik(-94) == 63 and rssi_to_sik(-200) == 0 and rssi_to_sik(10) == 254
 
 
 def loss_at(distance, n=300, n_links=10, seed=0, params=None):

@@ -131,10 +131,6 @@ class Autopilot:
         return self.ints[T.ACTIVE]
 
     @property
-    def has_target(self) -> np.ndarray:
-        return self.ints[T.ACTIVE] < self.ints[T.COUNT]
-
-    @property
     def followers(self) -> np.ndarray:
         return np.flatnonzero(self.ints[T.LEADER] >= 0)
 

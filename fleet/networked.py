@@ -80,6 +80,10 @@ class NetworkedLoop:
                          if vessels[i].follow is not None} - set(networked))
         self.networked = np.array(networked, dtype=np.int64)
         world.external = self.networked
+        self.out_slot = {i: k for k, i in enumerate(networked)}
+        self.out_handlebar = np.zeros(len(networked))  # rad, where each board drives the bar
+        self.out_throttle = np.zeros(len(networked))  # %, what reaches each engine
+        self.out_engine = np.zeros(len(networked))  # 1.0 when running
 
         # Deterministic streams: boards first, then links, from the run's seed.
         root = np.random.SeedSequence(sc.seed)
@@ -144,6 +148,8 @@ class NetworkedLoop:
                                      self.origin, c.rate_hz, c.reply_wait_s)
         self.events: list[tuple[float, str, int, dict]] = []  # (t, type, vessel, fields)
         self._logged = 0  # datagrams of net.log already looked at for losses
+        for i in networked:
+            self._outputs(i)
 
     def _geometry(self, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance and relative speed of the two ends of each of `links`."""
@@ -155,13 +161,21 @@ class NetworkedLoop:
     # -- per step -----------------------------------------------------------------------------
     def actuate(self) -> None:
         """The boards' outputs onto the world's actuators (before world.step())."""
-        w = self.world
-        for i in self.networked:
-            b = self.boards[i]
-            target = b.handlebar_target_deg
-            w.external_handlebar[i] = math.radians(target) if target is not None else 0.0
-            w.external_throttle[i] = b.throttle_pct
-            w.prop.state[ENGINE_ON, i] = float(b.engine_on)
+        w, i = self.world, self.networked
+        w.external_handlebar[i] = self.out_handlebar
+        w.external_throttle[i] = self.out_throttle
+        w.prop.state[ENGINE_ON, i] = self.out_engine
+
+    def _outputs(self, i: int) -> None:
+        """Read networked board i's outputs; they change only when it handles or steps."""
+        k = self.out_slot.get(i)
+        if k is None:
+            return
+        b = self.boards[i]
+        target = b.handlebar_target_deg
+        self.out_handlebar[k] = math.radians(target) if target is not None else 0.0
+        self.out_throttle[k] = b.throttle_pct
+        self.out_engine[k] = float(b.engine_on)
 
     def exchange(self, t: float) -> None:
         """Deliveries, sensors and timers, the controller, the network (after world.step())."""
@@ -177,6 +191,7 @@ class NetworkedLoop:
             b.step(t, float(lat[k]), float(lon[k]), float(sog[k]), float(cog[k]),
                    float(w.eta[i, 2]))
             self.due_t[slot] = b.next_due_t()
+            self._outputs(i)
             if isinstance(b, RescuerunnerBoard) and b.events:
                 self.events += [(et, kind, i, f) for et, kind, f in b.events]
                 b.events.clear()
@@ -203,6 +218,7 @@ class NetworkedLoop:
                 i = self.vessel_of_node[d.dst]
                 reply = self.boards[i].handle(d.deliver_t, d.payload)
                 self.due_t[self.board_slot[i]] = self.boards[i].next_due_t()
+                self._outputs(i)
                 if reply is not None:
                     self.net.send(d.deliver_t, d.dst, d.src, reply)
             self.net.flush(t)

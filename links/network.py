@@ -16,7 +16,7 @@ from __future__ import annotations
 import heapq
 import selectors
 import socket
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -34,14 +34,14 @@ class Node:
     wifi_link: int = -1  # index into the RadioLinks of this node's Wi-Fi hop to the router
 
 
-@dataclass(order=True)
+@dataclass
 class Datagram:
     deliver_t: float
     seq: int  # ties broken by send order: deterministic
-    src: str = field(compare=False)
-    dst: str = field(compare=False)
-    payload: bytes = field(compare=False)
-    sent_t: float = field(compare=False, default=0.0)
+    src: str
+    dst: str
+    payload: bytes
+    sent_t: float = 0.0
 
 
 class LinkRecord(NamedTuple):
@@ -72,7 +72,7 @@ class SimNetwork:
         self.nodes = {n.name: n for n in nodes}
         self.radio = radio
         self.geometry = geometry
-        self.queue: list[Datagram] = []
+        self.queue: list[tuple[float, int, Datagram]] = []  # a heap on (deliver_t, seq)
         self.seq = 0
         self.counters = [LinkCounters() for _ in range(radio.n if radio else 0)]
         self.log: list[LinkRecord] = []
@@ -112,13 +112,14 @@ class SimNetwork:
                                   sent_t, src, dst, payload)
 
     def _enqueue(self, deliver_t, sent_t, src, dst, payload) -> None:
-        heapq.heappush(self.queue, Datagram(deliver_t, self.seq, src, dst, payload, sent_t))
+        d = Datagram(deliver_t, self.seq, src, dst, payload, sent_t)
+        heapq.heappush(self.queue, (deliver_t, self.seq, d))
         self.seq += 1
 
     def due(self, t: float) -> list[Datagram]:
         out = []
-        while self.queue and self.queue[0].deliver_t <= t:
-            out.append(heapq.heappop(self.queue))
+        while self.queue and self.queue[0][0] <= t:
+            out.append(heapq.heappop(self.queue)[2])
         return out
 
 

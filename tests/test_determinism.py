@@ -12,12 +12,17 @@ def digest(path):
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def twice(sc, folder, duration, files):
+    """Run sc twice into folder/a and folder/b; every named output must match bit for bit."""
+    for name in ("a", "b"):
+        run_scenario(sc, folder / name, duration=duration, plots=False)
+    for f in files:
+        assert digest(folder / "a" / f) == digest(folder / "b" / f), f
+
+
 def test_two_runs_give_identical_outputs(tmp_path):
     sc = load_scenario(ROOT / "scenarios" / "convoy.yaml")
-    for name in ("a", "b"):
-        run_scenario(sc, tmp_path / name, duration=60.0, plots=False)
-    for f in ("tracks.parquet", "events.jsonl", "metrics.json", "scenario.yaml"):
-        assert digest(tmp_path / "a" / f) == digest(tmp_path / "b" / f), f
+    twice(sc, tmp_path, 60.0, ("tracks.parquet", "events.jsonl", "metrics.json", "scenario.yaml"))
 
 
 def test_the_resolved_scenario_reruns_to_the_same_tracks(tmp_path):
@@ -32,10 +37,8 @@ def test_the_resolved_scenario_reruns_to_the_same_tracks(tmp_path):
 def test_networked_runs_are_deterministic(tmp_path):
     """Boards, radio, network and controller: the same seed gives the same bytes."""
     sc = load_scenario(ROOT / "scenarios" / "range_test.yaml")
-    for name in ("a", "b"):
-        run_scenario(sc, tmp_path / name, duration=40.0, plots=False)
-    for f in ("tracks.parquet", "events.jsonl", "metrics.json", "links.parquet"):
-        assert digest(tmp_path / "a" / f) == digest(tmp_path / "b" / f), f
+    twice(sc, tmp_path, 40.0, ("tracks.parquet", "events.jsonl", "metrics.json",
+                               "links.parquet"))
     other = sc.model_copy(update={"seed": sc.seed + 1})
     run_scenario(other, tmp_path / "c", duration=40.0, plots=False)
     assert digest(tmp_path / "a" / "links.parquet") != digest(tmp_path / "c" / "links.parquet")

@@ -15,7 +15,7 @@ vessel's route, or Follow me behind its leader, with breadcrumbs from the leader
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,7 +45,8 @@ class Controlled:
     phase: int = 0  # index into startup; len(startup): running
     leader_connected: bool = False
     poll_sent_t: float = math.nan
-    rtts_s: list[float] = field(default_factory=list)
+    rtt_sum_s: float = 0.0  # RR_getData to its answer, summed over rtt_count polls
+    rtt_count: int = 0
     nomoto: object = None  # (u) -> (K, T) of the vessel type, for the heading prediction
     handlebar_rad: float = 0.0  # what the last setNav asked for
     last_fix_t: float = -math.inf
@@ -97,7 +98,8 @@ class Controller:
         data = parse_data(payload)
         if isinstance(data, BoatData):
             if not math.isnan(c.poll_sent_t):
-                c.rtts_s.append(t - c.poll_sent_t)
+                c.rtt_sum_s += t - c.poll_sent_t
+                c.rtt_count += 1
                 c.poll_sent_t = math.nan
             self._estimate(t, c.row, data, c)
 

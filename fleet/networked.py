@@ -147,7 +147,9 @@ class NetworkedLoop:
                                      {row_of[i]: self.node_of[i] for i in rows}, start,
                                      self.origin, c.rate_hz, c.reply_wait_s)
         self.events: list[tuple[float, str, int, dict]] = []  # (t, type, vessel, fields)
-        self._logged = 0  # datagrams of net.log already looked at for losses
+        # Per link and 10 m range bin: datagrams sent and lost, for loss_pct_by_range.
+        self.range_sent: dict[tuple[int, int], int] = {}
+        self.range_lost: dict[tuple[int, int], int] = {}
         for i in networked:
             self._outputs(i)
 
@@ -177,8 +179,10 @@ class NetworkedLoop:
         self.out_throttle[k] = b.throttle_pct
         self.out_engine[k] = float(b.engine_on)
 
-    def exchange(self, t: float) -> None:
-        """Deliveries, sensors and timers, the controller, the network (after world.step())."""
+    def exchange(self, t: float, link_log=None) -> None:
+        """Deliveries, sensors and timers, the controller, the network (after world.step()).
+        The step's radio decisions go to link_log (a fleet.record.LinkRecorder) and leave
+        memory."""
         self._deliver(t)  # what arrived during the step, before the boards' timers run
         w = self.world
         slots = np.flatnonzero(self.due_t <= t + 1e-9)  # boards with a fix or a timer due
@@ -200,12 +204,17 @@ class NetworkedLoop:
         for et, kind, node, f in self.controller.events:
             self.events.append((et, kind, self.vessel_of_node[node], f))
         self.controller.events.clear()
-        for rec in self.net.log[self._logged:]:
+        for rec in self.net.log:
+            key = (rec.link, int(rec.distance_m // 10))
+            self.range_sent[key] = self.range_sent.get(key, 0) + 1
             if not rec.delivered:
+                self.range_lost[key] = self.range_lost.get(key, 0) + 1
                 self.events.append((rec.t, "packet_lost", int(self.link_vessel[rec.link]),
                                     {"distance_m": round(rec.distance_m, 1),
                                      "attempts": rec.attempts}))
-        self._logged = len(self.net.log)
+        if link_log is not None:
+            link_log.extend(self.net.log)
+        self.net.log.clear()
 
     def _deliver(self, t: float) -> None:
         """Handle every datagram due by t at its delivery time, answers sent then: a request
@@ -225,24 +234,17 @@ class NetworkedLoop:
 
     # -- results ------------------------------------------------------------------------------
     def link_metrics(self) -> list[dict]:
-        log = np.array([(r.link, r.distance_m, r.delivered) for r in self.net.log],
-                       dtype=float).reshape(-1, 3)
-        rtt = {c.node: c.rtts_s for c in self.controller.controlled}
+        rtt = {c.node: c for c in self.controller.controlled}
         out = []
         for k, name in enumerate(self.link_names):
             c = self.net.counters[k]
-            mine = log[log[:, 0] == k] if log.size else log
-            by_range = {}
-            if mine.size:
-                bins = (mine[:, 1] // 10).astype(int)
-                for b in np.unique(bins):
-                    sel = bins == b
-                    by_range[f"{b * 10}-{b * 10 + 10}"] = round(
-                        100.0 * float(1 - mine[sel, 2].mean()), 2)
-            node = self.node_of[int(self.link_vessel[k])]
-            rtts = rtt.get(node, [])
+            by_range = {f"{b * 10}-{b * 10 + 10}": round(
+                100.0 * self.range_lost.get((k, b), 0) / self.range_sent[(k, b)], 2)
+                for kk, b in sorted(self.range_sent) if kk == k}
+            polled = rtt.get(self.node_of[int(self.link_vessel[k])])
+            mean_rtt = (round(1000 * polled.rtt_sum_s / polled.rtt_count, 3)
+                        if polled is not None and polled.rtt_count else None)
             out.append({"link": name, "packets_sent": c.sent, "packets_received": c.delivered,
                         "loss_pct": round(100.0 * c.lost / c.sent, 3) if c.sent else 0.0,
-                        "rtt_mean_ms": round(1000 * float(np.mean(rtts)), 3) if rtts else None,
-                        "loss_pct_by_range": by_range})
+                        "rtt_mean_ms": mean_rtt, "loss_pct_by_range": by_range})
         return out

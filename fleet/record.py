@@ -79,6 +79,49 @@ class TrackRecorder:
             self._writer = None
 
 
+class LinkRecorder:
+    """links.parquet: one row per Wi-Fi datagram (links.network.LinkRecord), written in
+    row groups as they fill, so a long networked run keeps no history in memory."""
+
+    COLUMNS = ("t", "link", "distance_m", "rssi_dbm", "snr_db", "delivered", "latency_ms",
+               "attempts")
+    CHUNK = 65_536
+
+    def __init__(self, path: Path | None, link_names: list[str]):
+        self.path, self.names = path, link_names
+        self.rows: list = []
+        self._writer: pq.ParquetWriter | None = None
+
+    def extend(self, records: list) -> None:
+        if self.path is not None:
+            self.rows.extend(records)
+            if len(self.rows) >= self.CHUNK:
+                self._flush()
+
+    def _flush(self) -> None:
+        rows, self.rows = self.rows, []
+        if self.path is None or (not rows and self._writer is not None):
+            return
+        table = pa.table({
+            "t": pa.array([r.t for r in rows], pa.float64()),
+            "link": pa.array([self.names[r.link] for r in rows], pa.string()),
+            "distance_m": pa.array([r.distance_m for r in rows], pa.float64()),
+            "rssi_dbm": pa.array([r.rssi_dbm for r in rows], pa.float64()),
+            "snr_db": pa.array([r.snr_db for r in rows], pa.float64()),
+            "delivered": pa.array([r.delivered for r in rows], pa.bool_()),
+            "latency_ms": pa.array([r.latency_s * 1000 for r in rows], pa.float64()),
+            "attempts": pa.array([r.attempts for r in rows], pa.int32())})
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self.path, table.schema, compression="zstd")
+        self._writer.write_table(table)
+
+    def close(self) -> None:
+        self._flush()
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
+
 class EventLog:
     """events.jsonl: one JSON object per line with at least t (s), type and vessel."""
 

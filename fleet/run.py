@@ -15,7 +15,7 @@ from fleet.autopilot import tables as T
 from fleet.autopilot.autopilot import VesselPlan
 from fleet.autopilot.follow import drop_breadcrumbs
 from fleet.geo import Origin
-from fleet.record import EventLog, Metrics, TrackRecorder
+from fleet.record import EventLog, LinkRecorder, Metrics, TrackRecorder
 from fleet.scenario import Scenario, VesselConfig, current_ned, dump_scenario, route_ned, start_ned
 from fleet.world import BlowUp, Contact, World
 from vessels.catalog import CATALOG
@@ -86,6 +86,8 @@ class Run:
             origin = sc.origin_frame()
             self.networked = NetworkedLoop(sc, self.vessels, self.world,
                                            lambda v, lead: vessel_plan(v, origin, lead))
+            self.link_log = LinkRecorder(out_dir / "links.parquet" if out_dir else None,
+                                         self.networked.link_names)
 
     # -- per step -----------------------------------------------------------------------------
     def _log_events(self, t: float, count: int) -> None:
@@ -117,7 +119,7 @@ class Run:
 
     def _exchange(self, t: float) -> None:
         net = self.networked
-        net.exchange(t)
+        net.exchange(t, self.link_log)
         for et, kind, i, fields in net.events:
             self.events.emit(et, kind, self.ids[i], **fields)
         net.events.clear()
@@ -172,6 +174,8 @@ class Run:
             bar.close()
             self.tracks.close()
             self.events.close()
+            if self.networked is not None:
+                self.link_log.close()
         metrics = {
             "scenario": self.sc.name, "seed": self.sc.seed, "status": status, "error": error,
             "duration_s": w.t, "steps": w.steps,
@@ -179,29 +183,10 @@ class Run:
         }
         if self.networked is not None:
             metrics["links"] = self.networked.link_metrics()
-            if self.out_dir is not None:
-                write_link_log(self.out_dir / "links.parquet", self.networked)
         if self.out_dir is not None:
             (self.out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n",
                                                       encoding="utf-8")
         return RunResult(self.out_dir, status, error, metrics, w.steps)
-
-
-def write_link_log(path: Path, net) -> None:
-    """links.parquet: one row per Wi-Fi datagram: what the radio decided."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    log = net.net.log
-    pq.write_table(pa.table({
-        "t": pa.array([r.t for r in log], pa.float64()),
-        "link": pa.array([net.link_names[r.link] for r in log], pa.string()),
-        "distance_m": pa.array([r.distance_m for r in log], pa.float64()),
-        "rssi_dbm": pa.array([r.rssi_dbm for r in log], pa.float64()),
-        "snr_db": pa.array([r.snr_db for r in log], pa.float64()),
-        "delivered": pa.array([r.delivered for r in log], pa.bool_()),
-        "latency_ms": pa.array([r.latency_s * 1000 for r in log], pa.float64()),
-        "attempts": pa.array([r.attempts for r in log], pa.int32())}), path, compression="zstd")
 
 
 def run_scenario(sc: Scenario, out_dir: Path | None, duration: float | None = None,

@@ -218,3 +218,22 @@ def test_manual_mode_leaves_the_boat_to_its_rider(tmp_path):
     rr = np.array(t.column("vessel").to_pylist()) == "rr"
     assert t.column("sog").to_numpy()[rr].max() < 0.1  # engine never started by the GUI
     assert t.column("throttle").to_numpy()[rr].max() == 0.0
+
+
+def test_link_records_stream_to_parquet_in_row_groups(tmp_path, monkeypatch):
+    """A long networked run writes its link log as it goes, keeping nothing in memory."""
+    from fleet.record import LinkRecorder
+    from links.network import LinkRecord
+
+    monkeypatch.setattr(LinkRecorder, "CHUNK", 4)
+    rec = LinkRecorder(tmp_path / "links.parquet", ["rr"])
+    for k in range(10):
+        rec.extend([LinkRecord(k * 0.1, 0, 100.0 + k, -90.0, 4.0, k % 3 != 0, 0.003, 1)])
+        assert len(rec.rows) < 4
+    rec.close()
+    f = pq.ParquetFile(tmp_path / "links.parquet")
+    assert f.metadata.num_row_groups == 3 and f.metadata.num_rows == 10
+    table = f.read()
+    assert table.column("distance_m").to_pylist() == [100.0 + k for k in range(10)]
+    assert table.column("delivered").to_pylist() == [k % 3 != 0 for k in range(10)]
+    assert table.column("latency_ms").to_pylist()[0] == pytest.approx(3.0)

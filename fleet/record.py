@@ -26,6 +26,28 @@ TRACK_FIELDS = ("x", "y", "psi", "u", "v", "r", "sog", "throttle", "steering",
 CHUNK_SAMPLES = 256
 
 
+class RowGroupWriter:
+    """A Parquet file written one row group at a time, opened at the first table."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self._writer: pq.ParquetWriter | None = None
+
+    def write(self, table: pa.Table) -> None:
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self.path, table.schema, compression="zstd")
+        self._writer.write_table(table)
+
+    @property
+    def opened(self) -> bool:
+        return self._writer is not None
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
+
 class TrackRecorder:
     """Samples (time, vessel) rows; writes tracks.parquet if given a path."""
 
@@ -33,11 +55,10 @@ class TrackRecorder:
         self.ids = ids
         self.n = len(ids)
         self.origin = origin
-        self.path = path
         self.buf = {f: np.zeros((CHUNK_SAMPLES, self.n)) for f in TRACK_FIELDS}
         self.times = np.zeros(CHUNK_SAMPLES)
         self.fill = 0
-        self._writer: pq.ParquetWriter | None = None
+        self._file = RowGroupWriter(path) if path is not None else None
         self._vessel_col = pa.DictionaryArray.from_arrays(
             pa.array(np.tile(np.arange(self.n, dtype=np.int32), CHUNK_SAMPLES)),
             pa.array(ids, type=pa.string()))
@@ -53,7 +74,7 @@ class TrackRecorder:
 
     def _flush(self) -> None:
         k, self.fill = self.fill, 0
-        if self.path is None or k == 0:
+        if self._file is None or k == 0:
             return
         x = self.buf["x"][:k].reshape(-1)
         y = self.buf["y"][:k].reshape(-1)
@@ -67,42 +88,36 @@ class TrackRecorder:
             cols[f] = pa.array(col.astype(np.int32) if f == "active_waypoint" else col)
             if f == "y":
                 cols["lat"], cols["lon"] = pa.array(lat), pa.array(lon)
-        table = pa.table(cols)
-        if self._writer is None:
-            self._writer = pq.ParquetWriter(self.path, table.schema, compression="zstd")
-        self._writer.write_table(table)
+        self._file.write(pa.table(cols))
 
     def close(self) -> None:
         self._flush()
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+        if self._file is not None:
+            self._file.close()
 
 
 class LinkRecorder:
     """links.parquet: one row per Wi-Fi datagram (links.network.LinkRecord), written in
     row groups as they fill, so a long networked run keeps no history in memory."""
 
-    COLUMNS = ("t", "link", "distance_m", "rssi_dbm", "snr_db", "delivered", "latency_ms",
-               "attempts")
     CHUNK = 65_536
 
     def __init__(self, path: Path | None, link_names: list[str]):
-        self.path, self.names = path, link_names
+        self.names = link_names
         self.rows: list = []
-        self._writer: pq.ParquetWriter | None = None
+        self._file = RowGroupWriter(path) if path is not None else None
 
     def extend(self, records: list) -> None:
-        if self.path is not None:
+        if self._file is not None:
             self.rows.extend(records)
             if len(self.rows) >= self.CHUNK:
                 self._flush()
 
     def _flush(self) -> None:
         rows, self.rows = self.rows, []
-        if self.path is None or (not rows and self._writer is not None):
-            return
-        table = pa.table({
+        if self._file is None or (not rows and self._file.opened):
+            return  # an empty run still gets a file with the schema
+        self._file.write(pa.table({
             "t": pa.array([r.t for r in rows], pa.float64()),
             "link": pa.array([self.names[r.link] for r in rows], pa.string()),
             "distance_m": pa.array([r.distance_m for r in rows], pa.float64()),
@@ -110,16 +125,12 @@ class LinkRecorder:
             "snr_db": pa.array([r.snr_db for r in rows], pa.float64()),
             "delivered": pa.array([r.delivered for r in rows], pa.bool_()),
             "latency_ms": pa.array([r.latency_s * 1000 for r in rows], pa.float64()),
-            "attempts": pa.array([r.attempts for r in rows], pa.int32())})
-        if self._writer is None:
-            self._writer = pq.ParquetWriter(self.path, table.schema, compression="zstd")
-        self._writer.write_table(table)
+            "attempts": pa.array([r.attempts for r in rows], pa.int32())}))
 
     def close(self) -> None:
         self._flush()
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+        if self._file is not None:
+            self._file.close()
 
 
 class EventLog:

@@ -48,7 +48,7 @@ def test_failsafe_is_an_event_with_its_silence():
         b.step(k * 0.1, 57.0, 11.0, 0.0, 0.0, 0.0)
     kinds = [(e[1], e[2]["state"]) for e in b.events]
     assert kinds == [("failsafe", "active")]
-    assert b.events[0][2]["silence_s"] == pytest.approx(1.1, abs=0.11)
+    assert b.events[0][2]["silence_s"] == pytest.approx(DOC["failsafe_timeout_s"] + 0.1, abs=0.11)
 
 
 def test_gps_fixes_come_at_their_rate_with_noise_and_course_only_when_moving():

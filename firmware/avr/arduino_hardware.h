@@ -1,0 +1,49 @@
+// fleet::Hardware on the Arduino Mega 2560 (Debian's arduino-core-avr). Pins follow the
+// thesis's build (appendix B, table 5.1) where it names them; the rest is chosen here and
+// listed in docs/firmware.md.
+//
+// Transport: the serial-line transport on UART0 at 115200 baud, one datagram per frame
+// "<length>:<bytes>" (the framing of a serial Wi-Fi module's "+IPD,<length>:"), the reply
+// framed the same way and followed by a newline. Builds with FLEET_TRANSPORT_WIFIUDP or
+// FLEET_TRANSPORT_ETHERNETUDP use transport_udp.h instead, where the Arduino IDE has the
+// WiFi / Ethernet library (not shipped by Debian, not part of this build).
+#ifndef FLEET_ARDUINO_HARDWARE_H
+#define FLEET_ARDUINO_HARDWARE_H
+
+#include <Arduino.h>
+
+#include "hardware.h"
+
+namespace fleet {
+
+const uint8_t PIN_STEERING_PULSE = 2;   // IR sensor on the steering motor (INT4)
+const uint8_t PIN_RELAY[RELAY_COUNT] = {22, 23, 24, 25};  // ignition, starter, throttle, pulley
+const uint8_t PIN_MOTOR_LEFT = 26;      // relay board: handlebar left
+const uint8_t PIN_MOTOR_RIGHT = 27;     // relay board: handlebar right
+const uint8_t PIN_POT_CS = 53;          // digital potentiometer (MCP41xxx) on hardware SPI
+const uint8_t POT_WRITE_COMMAND = 0x11;  // MCP41xxx: write data, potentiometer 0
+
+class ArduinoHardware : public Hardware {
+ public:
+  void begin();
+  uint32_t millis() override;
+  void setRelay(Relay relay, bool on) override;
+  void writePot(uint8_t wiper) override;
+  void setSteeringMotor(int8_t direction) override;
+  uint32_t steeringPulses() override;
+  int gpsRead() override;
+  int compassRead() override;
+  int receive(char* buffer, int capacity) override;
+  void reply(const char* data, int length) override;
+
+ private:
+  // The frame being read: its announced length (-1: reading the length), bytes so far.
+  int frame_length_ = -1;
+  int frame_read_ = 0;
+  int length_digits_ = 0;
+  char frame_[32];
+};
+
+}  // namespace fleet
+
+#endif

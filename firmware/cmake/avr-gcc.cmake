@@ -1,0 +1,11 @@
+# Toolchain: Debian's avr-gcc 5.4 for the Arduino Mega 2560 (ATmega2560 at 16 MHz).
+set(CMAKE_SYSTEM_NAME Generic)
+set(CMAKE_SYSTEM_PROCESSOR avr)
+set(CMAKE_C_COMPILER avr-gcc)
+set(CMAKE_CXX_COMPILER avr-g++)
+set(CMAKE_ASM_COMPILER avr-gcc)
+set(CMAKE_AR avr-gcc-ar)
+set(CMAKE_RANLIB avr-gcc-ranlib)
+set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
+set(AVR_MCU atmega2560)
+set(AVR_F_CPU 16000000L)

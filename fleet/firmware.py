@@ -1,0 +1,231 @@
+"""The boards' real firmware in the loop: the host SITL process (build/firmware/host/sitl) or
+the AVR image under simavr (build/firmware/host/simavr_bridge), driven step by step through
+their sim socket (docs/firmware.md), in place of vessels/onboard.py.
+
+`FirmwareProcess` starts one, on free 127.0.0.1 ports, and stops it. `FirmwareBoard` gives a
+FirmwareProcess the interface of vessels.onboard's boards (handle, step, next_due_t and the
+outputs), so fleet.networked can run either: the simulator feeds it NMEA sentences made from
+its GPS and compass model (the same noise as the Python boards) and the handlebar motor's IR
+pulses, and reads back relays, the potentiometer byte and the steering target.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import select
+import socket
+import subprocess
+import time
+from functools import reduce
+from pathlib import Path
+
+import numpy as np
+
+from vessels.onboard import SensorSettings, _GpsImu
+from vessels.waterjet import pot_byte_to_throttle_pct
+
+ROOT = Path(__file__).resolve().parents[1]
+BUILD = ROOT / "build" / "firmware"
+SITL = BUILD / "host" / "sitl"
+SIMAVR_BRIDGE = BUILD / "host" / "simavr_bridge"
+AVR_IMAGES = {"rr": BUILD / "avr" / "rescuerunner.elf", "eb": BUILD / "avr" / "egoboat.elf"}
+KINDS = ("sitl", "simavr")
+BOOT_MS = 200  # the firmware's clock at t = 0: the AVR's setup() has run by then
+START_TIMEOUT_S = 10.0
+ANSWER_TIMEOUT_S = 30.0  # simavr runs the Mega at about real time: a long T takes a while
+KNOTS_PER_MPS = 3600.0 / 1852.0
+_PORTS = re.compile(rb"protocol 127\.0\.0\.1:(\d+), sim 127\.0\.0\.1:(\d+)")
+
+
+class FirmwareError(RuntimeError):
+    pass
+
+
+def executable(kind: str, role: str) -> list[str]:
+    """The command line of one firmware process of `kind` ("sitl" or "simavr") and `role`."""
+    if kind == "sitl":
+        need, cmd = SITL, [str(SITL), "--role", role, "--port", "0", "--clock", "sim"]
+    elif kind == "simavr":
+        need = AVR_IMAGES[role]
+        cmd = [str(SIMAVR_BRIDGE), str(need), "--port", "0"]
+    else:
+        raise FirmwareError(f"unknown firmware {kind!r}: one of {', '.join(KINDS)}")
+    if not need.exists() or not Path(cmd[0]).exists():
+        raise FirmwareError(f"{need} is not built: run `make firmware`")
+    return cmd
+
+
+class FirmwareProcess:
+    """One firmware process on 127.0.0.1; a context manager that always stops it."""
+
+    def __init__(self, kind: str, role: str):
+        self.kind, self.role = kind, role
+        self.proc = subprocess.Popen(executable(kind, role), stdout=subprocess.PIPE,
+                                     stderr=subprocess.DEVNULL)
+        try:
+            self.port, self.sim_port = self._ports()
+            self.sim = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.sim.bind(("127.0.0.1", 0))
+            self.sim.settimeout(ANSWER_TIMEOUT_S)
+            self.link = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # the protocol side
+            self.link.bind(("127.0.0.1", 0))
+            self.command([f"T {BOOT_MS}"])  # setup() has run: the UARTs are listening
+        except BaseException:
+            self.close()
+            raise
+
+    def _ports(self) -> tuple[int, int]:
+        """The ports the process bound, from its start-up line (simavr prints lines first)."""
+        fd, seen = self.proc.stdout.fileno(), b""
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while (left := deadline - time.monotonic()) > 0 and select.select([fd], [], [], left)[0]:
+            chunk = os.read(fd, 4096)
+            if not chunk:
+                break
+            seen += chunk
+            if m := _PORTS.search(seen):
+                return int(m.group(1)), int(m.group(2))
+        raise FirmwareError(f"{self.kind} {self.role} did not start")
+
+    @staticmethod
+    def clock_ms(t: float) -> int:
+        """The firmware's millis() at simulated time t."""
+        return BOOT_MS + round(1000 * t)
+
+    def command(self, lines: list[str]) -> dict[str, str] | None:
+        """Send sim lines (G, C, P, T, O); with a T or O, the outputs it answers."""
+        self.sim.sendto(("\n".join(lines) + "\n").encode("ascii"), ("127.0.0.1", self.sim_port))
+        if not any(line[0] in "TO" for line in lines):
+            return None
+        try:
+            answer = self.sim.recv(2048).decode("ascii")
+        except TimeoutError as e:
+            raise FirmwareError(f"{self.kind} {self.role} did not answer") from e
+        return dict(kv.split("=", 1) for kv in answer.split())
+
+    def send(self, datagram: bytes) -> None:
+        self.link.sendto(datagram, ("127.0.0.1", self.port))
+
+    def replies(self) -> list[bytes]:
+        """Datagrams the firmware has answered so far."""
+        out = []
+        while select.select([self.link], [], [], 0)[0]:
+            out.append(self.link.recv(2048))
+        return out
+
+    def close(self) -> None:
+        for s in ("sim", "link"):
+            if hasattr(self, s):
+                getattr(self, s).close()
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.proc.stdout.close()
+
+    def __enter__(self) -> FirmwareProcess:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def nmea(body: str) -> str:
+    """A sentence with its checksum: body is what goes between '$' and '*'."""
+    return f"${body}*{reduce(lambda a, c: a ^ c, body.encode('ascii'), 0):02X}"
+
+
+def _angle(value_deg: float, degree_digits: int, hemispheres: str) -> str:
+    """ddmm.mmmmmm / dddmm.mmmmmm and its hemisphere letter."""
+    v = abs(value_deg)
+    whole = int(v)
+    minutes = round((v - whole) * 60.0, 6)
+    if minutes >= 60.0:
+        whole, minutes = whole + 1, 0.0
+    return f"{whole:0{degree_digits}d}{minutes:09.6f},{hemispheres[value_deg < 0]}"
+
+
+def rmc(lat_deg: float, lon_deg: float, sog_mps: float, course_deg: float) -> str:
+    return nmea(f"GPRMC,000000.00,A,{_angle(lat_deg, 2, 'NS')},{_angle(lon_deg, 3, 'EW')},"
+                f"{sog_mps * KNOTS_PER_MPS:.2f},{course_deg % 360:.1f},010115,,,A")
+
+
+def hdt(heading_deg: float) -> str:
+    return nmea(f"HCHDT,{heading_deg % 360:.1f},T")
+
+
+class FirmwareBoard:
+    """A firmware process with the interface of vessels.onboard's boards."""
+
+    TICK_S = 0.05  # the firmware's loop() runs at least this often in simulated time
+
+    def __init__(self, kind: str, role: str, rng: np.random.Generator,
+                 sensors: SensorSettings | None = None):
+        self.role = role
+        self.fw = FirmwareProcess(kind, role)
+        self.gps = _GpsImu(rng, sensors or SensorSettings())
+        self.out: dict[str, str] = {}
+        self.events: list[tuple[float, str, dict]] = []
+        self.pulses_fed = 0
+        self.pulse_count = 0.0  # the world's IR count of this boat's handlebar (set by caller)
+        self.next_tick_t = 0.0
+
+    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
+        lines = []
+        before = self.gps.next_fix_t
+        self.gps.step(t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
+        if self.gps.next_fix_t != before:  # a new fix: the sentences the sensors would send
+            d = self.gps.data
+            lines.append("G " + rmc(d.lat_e7 / 1e7, d.lon_e7 / 1e7, d.speed_cms / 100.0,
+                                    math.degrees(cog_rad)))
+            if self.role == "rr":
+                lines.append("C " + hdt(d.heading_imu_deg))
+        pulses = int(abs(self.pulse_count))
+        if pulses != self.pulses_fed:  # the IR sensor sees motor turns, not their direction
+            lines.append(f"P {abs(pulses - self.pulses_fed)}")
+            self.pulses_fed = pulses
+        lines.append(f"T {self.fw.clock_ms(t)}")
+        self._outputs(t, self.fw.command(lines))
+        self.next_tick_t = t + self.TICK_S
+
+    def _outputs(self, t: float, out: dict[str, str]) -> None:
+        was = self.out.get("status", "-")
+        self.out = out
+        now = out.get("status", "-")
+        if ("F" in now) != ("F" in was):
+            self.events.append((t, "failsafe", {"state": "active" if "F" in now else "cleared"}))
+
+    def handle(self, t: float, datagram: bytes) -> bytes | None:
+        self.fw.send(datagram)
+        self._outputs(t, self.fw.command([f"T {self.fw.clock_ms(t)}"]))
+        replies = self.fw.replies()
+        return replies[-1] if replies else None
+
+    def next_due_t(self) -> float:
+        return min(self.gps.next_fix_t, self.next_tick_t)
+
+    @property
+    def engine_on(self) -> bool:
+        return self.out.get("ignition") == "1" and self.out.get("starter") == "0"
+
+    @property
+    def throttle_pct(self) -> float:
+        if self.out.get("throttle_auto") != "1":
+            return 0.0
+        return float(pot_byte_to_throttle_pct(int(self.out["pot"])))
+
+    @property
+    def handlebar_target_deg(self) -> float | None:
+        if self.out.get("steering_auto") != "1":
+            return None
+        return float(self.out["target_deg"])
+
+    def close(self) -> None:
+        self.fw.close()
+
+

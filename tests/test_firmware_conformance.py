@@ -1,0 +1,193 @@
+"""One conformance suite, three implementations of the boards: the Python model
+(vessels/onboard.py), the host SITL process and the AVR image under simavr. Every shared
+vector (tests/vectors/*.json) gives the same replies and the same state changes: relays,
+potentiometer byte, status flags and data answers; the rejected counters where the
+implementation exposes them. The firmware runs on its simulated clock, with a handlebar
+plant that turns the motor output into IR pulses."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+from fleet.firmware import AVR_IMAGES, SIMAVR_BRIDGE, SITL, FirmwareProcess, hdt, rmc
+from links.arduino import MAX_DATAGRAM
+from vessels.onboard import EgoBoatBoard, RescuerunnerBoard, SensorSettings
+from vessels.waterjet import throttle_pct_to_pot_byte
+
+SEQUENCES = json.loads((ROOT / "tests" / "vectors" / "onboard_sequences.json").read_text())
+PROTOCOL = json.loads((ROOT / "tests" / "vectors" / "arduino_protocol.json").read_text())
+POS = SEQUENCES["position"]
+QUIET = SensorSettings(gps_sigma_m=0.0, gps_speed_sigma_mps=0.0, imu_sigma_deg=0.0)
+WINDOW_S = 0.01  # firmware: a request is sent at t and handled by t + WINDOW_S
+TICK_S = 0.01
+SENSORS_S = 0.15  # the GPS sentence takes 80 ms at 9600 baud: t = 0 comes after it
+DEG_PER_PULSE = 0.66
+
+needs_build = pytest.mark.skipif(not (SITL.exists() and SIMAVR_BRIDGE.exists()
+                                      and AVR_IMAGES["rr"].exists()),
+                                 reason="firmware not built: `make firmware` (make test does)")
+
+
+def datagram(v) -> bytes:
+    return bytes.fromhex(v["datagram_hex"]) if "datagram_hex" in v else v["datagram"].encode()
+
+
+class PythonModel:
+    exposes_rejected = True
+
+    def __init__(self, role):
+        self.role = role
+        rng = np.random.default_rng(0)  # unused: the sensors are noise-free
+        self.b = (EgoBoatBoard(rng, QUIET) if role == "eb" else
+                  RescuerunnerBoard(rng, QUIET, SEQUENCES["failsafe_timeout_s"],
+                                    SEQUENCES["handlebar_max_deg"],
+                                    SEQUENCES["handlebar_rate_deg_s"]))
+
+    def advance(self, t):
+        self.b.step(t, POS["lat"], POS["lon"], POS["sog_mps"], math.radians(POS["cog_deg"]),
+                    math.radians(POS["psi_deg"]))
+
+    def request(self, t, d):
+        self.advance(t)
+        return self.b.handle(t, d)
+
+    def outputs(self):
+        if self.role == "eb":
+            return {}
+        b = self.b
+        return {"ignition": b.engine != "off", "starter": b.engine == "cranking",
+                "throttle_auto": b.throttle_auto, "steering_auto": b.steering_auto,
+                "pot": throttle_pct_to_pot_byte(b.throttle_pct)}
+
+    def rejected(self):
+        return dict(self.b.rejected)
+
+    def close(self):
+        pass
+
+
+class Firmware:
+    """A firmware process on its simulated clock, with a handlebar plant."""
+
+    def __init__(self, kind, role):
+        self.role = role
+        self.fw = FirmwareProcess(kind, role)
+        self.exposes_rejected = kind == "sitl"
+        self.t = 0.0
+        self.bar_deg, self.travel_deg = 0.0, 0.0
+        self.out = {}
+        self.fw.command(["G " + rmc(POS["lat"], POS["lon"], POS["sog_mps"], POS["cog_deg"]),
+                         "C " + hdt(POS["psi_deg"]), f"T {self.fw.clock_ms(SENSORS_S)}"])
+
+    def _tick(self, t):
+        motor = int(self.out.get("motor", 0))
+        rate = SEQUENCES["handlebar_rate_deg_s"] * TICK_S
+        limit = SEQUENCES["handlebar_max_deg"]
+        before = self.bar_deg
+        self.bar_deg = max(-limit, min(limit, self.bar_deg + motor * rate))
+        old_pulses = int(self.travel_deg / DEG_PER_PULSE)
+        self.travel_deg += abs(self.bar_deg - before)
+        lines = [f"P {int(self.travel_deg / DEG_PER_PULSE) - old_pulses}",
+                 f"T {self.fw.clock_ms(t + SENSORS_S)}"]
+        self.out = self.fw.command(lines)
+        self.t = t
+
+    def advance(self, t):
+        while self.t + TICK_S < t - 1e-9:
+            self._tick(self.t + TICK_S)
+        self._tick(t)
+
+    def request(self, t, d):
+        self.advance(t)
+        self.fw.send(d)
+        self.advance(t + WINDOW_S)
+        replies = self.fw.replies()
+        assert len(replies) <= 1, replies
+        return replies[0] if replies else None
+
+    def outputs(self):
+        if self.role == "eb":
+            return {}
+        o = self.out
+        return {k: o[k] == "1" for k in ("ignition", "starter", "throttle_auto",
+                                         "steering_auto")} | {"pot": int(o["pot"])}
+
+    def rejected(self):
+        return {k.removeprefix("rejected_"): int(v) for k, v in self.out.items()
+                if k.startswith("rejected_") and int(v)}
+
+    def close(self):
+        self.fw.close()
+
+
+def run_sequence(impl, seq):
+    """What an implementation answers and shows at every step of a sequence."""
+    seen = []
+    data_request = b"EB_getData" if seq["board"] == "eb" else b"RR_getData"
+    for step in seq["steps"]:
+        t = step["t"]
+        request = step.get("request")
+        if request is not None:
+            reply = impl.request(t, request.encode("ascii"))
+        else:
+            reply = None
+            impl.advance(t + WINDOW_S) if isinstance(impl, Firmware) else impl.advance(t)
+        data = impl.request(t + WINDOW_S, data_request)  # status flags and GPS, no side effect
+        seen.append({"t": t, "reply": reply, "data": data, "outputs": impl.outputs(),
+                     "rejected": impl.rejected() if impl.exposes_rejected else None})
+    return seen
+
+
+def make(kind, role):
+    return PythonModel(role) if kind == "python" else Firmware(kind, role)
+
+
+@needs_build
+@pytest.mark.parametrize("seq", SEQUENCES["sequences"], ids=lambda s: s["name"])
+def test_sequences_agree_across_python_sitl_and_avr(seq):
+    results = {}
+    for kind in ("python", "sitl", "simavr"):
+        impl = make(kind, seq["board"])
+        try:
+            results[kind] = run_sequence(impl, seq)
+        finally:
+            impl.close()
+    for want_step, py in zip(seq["steps"], results["python"], strict=True):
+        want = want_step.get("reply")
+        assert py["reply"] == (None if want is None else want.encode()), want_step
+    for kind in ("sitl", "simavr"):
+        for py, fw in zip(results["python"], results[kind], strict=True):
+            assert fw["reply"] == py["reply"], (kind, py["t"])
+            assert fw["data"] == py["data"], (kind, py["t"])
+            assert fw["outputs"] == py["outputs"], (kind, py["t"])
+            if fw["rejected"] is not None:
+                assert fw["rejected"] == py["rejected"], (kind, py["t"])
+
+
+@needs_build
+@pytest.mark.parametrize("kind", ["python", "sitl", "simavr"])
+@pytest.mark.parametrize("role", ["rr", "eb"])
+def test_every_protocol_vector_is_answered_or_rejected_alike(kind, role):
+    """Every datagram of the codec vectors at a fresh board: the same answer everywhere (a
+    state-changing command its ACK, a rejected one nothing) and the same count of rejects."""
+    impl = make(kind, role)
+    try:
+        answers = []
+        for k, v in enumerate(PROTOCOL["parse"]):
+            d = datagram(v)
+            answers.append((d, impl.request(0.05 * k, d)))
+        rejected = impl.rejected() if impl.exposes_rejected else None
+    finally:
+        impl.close()
+    reference = PythonModel(role)
+    expected = [(datagram(v), reference.request(0.05 * k, datagram(v)))
+                for k, v in enumerate(PROTOCOL["parse"])]
+    assert [a for _, a in answers] == [a for _, a in expected]
+    if rejected is not None:
+        assert rejected == reference.rejected()
+    assert sum(reference.rejected().values()) >= sum(1 for v in PROTOCOL["parse"]
+                                                     if "rejected" in v["expect"])
+    assert all(len(d) <= MAX_DATAGRAM or a is None for d, a in answers)

@@ -1,10 +1,17 @@
 # Two entry points for a fresh machine (see README): `make demo` and `make test`.
+SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+FW := build/firmware
+FUZZ_SECONDS ?= 20
+# Debian packages of the firmware builds (docs/firmware.md); cmake and ninja come with the machine.
+FIRMWARE_DEBS := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev \
+	libgtest-dev clang libclang-rt-14-dev cmake ninja-build
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup demo test lint bench thesis clean
+.PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,7 +28,36 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
 
-test: lint
+# Installs the firmware's Debian packages once (apt-get; sudo when not root).
+firmware-deps:
+	@dpkg -s $(FIRMWARE_DEBS) >/dev/null 2>&1 || { \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends \
+	    $(FIRMWARE_DEBS); }
+
+# Host (GoogleTest, SITL, simavr bridge), AVR (rescuerunner.elf, egoboat.elf) and fuzzers.
+firmware: firmware-deps
+	cmake -S firmware -B $(FW)/host -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	cmake --build $(FW)/host
+	cmake -S firmware -B $(FW)/avr -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/avr-gcc.cmake \
+	  -DCMAKE_BUILD_TYPE=MinSizeRel >/dev/null
+	cmake --build $(FW)/avr
+	CC=clang CXX=clang++ cmake -S firmware -B $(FW)/fuzz -G Ninja -DFLEET_FUZZ=ON >/dev/null
+	cmake --build $(FW)/fuzz
+	avr-size -C --mcu=atmega2560 $(FW)/avr/rescuerunner.elf $(FW)/avr/egoboat.elf
+
+# The fuzzers for a bounded time each, from the vectors' seed corpus.
+fuzz: firmware $(STAMP)
+	rm -rf $(FW)/fuzz/corpus && $(BIN)/python firmware/fuzz/seed_corpus.py $(FW)/fuzz/corpus
+	cd $(FW)/fuzz && for f in protocol nmea; do \
+	  ./fuzz_$$f -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 corpus/$$f 2>&1 \
+	    | grep -E 'Done|ERROR|SUMMARY|stat::number_of_executed_units' ; \
+	  test $${PIPESTATUS[0]} -eq 0 || exit 1; done
+
+firmware-test: firmware
+	ctest --test-dir $(FW)/host --output-on-failure
+
+test: lint firmware-test fuzz
 	$(BIN)/python -m pytest
 
 thesis: $(STAMP)

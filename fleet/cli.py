@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import typing
 from pathlib import Path
 
-from fleet.scenario import ScenarioError, load_scenario
+from fleet.scenario import OnboardSettings, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_FAILED_RUN, EXIT_BAD_INPUT = 0, 1, 2
+BOARD_IMPLEMENTATIONS = typing.get_args(OnboardSettings.model_fields["firmware"].annotation)
 
 
 def _positive_float(text: str) -> float:
@@ -43,6 +45,7 @@ def default_out_dir(name: str) -> Path:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from fleet.firmware import FirmwareError
     from fleet.run import run_scenario
 
     sc = load_scenario(args.scenario)
@@ -51,9 +54,16 @@ def cmd_run(args: argparse.Namespace) -> int:
         update["seed"] = args.seed
     if args.duration is not None:
         update["duration"] = args.duration
+    if args.firmware is not None:
+        onboard = sc.links.onboard.model_copy(update={"firmware": args.firmware})
+        update["links"] = sc.links.model_copy(update={"onboard": onboard})
     sc = sc.model_copy(update=update)
     out = Path(args.out) if args.out else default_out_dir(sc.name)
-    result = run_scenario(sc, out, progress=not args.quiet)
+    try:
+        result = run_scenario(sc, out, progress=not args.quiet)
+    except FirmwareError as exc:
+        print(f"fleet run: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if result.status == "interrupted":
         print(f"fleet run: {result.error}; outputs so far in {out}", file=sys.stderr)
         return 130
@@ -123,6 +133,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=_seed, help="override the scenario's seed")
     run.add_argument("--duration", type=_positive_float, help="override the duration, seconds")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--firmware", choices=BOARD_IMPLEMENTATIONS,
+                     help="what runs the boards of networked vessels (default: the "
+                     "scenario's links.onboard.firmware): python, the firmware as host "
+                     "processes (sitl) or its AVR image under simavr; make firmware builds them")
     run.set_defaults(func=cmd_run)
 
     val = sub.add_parser("validate", help="check scenario files without running them")

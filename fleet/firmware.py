@@ -6,7 +6,7 @@ their sim socket (docs/firmware.md), in place of vessels/onboard.py.
 FirmwareProcess the interface of vessels.onboard's boards (handle, step, next_due_t and the
 outputs), so fleet.networked can run either: the simulator feeds it NMEA sentences made from
 its GPS and compass model (the same noise as the Python boards) and the handlebar motor's IR
-pulses, and reads back relays, the potentiometer byte and the steering target.
+pulses, and reads back relays, the potentiometer byte and the steering motor's direction.
 """
 
 from __future__ import annotations
@@ -31,7 +31,6 @@ BUILD = ROOT / "build" / "firmware"
 SITL = BUILD / "host" / "sitl"
 SIMAVR_BRIDGE = BUILD / "host" / "simavr_bridge"
 AVR_IMAGES = {"rr": BUILD / "avr" / "rescuerunner.elf", "eb": BUILD / "avr" / "egoboat.elf"}
-KINDS = ("sitl", "simavr")
 BOOT_MS = 200  # the firmware's clock at t = 0: the AVR's setup() has run by then
 START_TIMEOUT_S = 10.0
 ANSWER_TIMEOUT_S = 30.0  # simavr runs the Mega at about real time: a long T takes a while
@@ -43,15 +42,23 @@ class FirmwareError(RuntimeError):
     pass
 
 
-def executable(kind: str, role: str) -> list[str]:
+AVR_FAILSAFE_MS = 1500  # firmware/core/config.h's FAILSAFE_MS, built into the AVR image
+
+
+def executable(kind: str, role: str, failsafe_ms: int = AVR_FAILSAFE_MS) -> list[str]:
     """The command line of one firmware process of `kind` ("sitl" or "simavr") and `role`."""
     if kind == "sitl":
-        need, cmd = SITL, [str(SITL), "--role", role, "--port", "0", "--clock", "sim"]
+        need = SITL
+        cmd = [str(SITL), "--role", role, "--port", "0", "--clock", "sim", "--failsafe-ms",
+               str(failsafe_ms)]
     elif kind == "simavr":
+        if failsafe_ms != AVR_FAILSAFE_MS:
+            raise FirmwareError(f"the AVR image's failsafe is {AVR_FAILSAFE_MS} ms, built in "
+                                f"(config.h): use it, or firmware sitl for {failsafe_ms} ms")
         need = AVR_IMAGES[role]
         cmd = [str(SIMAVR_BRIDGE), str(need), "--port", "0"]
     else:
-        raise FirmwareError(f"unknown firmware {kind!r}: one of {', '.join(KINDS)}")
+        raise FirmwareError(f"unknown firmware {kind!r}: sitl or simavr")
     if not need.exists() or not Path(cmd[0]).exists():
         raise FirmwareError(f"{need} is not built: run `make firmware`")
     return cmd
@@ -60,9 +67,9 @@ def executable(kind: str, role: str) -> list[str]:
 class FirmwareProcess:
     """One firmware process on 127.0.0.1; a context manager that always stops it."""
 
-    def __init__(self, kind: str, role: str):
+    def __init__(self, kind: str, role: str, failsafe_ms: int = AVR_FAILSAFE_MS):
         self.kind, self.role = kind, role
-        self.proc = subprocess.Popen(executable(kind, role), stdout=subprocess.PIPE,
+        self.proc = subprocess.Popen(executable(kind, role, failsafe_ms), stdout=subprocess.PIPE,
                                      stderr=subprocess.DEVNULL)
         try:
             self.port, self.sim_port = self._ports()
@@ -165,14 +172,16 @@ class FirmwareBoard:
     TICK_S = 0.05  # the firmware's loop() runs at least this often in simulated time
 
     def __init__(self, kind: str, role: str, rng: np.random.Generator,
-                 sensors: SensorSettings | None = None):
+                 sensors: SensorSettings | None = None, failsafe_timeout_s: float = 1.5,
+                 pulses=None):
+        """pulses() gives the IR count of the boat's handlebar (the world's motor model)."""
         self.role = role
-        self.fw = FirmwareProcess(kind, role)
+        self.fw = FirmwareProcess(kind, role, round(1000 * failsafe_timeout_s))
+        self.pulses = pulses
         self.gps = _GpsImu(rng, sensors or SensorSettings())
         self.out: dict[str, str] = {}
         self.events: list[tuple[float, str, dict]] = []
         self.pulses_fed = 0
-        self.pulse_count = 0.0  # the world's IR count of this boat's handlebar (set by caller)
         self.next_tick_t = 0.0
 
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
@@ -185,10 +194,11 @@ class FirmwareBoard:
                                     math.degrees(cog_rad)))
             if self.role == "rr":
                 lines.append("C " + hdt(d.heading_imu_deg))
-        pulses = int(abs(self.pulse_count))
-        if pulses != self.pulses_fed:  # the IR sensor sees motor turns, not their direction
-            lines.append(f"P {abs(pulses - self.pulses_fed)}")
-            self.pulses_fed = pulses
+        if self.pulses is not None:  # the IR sensor counts turns, not their direction
+            count = round(self.pulses())
+            if count != self.pulses_fed:
+                lines.append(f"P {abs(count - self.pulses_fed)}")
+                self.pulses_fed = count
         lines.append(f"T {self.fw.clock_ms(t)}")
         self._outputs(t, self.fw.command(lines))
         self.next_tick_t = t + self.TICK_S
@@ -220,10 +230,17 @@ class FirmwareBoard:
         return float(pot_byte_to_throttle_pct(int(self.out["pot"])))
 
     @property
+    def motor_dir(self) -> int:
+        """The steering motor's direction: the firmware chases its target from the pulses."""
+        return int(self.out.get("motor", 0))
+
+    @property
     def handlebar_target_deg(self) -> float | None:
+        """The firmware's steering target where it reports one (the SITL does; the AVR's pins
+        show only the motor, which is what moves the handlebar either way)."""
         if self.out.get("steering_auto") != "1":
             return None
-        return float(self.out["target_deg"])
+        return float(self.out.get("target_deg", 0.0))
 
     def close(self) -> None:
         self.fw.close()

@@ -19,12 +19,13 @@ import numpy as np
 
 from fleet.autopilot.tuning import nomoto_first_order
 from fleet.controller import AUTO_STARTUP, MANUAL_STARTUP, Controlled, Controller
+from fleet.firmware import FirmwareBoard
 from fleet.scenario import Scenario, VesselConfig, start_ned
 from fleet.world import World
 from links.network import Node, SimNetwork
 from links.radio import RadioLinks, link_generators
 from vessels.onboard import EgoBoatBoard, RescuerunnerBoard, SensorSettings
-from vessels.waterjet import ENGINE_ON
+from vessels.waterjet import ENGINE_ON, PULSE_COUNT
 
 CONTROLLER = "ctl"
 
@@ -84,6 +85,7 @@ class NetworkedLoop:
         self.out_handlebar = np.zeros(len(networked))  # rad, where each board drives the bar
         self.out_throttle = np.zeros(len(networked))  # %, what reaches each engine
         self.out_engine = np.zeros(len(networked))  # 1.0 when running
+        self.out_motor = np.full(len(networked), np.nan)  # a firmware's motor output
 
         # Deterministic streams: boards first, then links, from the run's seed.
         root = np.random.SeedSequence(sc.seed)
@@ -94,12 +96,13 @@ class NetworkedLoop:
         sensors = SensorSettings(gps_rate_hz=o.gps_rate_hz, gps_sigma_m=o.gps_sigma_m,
                                  gps_speed_sigma_mps=o.gps_speed_sigma_mps,
                                  imu_sigma_deg=o.imu_sigma_deg)
-        self.boards: dict[int, RescuerunnerBoard | EgoBoatBoard] = {}
-        for i, rng in zip(boarded, board_rngs, strict=True):
-            vt = world.types[i]
-            self.boards[i] = (EgoBoatBoard(rng, sensors) if vessels[i].type == "egoboat" else
-                              RescuerunnerBoard(rng, sensors, o.failsafe_timeout_s,
-                                                vt.handlebar_max_deg, vt.handlebar_rate_deg_s))
+        self.boards: dict[int, RescuerunnerBoard | EgoBoatBoard | FirmwareBoard] = {}
+        try:
+            for i, rng in zip(boarded, board_rngs, strict=True):
+                self.boards[i] = self._board(o, vessels[i].type, world, i, rng, sensors)
+        except BaseException:
+            self.close()
+            raise
         self.board_vessels = np.array(boarded, dtype=np.int64)
         self.board_slot = {i: k for k, i in enumerate(boarded)}
         self.due_t = np.zeros(len(boarded))  # each board's next_due_t()
@@ -153,6 +156,26 @@ class NetworkedLoop:
         for i in networked:
             self._outputs(i)
 
+    @staticmethod
+    def _board(o, kind: str, world: World, i: int, rng, sensors: SensorSettings):
+        """Vessel i's board: the Python model, or the firmware in a process."""
+        role = "eb" if kind == "egoboat" else "rr"
+        if o.firmware != "python":
+            pulses = functools.partial(lambda k: float(world.prop.state[PULSE_COUNT, k]), i)
+            return FirmwareBoard(o.firmware, role, rng, sensors, o.failsafe_timeout_s,
+                                 pulses if role == "rr" else None)
+        if role == "eb":
+            return EgoBoatBoard(rng, sensors)
+        vt = world.types[i]
+        return RescuerunnerBoard(rng, sensors, o.failsafe_timeout_s, vt.handlebar_max_deg,
+                                 vt.handlebar_rate_deg_s)
+
+    def close(self) -> None:
+        """Stop the firmware processes, if any."""
+        for b in self.boards.values():
+            if isinstance(b, FirmwareBoard):
+                b.close()
+
     def _geometry(self, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance and relative speed of the two ends of each of `links`."""
         w, i, r = self.world, self.link_vessel[links], self.link_router[links]
@@ -167,6 +190,7 @@ class NetworkedLoop:
         w.external_handlebar[i] = self.out_handlebar
         w.external_throttle[i] = self.out_throttle
         w.prop.state[ENGINE_ON, i] = self.out_engine
+        w.external_motor[i] = self.out_motor
 
     def _outputs(self, i: int) -> None:
         """Read networked board i's outputs; they change only when it handles or steps."""
@@ -178,6 +202,8 @@ class NetworkedLoop:
         self.out_handlebar[k] = math.radians(target) if target is not None else 0.0
         self.out_throttle[k] = b.throttle_pct
         self.out_engine[k] = float(b.engine_on)
+        motor = b.motor_dir
+        self.out_motor[k] = np.nan if motor is None else motor
 
     def exchange(self, t: float, link_log=None) -> None:
         """Deliveries, sensors and timers, the controller, the network (after world.step()).
@@ -196,7 +222,7 @@ class NetworkedLoop:
                    float(w.eta[i, 2]))
             self.due_t[slot] = b.next_due_t()
             self._outputs(i)
-            if isinstance(b, RescuerunnerBoard) and b.events:
+            if b.events:
                 self.events += [(et, kind, i, f) for et, kind, f in b.events]
                 b.events.clear()
         self.controller.tick(t, self.net.send)

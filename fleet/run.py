@@ -14,6 +14,7 @@ from tqdm import tqdm
 from fleet.autopilot import tables as T
 from fleet.autopilot.autopilot import VesselPlan
 from fleet.autopilot.follow import drop_breadcrumbs
+from fleet.firmware import FirmwareError
 from fleet.geo import Origin
 from fleet.record import EventLog, LinkRecorder, Metrics, TrackRecorder
 from fleet.scenario import Scenario, VesselConfig, current_ned, dump_scenario, route_ned, start_ned
@@ -71,6 +72,13 @@ class Run:
         self.ids = [v.id for v in self.vessels]
         self.out_dir = out_dir
         self.world = build_world(sc, self.vessels)
+        self.networked = None  # built first: firmware that will not start leaves no folder
+        if any(v.control_loop == "networked" for v in self.vessels):
+            from fleet.networked import NetworkedLoop
+
+            origin = sc.origin_frame()
+            self.networked = NetworkedLoop(sc, self.vessels, self.world,
+                                           lambda v, lead: vessel_plan(v, origin, lead))
         if out_dir is not None:
             out_dir.mkdir(parents=True, exist_ok=True)
             (out_dir / "scenario.yaml").write_text(dump_scenario(sc), encoding="utf-8")
@@ -79,13 +87,7 @@ class Run:
         self.events = EventLog(out_dir / "events.jsonl" if out_dir else None)
         self.metrics = Metrics(self.ids)
         self.sample_every = max(1, round(sc.outputs.track_interval_s / sc.dt))
-        self.networked = None
-        if any(v.control_loop == "networked" for v in self.vessels):
-            from fleet.networked import NetworkedLoop
-
-            origin = sc.origin_frame()
-            self.networked = NetworkedLoop(sc, self.vessels, self.world,
-                                           lambda v, lead: vessel_plan(v, origin, lead))
+        if self.networked is not None:
             self.link_log = LinkRecorder(out_dir / "links.parquet" if out_dir else None,
                                          self.networked.link_names)
 
@@ -168,6 +170,8 @@ class Run:
             error = (f"numerical blow-up: vessel {self.ids[exc.vessel]} at t={exc.t:.2f} s: "
                      f"{exc.what}")
             self.events.emit(exc.t, "blow_up", self.ids[exc.vessel], detail=exc.what)
+        except FirmwareError as exc:
+            status, error = "failed", f"firmware at t={w.t:.2f} s: {exc}"
         except KeyboardInterrupt:
             status, error = "interrupted", f"interrupted at t={w.t:.2f} s"
         finally:
@@ -175,6 +179,7 @@ class Run:
             self.tracks.close()
             self.events.close()
             if self.networked is not None:
+                self.networked.close()
                 self.link_log.close()
         metrics = {
             "scenario": self.sc.name, "seed": self.sc.seed, "status": status, "error": error,

@@ -133,6 +133,9 @@ class OnboardSettings(Strict):
     gps_sigma_m: float = Field(1.5, ge=0)
     gps_speed_sigma_mps: float = Field(0.05, ge=0)
     imu_sigma_deg: float = Field(2.0, ge=0)
+    firmware: Literal["python", "sitl", "simavr"] = Field(
+        "python", description="what runs the boards: the Python model (vessels/onboard.py), "
+        "the real firmware as host processes, or its AVR image under simavr (make firmware)")
 
 
 class Links(Strict):

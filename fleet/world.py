@@ -51,12 +51,12 @@ class Contact:
 
 
 @njit(cache=True)
-def _physics(eta, nu, hull, prop_p, prop_s, ap_s, current_x, current_y, dt, vel_rows, row_of,
-             vel_col, angvel_col, world_vel):
+def _physics(eta, nu, hull, prop_p, prop_s, ap_s, motor_cmd, current_x, current_y, dt,
+             vel_rows, row_of, vel_col, angvel_col, world_vel):
     """Actuators, jet forces and hull dynamics; integrates nu; fills pymunk's velocity rows."""
     for i in range(eta.shape[0]):
         tau_x, tau_y, tau_n = propulsion_step(prop_p, prop_s, i, dt, ap_s[THROTTLE_CMD, i],
-                                              ap_s[HANDLEBAR_CMD, i])
+                                              ap_s[HANDLEBAR_CMD, i], motor_cmd[i])
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
         u_c = current_x * c + current_y * s
         v_c = -current_x * s + current_y * c
@@ -121,6 +121,7 @@ class World:
         self.external = np.empty(0, dtype=np.int64)
         self.external_handlebar = np.zeros(n)  # rad
         self.external_throttle = np.zeros(n)  # %
+        self.external_motor = np.full(n, np.nan)  # a firmware's motor direction; NaN: none
         self.world_vel = np.zeros((n, 2))  # NED velocity before the contact step
         self.n_events = 0
         self._build_space()
@@ -179,8 +180,9 @@ class World:
             self.autopilot.state[HANDLEBAR_CMD, ext] = self.external_handlebar[ext]
             self.autopilot.state[THROTTLE_CMD, ext] = self.external_throttle[ext]
         _physics(self.eta, self.nu, self.hull, self.prop.params, self.prop.state,
-                 self.autopilot.state, self.current[0], self.current[1], dt, self._vel_rows,
-                 self.row_of, self._vel_col, self._angvel_col, self.world_vel)
+                 self.autopilot.state, self.external_motor, self.current[0], self.current[1],
+                 dt, self._vel_rows, self.row_of, self._vel_col, self._angvel_col,
+                 self.world_vel)
         pb.set_space_bodies(self.space, _VEL_FIELDS, self._vel_buf)
         self.space.step(dt)
         contacts = self._contacts()

@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
 from pathlib import Path
 
 import pytest
 
+from fleet.firmware import AVR_IMAGES, SIMAVR_BRIDGE, SITL
 from fleet.run import Run, run_scenario
 from fleet.scenario import Scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
+
+# `make test` builds the firmware first; a bare pytest without it skips, CI never does.
+needs_firmware = pytest.mark.skipif(
+    not os.environ.get("CI") and not (SITL.exists() and SIMAVR_BRIDGE.exists()
+                                      and all(p.exists() for p in AVR_IMAGES.values())),
+    reason="firmware not built: `make firmware` (make test does)")
 
 
 def scenario(text: str) -> Scenario:
@@ -32,3 +41,15 @@ def make_run():
 @pytest.fixture
 def root() -> Path:
     return ROOT
+
+
+def digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def twice(sc: Scenario, folder: Path, duration: float, files: tuple[str, ...]) -> None:
+    """Run sc twice into folder/a and folder/b; every named output must match bit for bit."""
+    for name in ("a", "b"):
+        run_scenario(sc, folder / name, duration=duration, plots=False)
+    for f in files:
+        assert digest(folder / "a" / f) == digest(folder / "b" / f), f

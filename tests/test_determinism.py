@@ -1,23 +1,9 @@
 """Same scenario and seed: the same bytes out."""
 
-import hashlib
-
-from conftest import ROOT
+from conftest import ROOT, digest, twice
 
 from fleet.run import run_scenario
 from fleet.scenario import load_scenario
-
-
-def digest(path):
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def twice(sc, folder, duration, files):
-    """Run sc twice into folder/a and folder/b; every named output must match bit for bit."""
-    for name in ("a", "b"):
-        run_scenario(sc, folder / name, duration=duration, plots=False)
-    for f in files:
-        assert digest(folder / "a" / f) == digest(folder / "b" / f), f
 
 
 def test_two_runs_give_identical_outputs(tmp_path):

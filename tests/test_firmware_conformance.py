@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, needs_firmware
 
-from fleet.firmware import AVR_IMAGES, SIMAVR_BRIDGE, SITL, FirmwareProcess, hdt, rmc
+from fleet.firmware import FirmwareProcess, hdt, rmc
 from links.arduino import MAX_DATAGRAM
 from vessels.onboard import EgoBoatBoard, RescuerunnerBoard, SensorSettings
 from vessels.waterjet import throttle_pct_to_pot_byte
@@ -26,9 +26,6 @@ TICK_S = 0.01
 SENSORS_S = 0.15  # the GPS sentence takes 80 ms at 9600 baud: t = 0 comes after it
 DEG_PER_PULSE = 0.66
 
-needs_build = pytest.mark.skipif(not (SITL.exists() and SIMAVR_BRIDGE.exists()
-                                      and AVR_IMAGES["rr"].exists()),
-                                 reason="firmware not built: `make firmware` (make test does)")
 
 
 def datagram(v) -> bytes:
@@ -145,7 +142,7 @@ def make(kind, role):
     return PythonModel(role) if kind == "python" else Firmware(kind, role)
 
 
-@needs_build
+@needs_firmware
 @pytest.mark.parametrize("seq", SEQUENCES["sequences"], ids=lambda s: s["name"])
 def test_sequences_agree_across_python_sitl_and_avr(seq):
     results = {}
@@ -167,7 +164,7 @@ def test_sequences_agree_across_python_sitl_and_avr(seq):
                 assert fw["rejected"] == py["rejected"], (kind, py["t"])
 
 
-@needs_build
+@needs_firmware
 @pytest.mark.parametrize("kind", ["python", "sitl", "simavr"])
 @pytest.mark.parametrize("role", ["rr", "eb"])
 def test_every_protocol_vector_is_answered_or_rejected_alike(kind, role):

@@ -179,6 +179,11 @@ class RescuerunnerBoard:
         return float(self.throttle_cmd_pct)
 
     @property
+    def motor_dir(self) -> None:
+        """The model leaves the motor to the world, which chases handlebar_target_deg."""
+        return None
+
+    @property
     def handlebar_target_deg(self) -> float | None:
         """Where the motor drives the handlebar; None while the rider steers."""
         if not self.steering_auto:
@@ -196,6 +201,7 @@ class EgoBoatBoard:
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None):
         self.sensors = _GpsImu(rng, sensors or SensorSettings())
         self.rejected: Counter[str] = Counter()
+        self.events: list[tuple[float, str, dict]] = []  # none: the ego boat has no failsafe
 
     def handle(self, t: float, datagram: bytes) -> bytes | None:
         cmd = parse(datagram)

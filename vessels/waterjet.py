@@ -69,8 +69,10 @@ def jet_forces(thrust, nozzle, jet_arm):
 
 
 @njit(cache=True)
-def propulsion_step(p, s, i, dt, throttle_pct, handlebar_target):
-    """Advance vessel i's engine and handlebar motor by dt; returns its jet forces (X, Y, N)."""
+def propulsion_step(p, s, i, dt, throttle_pct, handlebar_target, motor_cmd=np.nan):
+    """Advance vessel i's engine and handlebar motor by dt; returns its jet forces (X, Y, N).
+    motor_cmd, when not NaN, is the motor direction a board drives (the real firmware chases
+    its target itself); NaN: the motor chases handlebar_target here."""
     thrust_cmd = p[T_IDLE, i] + p[T_SPAN, i] * quantise_throttle_pct(throttle_pct) / 100.0
     if s[ENGINE_ON, i] == 0.0:
         thrust_cmd = 0.0
@@ -82,7 +84,9 @@ def propulsion_step(p, s, i, dt, throttle_pct, handlebar_target):
     target = min(max(handlebar_target, -bar_max), bar_max)
     err_counts = target * p[COUNTS_PER_RAD, i] - s[PULSE_COUNT, i]
     direction = 0.0
-    if abs(err_counts) > p[DEADBAND, i]:
+    if not math.isnan(motor_cmd):
+        direction = motor_cmd
+    elif abs(err_counts) > p[DEADBAND, i]:
         direction = 1.0 if err_counts > 0 else -1.0
     s[MOTOR_DIR, i] = direction
     bar = s[HANDLEBAR, i] + direction * p[BAR_RATE, i] * dt

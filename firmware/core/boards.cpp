@@ -63,7 +63,7 @@ void Rescuerunner::timers(uint32_t now) {
     init_ = INIT_TO_CENTRE;  // at the stop: from here the pulses count the angle
     handlebar_mdeg_ = -1000L * STEERING_LIMIT_DEG;
   }
-  if (init_ == INIT_TO_CENTRE && handlebar_mdeg_ >= 0) {
+  if (init_ == INIT_TO_CENTRE && handlebar_mdeg_ >= -DEADBAND_MDEG) {  // within half a pulse
     init_ = INIT_NONE;
     initialised_ = true;
   }
@@ -136,7 +136,8 @@ void Rescuerunner::handle(const Command& cmd) {
 }
 
 int8_t Rescuerunner::handlebarTargetDeg() const {
-  if (init_ != INIT_NONE) return -STEERING_LIMIT_DEG;
+  if (init_ == INIT_TO_LEFT_STOP) return -STEERING_LIMIT_DEG;
+  if (init_ == INIT_TO_CENTRE) return 0;
   return failsafe_ ? 0 : steering_deg_;
 }
 

@@ -52,6 +52,7 @@ bool parseAngle(const char* text, const char* hemisphere, int degree_digits, int
     if (!isDigit(text[i])) return false;
     degrees = degrees * 10 + (text[i] - '0');
   }
+  if (degrees > limit_deg) return false;
   int32_t minutes_e6;
   if (!parseScaled(text + degree_digits, 6, &minutes_e6) || minutes_e6 >= 60000000)
     return false;

@@ -59,10 +59,10 @@ TEST(Boards, SteeringInitSweepsLeftThenCountsToCentre) {
   hw.now_ms = INIT_LEFT_MS;
   rr.loop();
   EXPECT_EQ(hw.motor, 1);
-  hw.pulses += 45;  // 29.7 degrees: not yet at the centre
+  hw.pulses += 44;  // 29.04 degrees: not yet at the centre
   rr.loop();
   EXPECT_FALSE(rr.steeringInitialised());
-  hw.pulses += 1;
+  hw.pulses += 1;  // 29.7: within half a pulse of it
   rr.loop();
   EXPECT_TRUE(rr.steeringInitialised());
   EXPECT_EQ(hw.motor, 0);  // steering is manual: the motor stops at the centre

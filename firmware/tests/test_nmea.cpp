@@ -48,3 +48,11 @@ TEST(Nmea, GgaSouthWestAndHdt) {
   ASSERT_EQ(feed(r, "$HCHDT,359.6,T*20\r\n", &f), SENTENCE_HDT);
   EXPECT_EQ(f.heading_deg, 0);
 }
+
+TEST(Nmea, DegreesBeyondTheGlobeAreRejected) {  // found by fuzz_nmea: 501 degrees overflowed
+  NmeaReader r;
+  Fix f;
+  EXPECT_EQ(feed(r, "$GPGGA,120000,3354.000006,S,50130.000000,W,1,08,0.9,1.0,M,0.0,M,,*7E\r\n", &f),
+            SENTENCE_NONE);
+  EXPECT_FALSE(f.position_valid);
+}

@@ -1,0 +1,36 @@
+"""Writes the fuzzers' seed corpora from the shared protocol vectors and a few NMEA sentences.
+
+    python firmware/fuzz/seed_corpus.py OUT_DIR    -> OUT_DIR/protocol/*, OUT_DIR/nmea/*
+
+Inputs that once found a bug stay in firmware/fuzz/regressions/ (named protocol-* or nmea-*)
+and join their corpus.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+NMEA = [
+    "$GPRMC,120000.00,A,5740.452000,N,01150.310000,E,9.72,123.4,131226,,,A*62\r\n",
+    "$GPGGA,120000,3354.000006,S,01830.000000,W,1,08,0.9,1.0,M,0.0,M,,*73\r\n",
+    "$HCHDT,359.6,T*20\r\n",
+    "$GPRMC,120000.00,V,,,,,,,131226,,,N*7B\r\n",
+]
+
+
+def main(out: Path) -> None:
+    vectors = json.loads((ROOT / "tests" / "vectors" / "arduino_protocol.json").read_text())
+    (out / "protocol").mkdir(parents=True, exist_ok=True)
+    (out / "nmea").mkdir(parents=True, exist_ok=True)
+    for k, v in enumerate(vectors["parse"]):
+        d = bytes.fromhex(v["datagram_hex"]) if "datagram_hex" in v else v["datagram"].encode()
+        (out / "protocol" / f"vector{k:03d}").write_bytes(d)
+    for k, s in enumerate(NMEA):
+        (out / "nmea" / f"sentence{k}").write_bytes(s.encode("ascii"))
+    for found in sorted((ROOT / "firmware" / "fuzz" / "regressions").iterdir()):
+        (out / found.name.split("-")[0] / found.name).write_bytes(found.read_bytes())
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]))

@@ -1,8 +1,9 @@
-"""The `fleet` command: run, validate, thesis."""
+"""The `fleet` command: run, serve, validate, thesis, sweep."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 import typing
@@ -44,6 +45,14 @@ def default_out_dir(name: str) -> Path:
     return out
 
 
+def _with_firmware(sc, firmware: str | None):
+    """sc with its boards run by `firmware` (--firmware), or as it is."""
+    if firmware is None:
+        return sc
+    onboard = sc.links.onboard.model_copy(update={"firmware": firmware})
+    return sc.model_copy(update={"links": sc.links.model_copy(update={"onboard": onboard})})
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from fleet.firmware import FirmwareError
     from fleet.run import run_scenario
@@ -54,10 +63,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         update["seed"] = args.seed
     if args.duration is not None:
         update["duration"] = args.duration
-    if args.firmware is not None:
-        onboard = sc.links.onboard.model_copy(update={"firmware": args.firmware})
-        update["links"] = sc.links.model_copy(update={"onboard": onboard})
-    sc = sc.model_copy(update=update)
+    sc = _with_firmware(sc.model_copy(update=update), args.firmware)
     out = Path(args.out) if args.out else default_out_dir(sc.name)
     try:
         result = run_scenario(sc, out, progress=not args.quiet)
@@ -73,6 +79,36 @@ def cmd_run(args: argparse.Namespace) -> int:
         return EXIT_FAILED_RUN
     print(f"{sc.name}: {result.steps} steps, outputs in {out}")
     return EXIT_OK
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from fleet.firmware import FirmwareError
+    from fleet.serve import Server
+
+    sc = _with_firmware(load_scenario(args.scenario), args.firmware)
+    out = Path(args.out) if args.out else default_out_dir(sc.name)
+    try:
+        server = Server(sc, out, args.speedup, args.gcs)
+    except (OSError, ValueError, FirmwareError) as exc:
+        print(f"fleet serve: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    gcs = "{}:{}".format(*args.gcs) if args.gcs else sc.mavlink.gcs
+    for i, (v, sysid) in enumerate(zip(server.run.vessels, server.sysids, strict=True)):
+        tcp = f", tcp 127.0.0.1:{sc.mavlink.tcp_base_port + 10 * i}" \
+            if sc.mavlink.tcp_base_port else ""
+        print(f"sysid {sysid}: {v.id} ({v.type}) -> udp {gcs}{tcp}")
+    print(f"serving {sc.name} at {args.speedup:g}x; Ctrl-C stops; outputs in {out}", flush=True)
+    result = server.serve(args.duration or math.inf)
+    print(f"{sc.name}: {result.status} at t={result.metrics['duration_s']:.1f} s, "
+          f"outputs in {out}", flush=True)
+    return EXIT_OK if result.status in ("completed", "interrupted") else EXIT_FAILED_RUN
+
+
+def _gcs(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    if not host.startswith("127.") or not port.isdigit() or not 0 < int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"a loopback HOST:PORT, e.g. 127.0.0.1:14550: {text!r}")
+    return host, int(port)
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -138,6 +174,20 @@ def build_parser() -> argparse.ArgumentParser:
                      "scenario's links.onboard.firmware): python, the firmware as host "
                      "processes (sitl) or its AVR image under simavr; make firmware builds them")
     run.set_defaults(func=cmd_run)
+
+    srv = sub.add_parser("serve", help="run a scenario in real time, every vessel a MAVLink "
+                         "vehicle (docs/mavlink.md)")
+    srv.add_argument("scenario", help="scenario YAML file")
+    srv.add_argument("--speedup", type=_positive_float, default=1.0,
+                     help="simulated seconds per wall-clock second (default 1)")
+    srv.add_argument("--gcs", type=_gcs, help="where the vessels send their streams "
+                     "(default the scenario's mavlink.gcs, 127.0.0.1:14550)")
+    srv.add_argument("--out", help="run folder (default runs/NAME-TIMESTAMP)")
+    srv.add_argument("--duration", type=_positive_float,
+                     help="stop after this many simulated seconds (default: at Ctrl-C)")
+    srv.add_argument("--firmware", choices=BOARD_IMPLEMENTATIONS,
+                     help="what runs the boards of networked vessels, as for run")
+    srv.set_defaults(func=cmd_serve)
 
     val = sub.add_parser("validate", help="check scenario files without running them")
     val.add_argument("files", nargs="+", help="scenario YAML files")

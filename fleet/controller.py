@@ -15,7 +15,7 @@ vessel's route, or Follow me behind its leader, with breadcrumbs from the leader
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -24,12 +24,19 @@ from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.follow import drop_breadcrumbs
 from fleet.geo import Origin
 from links.arduino import BoatData, Op, ack, connected, encode, parse, parse_data, set_nav
+from links.mavlink import ACCEPTED
 
 AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_RELAY_AUT)
 MANUAL_STARTUP = (Op.RR_CONNECT,)
 CONTROL_SUBSTEP_S = 0.02
 YAW_RATE_GAIN = 0.3  # beta of the alpha-beta heading estimate
 YAW_RATE_SMOOTHING = 1.0
+
+
+# What the controller sends a boat each period once its commands are through: setNav from
+# the autopilot, setNav from a remote driver's sticks, setNav idle and centred, or nothing
+# (the rider has the boat).
+STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF = "auto", "sticks", "idle", "off"
 
 
 @dataclass
@@ -42,7 +49,14 @@ class Controlled:
     leader_row: int = -1
     leader_node: str | None = None
     startup: tuple[Op, ...] = AUTO_STARTUP
-    phase: int = 0  # index into startup; len(startup): running
+    # State-changing commands still to be acknowledged, first the startup sequence; each is
+    # resent every period until its ACK, which resolves its Outcome (links.mavlink).
+    queue: list = field(default_factory=list)
+    started: bool = False  # the startup sequence is through
+    steer: str = STEER_AUTO
+    sticks: tuple[float, float] = (0.0, 0.0)  # handlebar deg, throttle % (STEER_STICKS)
+    data: BoatData | None = None  # the last RR_getData answer, and when it came
+    data_t: float = -math.inf
     leader_connected: bool = False
     poll_sent_t: float = math.nan
     rtt_sum_s: float = 0.0  # RR_getData to its answer, summed over rtt_count polls
@@ -51,11 +65,16 @@ class Controlled:
     handlebar_rad: float = 0.0  # what the last setNav asked for
     last_fix_t: float = -math.inf
 
+    def __post_init__(self):
+        self.queue = [(op, None) for op in self.startup]
+        if self.manual:
+            self.steer = STEER_OFF
+
 
 class Controller:
     def __init__(self, name: str, controlled: list[Controlled], rows: list[VesselPlan],
                  node_of_row: dict[int, str], start_eta: np.ndarray, origin: Origin,
-                 rate_hz: float, reply_wait_s: float):
+                 rate_hz: float, reply_wait_s: float, mission_capacity: int = 1):
         """rows: the autopilot plans of every vessel the controller tracks (the controlled
         ones and their leaders, whose plans hold); start_eta their poses at t = 0, the
         controller's first estimate."""
@@ -73,7 +92,7 @@ class Controller:
         self.eta = np.array(start_eta, dtype=np.float64)
         self.nu = np.zeros_like(self.eta)
         self.estimate_t = np.zeros(len(self.eta))  # when each row's estimate was last moved
-        self.autopilot = Autopilot(rows, self.eta, self.nu)
+        self.autopilot = Autopilot(rows, self.eta, self.nu, mission_capacity)
         self.next_poll_t = 0.0
         self.next_steer_t = math.inf
         self.events: list[tuple[float, str, str, dict]] = []  # (t, type, node, fields)
@@ -86,12 +105,15 @@ class Controller:
             self._from_leader(t, c, payload)
 
     def _from_boat(self, t: float, c: Controlled, payload: bytes) -> None:
-        if c.phase < len(c.startup):
-            op = c.startup[c.phase]
+        if c.queue:
+            op, outcome = c.queue[0]
             want = connected(op) if op is Op.RR_CONNECT else ack(op)
             if payload == want:
-                c.phase += 1
-                if c.phase == len(c.startup):
+                c.queue.pop(0)
+                if outcome is not None:
+                    outcome.result = ACCEPTED
+                if not c.queue and not c.started:
+                    c.started = True
                     self.events.append((t, "mode", c.node, {"mode": "manual" if c.manual
                                                            else "networked"}))
                 return
@@ -102,6 +124,7 @@ class Controller:
                 c.rtt_count += 1
                 c.poll_sent_t = math.nan
             self._estimate(t, c.row, data, c)
+            c.data, c.data_t = data, t
 
     def _from_leader(self, t: float, c: Controlled, payload: bytes) -> None:
         if payload in (b"EBconnected", b"RRconnected"):
@@ -140,8 +163,8 @@ class Controller:
                         if not c.leader_connected else \
                         (Op.EB_GET_DATA if kind == "EB" else Op.RR_GET_DATA)
                     send(t, self.name, c.leader_node, encode(op))
-                if c.phase < len(c.startup):  # resend until acknowledged
-                    send(t, self.name, c.node, encode(c.startup[c.phase]))
+                if c.queue:  # resend until acknowledged
+                    send(t, self.name, c.node, encode(c.queue[0][0]))
                 else:
                     c.poll_sent_t = t
                     send(t, self.name, c.node, encode(Op.RR_GET_DATA))
@@ -184,8 +207,19 @@ class Controller:
         for _ in range(max(1, round(self.period / CONTROL_SUBSTEP_S))):
             ap.control(self.eta, self.nu, CONTROL_SUBSTEP_S)
         for c in self.controlled:
-            if c.phase == len(c.startup) and not c.manual:
-                datagram = set_nav(math.degrees(ap.state[T.HANDLEBAR_CMD, c.row]),
-                                   ap.state[T.THROTTLE_CMD, c.row])
-                c.handlebar_rad = math.radians(parse(datagram).steering_deg)
-                send(t, self.name, c.node, datagram)
+            if not c.started or c.steer == STEER_OFF:
+                continue
+            if c.steer == STEER_AUTO:
+                steering_deg = math.degrees(ap.state[T.HANDLEBAR_CMD, c.row])
+                throttle_pct = ap.state[T.THROTTLE_CMD, c.row]
+            elif c.steer == STEER_STICKS:
+                steering_deg, throttle_pct = c.sticks
+            else:
+                steering_deg = throttle_pct = 0.0
+            datagram = set_nav(steering_deg, throttle_pct)
+            c.handlebar_rad = math.radians(parse(datagram).steering_deg)
+            send(t, self.name, c.node, datagram)
+
+    def command(self, c: Controlled, op: Op, outcome) -> None:
+        """Queue a state-changing command for boat c; outcome.result is set on its ACK."""
+        c.queue.append((op, outcome))

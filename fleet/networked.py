@@ -70,15 +70,21 @@ def node_name(v: VesselConfig) -> str:
 
 
 class NetworkedLoop:
-    def __init__(self, sc: Scenario, vessels: list[VesselConfig], world: World, plan_of):
-        """plan_of(vessel, leader_row) gives a vessel's autopilot plan (fleet.run)."""
+    def __init__(self, sc: Scenario, vessels: list[VesselConfig], world: World, plan_of,
+                 mission_capacity: int = 1, poll_every_egoboat: bool = False):
+        """plan_of(vessel, leader_row) gives a vessel's autopilot plan (fleet.run).
+        poll_every_egoboat: the controller tracks every ego boat, not only the leaders of
+        its followers (a GCS may send a boat to follow any of them)."""
         self.world = world
         index = {v.id: i for i, v in enumerate(vessels)}
         self.origin = sc.origin_frame()
         links = sc.links
         networked = [i for i, v in enumerate(vessels) if v.control_loop == "networked"]
-        polled = sorted({index[vessels[i].follow.leader] for i in networked
-                         if vessels[i].follow is not None} - set(networked))
+        polled = {index[vessels[i].follow.leader] for i in networked
+                  if vessels[i].follow is not None}
+        if poll_every_egoboat:
+            polled |= {i for i, v in enumerate(vessels) if v.type == "egoboat"}
+        polled = sorted(polled - set(networked))
         self.networked = np.array(networked, dtype=np.int64)
         world.external = self.networked
         self.out_slot = {i: k for k, i in enumerate(networked)}
@@ -148,7 +154,12 @@ class NetworkedLoop:
         c = links.controller
         self.controller = Controller(CONTROLLER, controlled, plans,
                                      {row_of[i]: self.node_of[i] for i in rows}, start,
-                                     self.origin, c.rate_hz, c.reply_wait_s)
+                                     self.origin, c.rate_hz, c.reply_wait_s,
+                                     mission_capacity)
+        self.row_of = row_of  # vessel index -> controller row
+        self.controlled_of = {i: ctl for i, ctl in zip(networked, controlled, strict=True)}
+        self.link_of = link_index  # vessel index -> its Wi-Fi link
+        self.last_radio = np.full((len(wifi), 2), np.nan)  # per link: last RSSI, SNR (dB)
         self.events: list[tuple[float, str, int, dict]] = []  # (t, type, vessel, fields)
         # Per link and 10 m range bin: datagrams sent and lost, for loss_pct_by_range.
         self.range_sent: dict[tuple[int, int], int] = {}
@@ -231,6 +242,7 @@ class NetworkedLoop:
             self.events.append((et, kind, self.vessel_of_node[node], f))
         self.controller.events.clear()
         for rec in self.net.log:
+            self.last_radio[rec.link] = rec.rssi_dbm, rec.snr_db
             key = (rec.link, int(rec.distance_m // 10))
             self.range_sent[key] = self.range_sent.get(key, 0) + 1
             if not rec.delivered:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,7 +41,11 @@ def vessel_plan(v: VesselConfig, origin: Origin, leader_index: int) -> VesselPla
                       leader_index=leader_index if auto and v.follow else -1, course=course)
 
 
-def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None) -> World:
+MISSION_CAPACITY = 256  # waypoints a served vessel's mission may hold
+
+
+def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None,
+                mission_capacity: int = 1) -> World:
     vessels = vessels if vessels is not None else sc.all_vessels()
     origin = sc.origin_frame()
     index = {v.id: i for i, v in enumerate(vessels)}
@@ -51,7 +56,8 @@ def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None) -> Worl
              for v in vessels]
     engine_on = np.array([v.start.engine_running if v.start.engine_running is not None
                           else v.control_loop != "networked" for v in vessels], dtype=float)
-    return World(types, start, plans, sc.dt, current_ned(sc.environment), engine_on)
+    return World(types, start, plans, sc.dt, current_ned(sc.environment), engine_on,
+                 mission_capacity)
 
 
 @dataclass
@@ -66,19 +72,22 @@ class RunResult:
 class Run:
     """One scenario run; writes into out_dir when given (None: in memory only, for benches)."""
 
-    def __init__(self, sc: Scenario, out_dir: Path | None):
+    def __init__(self, sc: Scenario, out_dir: Path | None, serving: bool = False):
+        """serving: for fleet serve: queues that hold missions, every ego boat polled."""
         self.sc = sc
         self.vessels = sc.all_vessels()
         self.ids = [v.id for v in self.vessels]
         self.out_dir = out_dir
-        self.world = build_world(sc, self.vessels)
+        capacity = MISSION_CAPACITY if serving else 1
+        self.world = build_world(sc, self.vessels, capacity)
         self.networked = None  # built first: firmware that will not start leaves no folder
         if any(v.control_loop == "networked" for v in self.vessels):
             from fleet.networked import NetworkedLoop
 
             origin = sc.origin_frame()
             self.networked = NetworkedLoop(sc, self.vessels, self.world,
-                                           lambda v, lead: vessel_plan(v, origin, lead))
+                                           lambda v, lead: vessel_plan(v, origin, lead),
+                                           capacity, poll_every_egoboat=serving)
         if out_dir is not None:
             out_dir.mkdir(parents=True, exist_ok=True)
             (out_dir / "scenario.yaml").write_text(dump_scenario(sc), encoding="utf-8")
@@ -136,9 +145,12 @@ class Run:
         })
 
     # -- the loop -----------------------------------------------------------------------------
-    def execute(self, duration: float, progress: bool = False) -> RunResult:
+    def execute(self, duration: float, progress: bool = False,
+                between_steps: Callable[[float], None] | None = None) -> RunResult:
+        """Run for duration seconds (math.inf: until interrupted); between_steps(t) is called
+        after every step (fleet serve: the wall clock and the MAVLink traffic)."""
         w, ap = self.world, self.world.autopilot
-        n_steps = round(duration / self.sc.dt)
+        n_steps = round(duration / self.sc.dt) if math.isfinite(duration) else None
         for i in range(w.n):
             self.events.emit(0.0, "mode", self.ids[i], mode=T.MODE_NAMES[ap.mode[i]],
                              reason="start")
@@ -148,7 +160,9 @@ class Run:
         bar = tqdm(total=n_steps, disable=not progress, unit="step", mininterval=0.5,
                    desc=self.sc.name)
         try:
-            for k in range(1, n_steps + 1):
+            k = 0
+            while n_steps is None or k < n_steps:
+                k += 1
                 if self.networked is not None:
                     self.networked.actuate()
                 contacts = w.step()
@@ -162,9 +176,11 @@ class Run:
                 self.metrics.update(w.eta, w.nu, ap)
                 if k % self.sample_every == 0:
                     self._sample()
+                if between_steps is not None:
+                    between_steps(w.t)
                 if k % 500 == 0:
                     bar.update(500)
-            bar.update(n_steps - bar.n)
+            bar.update(k - bar.n)
         except BlowUp as exc:
             status = "failed"
             error = (f"numerical blow-up: vessel {self.ids[exc.vessel]} at t={exc.t:.2f} s: "

@@ -99,6 +99,9 @@ class VesselConfig(Strict):
     controller: ControllerMode | None = Field(
         None, description="networked only: what the controller does with this vessel; default "
         "its route or follow target (auto)")
+    sysid: int | None = Field(
+        None, ge=1, le=254, description="its MAVLink system id in fleet serve (default: its "
+        "position in the vessel list, from 1)")
 
     @field_validator("type")
     @classmethod
@@ -169,6 +172,18 @@ class Outputs(Strict):
     plot_vessels_max: int = Field(12, ge=0, description="speed plots for at most this many")
 
 
+class MavlinkSettings(Strict):
+    """fleet serve's MAVLink endpoints (docs/mavlink.md)."""
+
+    gcs: str = Field("127.0.0.1:14550", pattern=r"^127\.\d+\.\d+\.\d+:\d{1,5}$",
+                     description="where every vessel sends its stream (loopback only)")
+    tcp_base_port: int = Field(
+        5760, ge=0, le=65000, description="vessel i also serves TCP on base + 10 i; 0: none")
+    signing_passphrase: str | None = Field(
+        None, min_length=1, description="MAVLink 2 signing key = SHA-256 of this passphrase "
+        "(as MAVProxy's `signing key`); unsigned and wrongly signed commands are dropped")
+
+
 class Scenario(Strict):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=80)
     description: str = ""
@@ -180,6 +195,7 @@ class Scenario(Strict):
     vessels: list[VesselConfig] = []
     groups: list[Group] = []
     links: Links = Links()
+    mavlink: MavlinkSettings = MavlinkSettings()
     outputs: Outputs = Outputs()
 
     def all_vessels(self) -> list[VesselConfig]:
@@ -231,6 +247,13 @@ def route_ned(v: VesselConfig, origin: Origin) -> np.ndarray | None:
     if v.route is None:
         return None
     return np.array([point_ned(p, origin) for p in v.route.waypoints], dtype=np.float64)
+
+
+def mavlink_sysids(vessels: list[VesselConfig]) -> list[int]:
+    """Each vessel's MAVLink sysid: its own, else the lowest free one from 1 (0: none left)."""
+    taken = {v.sysid for v in vessels if v.sysid is not None}
+    free = (k for k in range(1, 255) if k not in taken)
+    return [v.sysid if v.sysid is not None else next(free, 0) for v in vessels]
 
 
 def current_ned(env: Environment) -> tuple[float, float]:
@@ -320,6 +343,9 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
         if v.id in seen:
             problems.append((loc, f"duplicate vessel id {v.id!r}"))
         seen[v.id] = i
+    sysids = [v.sysid for v in vessels if v.sysid is not None]
+    for k in sorted({k for k in sysids if sysids.count(k) > 1}):
+        problems.append((("vessels",), f"sysid {k} is given to more than one vessel"))
     if not vessels:
         problems.append((("vessels",), "a scenario needs at least one vessel"))
     by_id = {v.id: v for v in vessels}

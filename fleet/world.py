@@ -97,8 +97,9 @@ def _read_back(rows, order, pos_col, angle_col, vel_col, angvel_col, eta, nu, sp
 class World:
     def __init__(self, types: list[VesselType], start: np.ndarray, plans: list[VesselPlan],
                  dt: float, current_ned: tuple[float, float] = (0.0, 0.0),
-                 engine_on: np.ndarray | None = None):
-        """start is (N, 4): x, y, psi, u (surge speed) at t = 0."""
+                 engine_on: np.ndarray | None = None, mission_capacity: int = 1):
+        """start is (N, 4): x, y, psi, u (surge speed) at t = 0; mission_capacity: the
+        waypoints every autopilot queue holds at least (a GCS may upload missions)."""
         n = len(types)
         self.n, self.dt, self.t, self.steps = n, dt, 0.0, 0
         self.types = types
@@ -115,7 +116,7 @@ class World:
             self.prop.state[ENGINE_ON] = engine_on
             self.prop.state[THRUST] *= engine_on
         self.speed_limit = SPEED_LIMIT_FACTOR * np.array([t.top_speed for t in types])
-        self.autopilot = Autopilot(plans, self.eta, self.nu)
+        self.autopilot = Autopilot(plans, self.eta, self.nu, mission_capacity)
         # Vessels whose actuators are commanded from outside (networked boards): the world's
         # autopilot still judges their waypoints on the true state, but does not steer them.
         self.external = np.empty(0, dtype=np.int64)

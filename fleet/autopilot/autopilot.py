@@ -44,8 +44,13 @@ class VesselPlan:
     course: tuple[float, float] | None = None  # (heading rad, speed m/s): hold it
 
 
+# The follow-me parameters of a vessel that follows no one at the start: a GCS may make it
+# follow later (fleet.autopilot.retask).
+_NO_LEADER = FollowSettings(leader="")
+
+
 def _param_column(plan: VesselPlan) -> dict[int, float]:
-    x, t, f = plan.settings, plan.vtype, plan.follow
+    x, t, f = plan.settings, plan.vtype, plan.follow or _NO_LEADER
     planing = x.planing_speed_mps or t.planing_speed
     hg = [heading_gains(t, u0, x.heading.omega_b, x.heading.zeta)
           for u0 in (x.displacement_speed_mps, planing)]
@@ -70,20 +75,21 @@ def _param_column(plan: VesselPlan) -> dict[int, float]:
     }
     if plan.course is not None:
         col |= {T.COURSE_HEADING: plan.course[0], T.COURSE_SPEED: plan.course[1]}
-    if f is not None:
-        col |= {T.FOLLOW_DISTANCE: f.distance_m, T.FOLLOW_ANGLE: math.radians(f.angle_deg),
-                T.CRUMB_SPACING: f.breadcrumb_spacing_m or math.inf,
-                T.CRUMB_INTERVAL: f.breadcrumb_interval_s or math.inf,
-                T.GAP_GAIN: f.gap_gain, T.LOOKAHEAD: f.lookahead_m}
+    col |= {T.FOLLOW_DISTANCE: f.distance_m, T.FOLLOW_ANGLE: math.radians(f.angle_deg),
+            T.CRUMB_SPACING: f.breadcrumb_spacing_m or math.inf,
+            T.CRUMB_INTERVAL: f.breadcrumb_interval_s or math.inf,
+            T.GAP_GAIN: f.gap_gain, T.LOOKAHEAD: f.lookahead_m}
     return col
 
 
 class Autopilot:
     """Parameter and state tables of N vessels' autopilots (see fleet.autopilot.tables)."""
 
-    def __init__(self, plans: list[VesselPlan], eta: np.ndarray, nu: np.ndarray):
+    def __init__(self, plans: list[VesselPlan], eta: np.ndarray, nu: np.ndarray,
+                 min_capacity: int = 1):
+        """min_capacity: waypoints each queue holds at least (a GCS may upload missions)."""
         n = len(plans)
-        capacity = max([BREADCRUMB_CAPACITY if p.follow else 1 for p in plans]
+        capacity = max([BREADCRUMB_CAPACITY if p.follow else min_capacity for p in plans]
                        + [len(p.route) for p in plans if p.route is not None])
         self.params = np.zeros((T.PARAM_FIELDS, n))
         self.state = np.zeros((T.STATE_FIELDS, n))

@@ -1,0 +1,60 @@
+"""Giving one vessel's autopilot a new task while it runs (a GCS's mode change, a mission, a
+go-to point, a new leader): the row's queue is cleared and its mode set. Used by the MAVLink
+vehicles (fleet.vehicles) on the world's autopilot and on the controller's."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fleet.autopilot import tables as T
+from fleet.autopilot.autopilot import Autopilot
+from fleet.autopilot.waypoints import append
+
+
+def _clear(ap: Autopilot, i: int, x: float, y: float) -> None:
+    """An empty queue whose first leg starts at (x, y); no leader."""
+    s, si = ap.state, ap.ints
+    si[T.COUNT, i] = si[T.ACTIVE, i] = 0
+    si[T.LEADER, i] = -1
+    s[T.LEG_X, i], s[T.LEG_Y, i] = x, y
+    s[T.TIME_ON_WP, i] = 0.0
+    s[T.CLOSEST, i] = math.inf
+    s[T.DIST_AT_START, i] = math.nan
+    s[T.DROP_X, i] = s[T.DROP_Y, i] = math.nan
+    s[T.DROP_T, i] = -math.inf
+
+
+def hold(ap: Autopilot, i: int, x: float, y: float) -> None:
+    _clear(ap, i, x, y)
+    ap.ints[T.MODE, i] = T.HOLD
+
+
+def route(ap: Autopilot, i: int, x: float, y: float, points: np.ndarray) -> None:
+    """Steer through points (K, 2) NED from (x, y); more than the queue holds is refused."""
+    if len(points) > ap.points.shape[1]:
+        raise ValueError(f"{len(points)} waypoints: the queue holds {ap.points.shape[1]}")
+    _clear(ap, i, x, y)
+    for px, py in points:
+        append(i, float(px), float(py), ap.params, ap.state, ap.ints, ap.points, ap.leg_speed)
+    ap.ints[T.MODE, i] = T.ROUTE if len(points) else T.HOLD
+
+
+def follow(ap: Autopilot, i: int, x: float, y: float, leader: int, distance_m: float,
+           angle_rad: float) -> None:
+    """Follow me behind row `leader` at distance and angle (thesis 3.3; 180 deg: behind)."""
+    _clear(ap, i, x, y)
+    ap.ints[T.LEADER, i] = leader
+    ap.params[T.FOLLOW_DISTANCE, i] = distance_m
+    ap.params[T.FOLLOW_ANGLE, i] = angle_rad
+    ap.ints[T.MODE, i] = T.FOLLOW
+
+
+def course(ap: Autopilot, i: int, x: float, y: float, heading_rad: float,
+           speed_mps: float) -> None:
+    """Hold a heading at a speed (the GUI's Semi manual)."""
+    _clear(ap, i, x, y)
+    ap.params[T.COURSE_HEADING, i] = heading_rad
+    ap.params[T.COURSE_SPEED, i] = speed_mps
+    ap.ints[T.MODE, i] = T.COURSE

@@ -1,0 +1,269 @@
+"""`fleet serve`: the world paced against the wall clock, every vessel a MAVLink vehicle.
+
+Each vessel i gets an endpoint (links.mavlink) with its sysid, on two transports:
+  - a UDP socket of its own on 127.0.0.1 that sends its stream to the GCS (127.0.0.1:14550 by
+    default) and takes the GCS's commands on that same socket (QGroundControl's and MAVSDK's
+    `udpin://0.0.0.0:14550`);
+  - a TCP server on 127.0.0.1:5760+10*i, like ArduPilot's SITL instance i.
+A networked Rescuerunner is a links.bridge.Bridge: its commands go out as Arduino datagrams
+over the simulated Wi-Fi link; any other vessel (a lead boat, an ideal-loop boat) is a
+fleet.vehicles.DirectVehicle on the world's autopilot. The run folder is fleet run's, plus a
+.tlog per vessel; Ctrl-C (or SIGTERM) stops cleanly and leaves it complete.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import selectors
+import signal
+import socket
+import time
+from pathlib import Path
+
+from fleet.autopilot import tables as T
+from fleet.run import Run, RunResult
+from fleet.scenario import Scenario, mavlink_sysids, route_ned
+from fleet.vehicles import ControllerLink, DirectVehicle, Navigator, Row
+from links.bridge import Bridge
+from links.mavlink import Endpoint, Mode, passphrase_key
+
+TCP_BACKLOG = 4
+TCP_OUTBOX_MAX = 1 << 20  # a TCP client that cannot keep up with this much is dropped
+MODE_OF_AUTOPILOT = {T.HOLD: Mode.HOLD, T.ROUTE: Mode.AUTO, T.FOLLOW: Mode.FOLLOW,
+                     T.COURSE: Mode.GUIDED}
+
+
+class Transports:
+    """The sockets of every vessel; `send(i, data)` reaches all of vessel i's peers."""
+
+    def __init__(self, n: int, gcs: tuple[str, int], tcp_base_port: int):
+        self.gcs = gcs
+        self.sel = selectors.DefaultSelector()
+        self.udp: list[socket.socket] = []
+        self.listeners: list[socket.socket | None] = []
+        self.clients: list[dict[socket.socket, bytearray]] = [{} for _ in range(n)]
+        self.udp_peers: list[set] = [set() for _ in range(n)]
+        try:
+            for i in range(n):
+                u = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                u.setblocking(False)
+                u.bind(("127.0.0.1", 0))
+                self.udp.append(u)
+                self.sel.register(u, selectors.EVENT_READ, ("udp", i))
+                listener = None
+                if tcp_base_port:
+                    listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+                    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                    listener.bind(("127.0.0.1", tcp_base_port + 10 * i))
+                    listener.listen(TCP_BACKLOG)
+                    listener.setblocking(False)
+                    self.sel.register(listener, selectors.EVENT_READ, ("listen", i))
+                self.listeners.append(listener)
+        except OSError:
+            self.close()
+            raise
+
+    def send(self, i: int, data: bytes) -> None:
+        for peer in {self.gcs} | self.udp_peers[i]:
+            try:
+                self.udp[i].sendto(data, peer)
+            except OSError:  # nobody listening there (yet): a GCS comes and goes
+                pass
+        for c, box in list(self.clients[i].items()):
+            box += data
+            self._flush(i, c)
+
+    def _flush(self, i: int, c: socket.socket) -> None:
+        box = self.clients[i][c]
+        try:
+            sent = c.send(box)
+            del box[:sent]
+        except BlockingIOError:
+            pass
+        except OSError:
+            self._drop(i, c)
+            return
+        if len(box) > TCP_OUTBOX_MAX:
+            self._drop(i, c)
+
+    def _drop(self, i: int, c: socket.socket) -> None:
+        self.clients[i].pop(c, None)
+        try:
+            self.sel.unregister(c)
+        except (KeyError, ValueError):
+            pass
+        c.close()
+
+    def poll(self, timeout_s: float, deliver) -> None:
+        """Wait at most timeout_s; deliver(i, conn, data) for everything that arrived."""
+        for key, _ in self.sel.select(max(timeout_s, 0.0)):
+            kind, i = key.data[0], key.data[1]
+            sock = key.fileobj
+            if kind == "udp":
+                while True:
+                    try:
+                        data, peer = sock.recvfrom(4096)
+                    except (BlockingIOError, ConnectionRefusedError):
+                        break
+                    except OSError:
+                        break
+                    if peer != self.gcs:
+                        self.udp_peers[i].add(peer)
+                    deliver(i, ("udp", peer), data)
+            elif kind == "listen":
+                try:
+                    c, _ = sock.accept()
+                except OSError:
+                    continue
+                c.setblocking(False)
+                self.clients[i][c] = bytearray()
+                self.sel.register(c, selectors.EVENT_READ, ("tcp", i, c))
+            else:
+                try:
+                    data = sock.recv(65536)
+                except BlockingIOError:
+                    continue
+                except OSError:
+                    data = b""
+                if not data:
+                    self._drop(i, sock)
+                    deliver(i, ("tcp-closed", sock.fileno()), b"")
+                    continue
+                deliver(i, ("tcp", key.data[2]), data)
+
+    def close(self) -> None:
+        for i, clients in enumerate(self.clients):
+            for c in list(clients):
+                self._drop(i, c)
+        for s in self.udp + [x for x in self.listeners if x is not None]:
+            try:
+                self.sel.unregister(s)
+            except (KeyError, ValueError):
+                pass
+            s.close()
+        self.sel.close()
+
+
+class Server:
+    def __init__(self, sc: Scenario, out_dir: Path | None, speedup: float = 1.0,
+                 gcs: tuple[str, int] | None = None):
+        self.sc, self.speedup = sc, speedup
+        self.run = Run(sc, out_dir, serving=True)
+        world, vessels, origin = self.run.world, self.run.vessels, sc.origin_frame()
+        self.sysids = mavlink_sysids(vessels)
+        if 0 in self.sysids:
+            raise ValueError("fleet serve takes at most 254 vessels (MAVLink sysids 1..254)")
+        index_of_sysid = {s: i for i, s in enumerate(self.sysids)}
+        host, port = (gcs or _address(sc.mavlink.gcs))
+        key = passphrase_key(sc.mavlink.signing_passphrase) \
+            if sc.mavlink.signing_passphrase else None
+        self.transports = Transports(len(vessels), (host, port), sc.mavlink.tcp_base_port)
+        self.tlogs = []
+        self.links: list[ControllerLink] = []
+        self.endpoints: list[Endpoint] = []
+        try:
+            for i, v in enumerate(vessels):
+                vehicle = self._vehicle(i, v, world, origin, index_of_sysid)
+                tlog = open(out_dir / f"{v.id}.tlog", "wb") if out_dir is not None else None
+                if tlog is not None:
+                    self.tlogs.append(tlog)
+                self.endpoints.append(Endpoint(
+                    self.sysids[i], vehicle, lambda data, i=i: self.transports.send(i, data),
+                    vehicle.p, key, tlog, mission=vehicle.mission))
+        except BaseException:
+            self.close()
+            raise
+
+    def _vehicle(self, i, v, world, origin, index_of_sysid):
+        lat, lon = origin.to_geodetic(world.eta[i:i + 1, 0], world.eta[i:i + 1, 1])
+        home = (float(lat[0]), float(lon[0]))
+        leader_sysid = 0
+        follow = (-25.0, 0.0)
+        if v.follow is not None:
+            leader_sysid = self.sysids[[w.id for w in self.run.vessels].index(v.follow.leader)]
+            a = math.radians(v.follow.angle_deg)
+            follow = (v.follow.distance_m * math.cos(a), v.follow.distance_m * math.sin(a))
+        rows = [Row(world.autopilot, i, world.eta, index_of_sysid)]
+        net = self.run.networked
+        bridged = net is not None and i in net.controlled_of
+        if bridged:  # steered on what the controller received; the world's row judges
+            ctl = net.controller
+            ctl_rows = {s: net.row_of[k] for s, k in index_of_sysid.items() if k in net.row_of}
+            rows.insert(0, Row(ctl.autopilot, net.row_of[i], ctl.eta, ctl_rows))
+        h = v.autopilot.heading
+        route = route_ned(v, origin)
+        nav = Navigator(rows, origin, (h.reference_omega, h.reference_zeta), leader_sysid,
+                        follow, route_len=0 if route is None else len(route))
+        mode = MODE_OF_AUTOPILOT[int(world.autopilot.mode[i])]
+        if bridged:
+            link = ControllerLink(net.controller, net.controlled_of[i],
+                                  lambda i=i: self._radio(i))
+            self.links.append(link)
+            vehicle = Bridge(link, nav, home, nav.params(), mode)
+        else:
+            vehicle = DirectVehicle(world, i, nav, origin, home, nav.params(), mode)
+        if route is not None:
+            lat_r, lon_r = origin.to_geodetic(route[:, 0], route[:, 1])
+            vehicle.mission = [(float(a), float(b)) for a, b in zip(lat_r, lon_r, strict=True)]
+            vehicle.speeds = [math.nan] * len(vehicle.mission)
+        return vehicle
+
+    def _radio(self, i: int):
+        net = self.run.networked
+        k = net.link_of.get(i)
+        if k is None:
+            return None
+        rssi, snr = net.last_radio[k]  # nan before the first datagram, or without a model
+        c = net.net.counters[k]
+        return float(rssi), float(rssi - snr), c.lost, c.sent
+
+    def _deliver(self, i: int, conn, data: bytes) -> None:
+        ep = self.endpoints[i]
+        if conn[0] == "tcp-closed":
+            ep.forget(("tcp", conn[1]))
+        else:
+            ep.receive(conn, data, self.run.world.t)
+
+    def _between(self, t: float) -> None:
+        for link in self.links:
+            link.t = t
+        for ep in self.endpoints:
+            ep.tick(t)
+        due = self.wall0 + (t + self.sc.dt) / self.speedup
+        while True:
+            left = due - time.monotonic()
+            self.transports.poll(left, self._deliver)
+            if left <= 0:
+                return
+
+    def serve(self, duration: float = math.inf) -> RunResult:
+        self.wall0 = time.monotonic()
+        previous = signal.signal(signal.SIGTERM, _interrupt)
+        try:
+            result = self.run.execute(duration, between_steps=self._between)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+            self.close()
+        result.metrics["mavlink"] = [
+            {"vessel": vid, "sysid": ep.sysid, **dataclasses.asdict(ep.counters)}
+            for vid, ep in zip(self.run.ids, self.endpoints, strict=True)]
+        if result.out_dir is not None:
+            (result.out_dir / "metrics.json").write_text(
+                json.dumps(result.metrics, indent=2) + "\n", encoding="utf-8")
+        return result
+
+    def close(self) -> None:
+        self.transports.close()
+        for f in self.tlogs:
+            f.close()
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _address(text: str) -> tuple[str, int]:
+    host, port = text.rsplit(":", 1)
+    return host, int(port)

@@ -1,0 +1,816 @@
+"""One MAVLink endpoint per vessel: an ArduPilot Rover in boat frame, as GCSs see it.
+
+notes/mavlink.md lists what QGroundControl, MAVProxy and MAVSDK need; this module serves it:
+heartbeat, modes, AUTOPILOT_VERSION, parameters, missions, commands with acknowledgements,
+telemetry streams at requested rates, HOME_POSITION, STATUSTEXT on events, RADIO_STATUS (as a
+radio component), UNSUPPORTED for what it does not serve, MAVLink 2 signing, and a .tlog.
+
+The endpoint does no I/O and knows nothing of the world: `receive(conn, data, t)` takes bytes
+from one connection (a UDP peer, a TCP client), `tick(t)` emits what is due, and everything
+goes out through `send(bytes)` to all of the vessel's connections. What the vehicle is and
+does comes from a `Vehicle` (fleet.vehicles: a vessel on the world's autopilot; links.bridge:
+a Rescuerunner driven over the Arduino link).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import struct
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import BinaryIO, Protocol
+
+os.environ.setdefault("MAVLINK20", "1")  # before pymavlink: signing needs MAVLink 2
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+M = mavlink
+COMPONENT = 1  # MAV_COMP_ID_AUTOPILOT1: GCSs make vehicles of compid 1 only
+RADIO_COMPONENT = 68  # MAV_COMP_ID_TELEMETRY_RADIO: RADIO_STATUS comes from here
+VERSION = (4, 5, 0)  # reported as flight_sw_version, the ArduPilot Rover release mirrored
+MISSION_RETRY_S = 1.0
+MISSION_TRIES = 5
+COMMAND_TIMEOUT_S = 10.0  # a command the boat has not confirmed by then is acked FAILED
+STATUSTEXT_LEN = 50
+
+
+class Mode(IntEnum):
+    """ArduPilot Rover's custom_mode numbers."""
+
+    MANUAL = 0
+    ACRO = 1
+    STEERING = 3
+    HOLD = 4
+    LOITER = 5
+    FOLLOW = 6
+    SIMPLE = 7
+    AUTO = 10
+    RTL = 11
+    SMART_RTL = 12
+    GUIDED = 15
+    INITIALISING = 16
+
+
+SERVED_MODES = frozenset({Mode.MANUAL, Mode.STEERING, Mode.HOLD, Mode.FOLLOW, Mode.AUTO,
+                          Mode.RTL, Mode.GUIDED})
+MANUAL_MODES = frozenset({Mode.MANUAL, Mode.STEERING})
+
+
+@dataclass
+class Telemetry:
+    """The vehicle as the endpoint reports it (for a bridged boat: what came over the link)."""
+
+    lat_deg: float = 0.0
+    lon_deg: float = 0.0
+    vn_mps: float = 0.0
+    ve_mps: float = 0.0
+    heading_deg: float = 0.0
+    yaw_rate_rad_s: float = 0.0
+    throttle_pct: float = 0.0
+    steering: float = 0.0  # -1 .. 1 of the handlebar's range, + = starboard
+    armed: bool = False
+    mode: Mode = Mode.HOLD
+    home: tuple[float, float] = (0.0, 0.0)
+    mission_index: int = -1  # the mission waypoint steered to (len: done; -1: not on it)
+    wp_dist_m: float = 0.0
+    target_bearing_deg: float = 0.0
+    xtrack_m: float = 0.0
+    position_valid: bool = True
+    failsafe: bool = False
+    # Link quality (bridged boats): 0..254, 255 unknown; errors = datagrams lost.
+    link: bool = False  # a radio link is behind this vehicle: RADIO_STATUS is sent
+    rssi: int = 255
+    remrssi: int = 255
+    noise: int = 255
+    rx_errors: int = 0
+    fixed: int = 0
+
+
+class Outcome:
+    """A command's result: MAV_RESULT, or None while the boat has not confirmed it."""
+
+    def __init__(self, result: int | None = None):
+        self.result = result
+
+
+ACCEPTED, DENIED, UNSUPPORTED, FAILED = (M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_DENIED,
+                                         M.MAV_RESULT_UNSUPPORTED, M.MAV_RESULT_FAILED)
+
+
+class Vehicle(Protocol):
+    def telemetry(self) -> Telemetry: ...
+    def arm(self, armed: bool) -> Outcome: ...
+    def set_mode(self, mode: Mode) -> Outcome: ...
+    def set_mission(self, points: list[tuple[float, float]], speeds: list[float]) -> None: ...
+    def set_current(self, index: int) -> bool: ...  # restart the mission at waypoint index
+    def goto(self, lat_deg: float, lon_deg: float) -> Outcome: ...
+    def set_speed(self, speed_mps: float) -> bool: ...
+    def set_home(self, lat_deg: float, lon_deg: float) -> None: ...
+    def sticks(self, steering: float, throttle: float) -> None: ...
+    def set_param(self, name: str, value: float) -> bool: ...
+    def gcs_lost(self, action: int) -> None: ...  # FS_ACTION: 0 none, 1 RTL, 2 hold
+    def take_events(self) -> list[tuple[str, int]]: ...  # (STATUSTEXT, waypoint reached or -1)
+
+
+# -- parameters -----------------------------------------------------------------------------
+INT8, INT16, REAL32 = M.MAV_PARAM_TYPE_INT8, M.MAV_PARAM_TYPE_INT16, M.MAV_PARAM_TYPE_REAL32
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    kind: int  # MAV_PARAM_TYPE
+    low: float
+    high: float
+    doc: str
+    writable: bool = True
+
+
+PARAMS = (
+    Param("SYSID_THISMAV", INT16, 1, 254, "this vessel's sysid (set in the scenario)", False),
+    Param("SYSID_MYGCS", INT16, 1, 255, "the GCS's sysid"),
+    Param("FRAME_CLASS", INT8, 2, 2, "2: boat", False),
+    Param("WP_RADIUS", REAL32, 0.5, 100, "m: radius of acceptance r_a (Eq. 3.2)"),
+    Param("WP_SPEED", REAL32, 0.5, 20, "m/s: v_max of the speed profile in AUTO, FOLLOW"),
+    Param("CRUISE_SPEED", REAL32, 0.5, 20, "m/s: v_max in GUIDED and RTL"),
+    Param("FS_ACTION", INT8, 0, 2, "GCS failsafe action: 0 none, 1 RTL, 2 hold"),
+    Param("FS_TIMEOUT", REAL32, 1, 100, "s: GCS heartbeat silence before FS_ACTION"),
+    Param("FS_GCS_ENABLE", INT8, 0, 1, "1: the GCS failsafe is armed"),
+    Param("FOLL_ENABLE", INT8, 0, 1, "1: FOLLOW mode may be entered"),
+    Param("FOLL_SYSID", INT16, 0, 254, "sysid of the vessel FOLLOW follows (0: none)"),
+    Param("FOLL_DIST_MAX", REAL32, 1, 10000, "m: farther than this, FOLLOW is refused"),
+    Param("FOLL_OFS_X", REAL32, -500, 500, "m: station ahead (+) of the lead, along its bow"),
+    Param("FOLL_OFS_Y", REAL32, -500, 500, "m: station to starboard (+) of the lead"),
+    Param("FOLL_OFS_TYPE", INT8, 1, 1, "1: offsets relative to the lead's heading"),
+    Param("ATC_STR_RAT_P", REAL32, 0, 100, "heading PID K_p (Eq. 3.30; both schedule sets)"),
+    Param("ATC_STR_RAT_I", REAL32, 0, 100, "heading PID K_i (Eq. 3.31)"),
+    Param("ATC_STR_RAT_D", REAL32, -100, 100, "heading PID K_d (Eq. 3.32)"),
+    Param("ATC_SPEED_P", REAL32, 0, 1000, "speed PI K_p, % throttle per m/s"),
+    Param("ATC_SPEED_I", REAL32, 0, 1000, "speed PI K_i"),
+    Param("THS_VMIN", REAL32, 0, 20, "m/s: v_min of the Gaussian speed profile (Eq. 3.12)"),
+    Param("THS_SIGMA", REAL32, 0.05, 10, "rad: sigma of the Gaussian speed profile"),
+    Param("THS_MISSED_K", REAL32, 0, 100, "k of the missed-waypoint timeout (Eq. 3.4); 0 off"),
+    Param("THS_REF_OMEGA", REAL32, 0.01, 10, "rad/s: heading reference model bandwidth"),
+    Param("THS_REF_ZETA", REAL32, 0.1, 2, "heading reference model damping"),
+)
+PARAM_INDEX = {p.name: k for k, p in enumerate(PARAMS)}
+
+# -- telemetry streams ------------------------------------------------------------------------
+DEFAULT_RATES_HZ = {
+    M.MAVLINK_MSG_ID_HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5.0,
+    M.MAVLINK_MSG_ID_ATTITUDE: 5.0, M.MAVLINK_MSG_ID_VFR_HUD: 4.0,
+    M.MAVLINK_MSG_ID_SYS_STATUS: 1.0, M.MAVLINK_MSG_ID_GPS_RAW_INT: 2.0,
+    M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0, M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: 2.0,
+    M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 2.0, M.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
+    M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 1.0, M.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
+    M.MAVLINK_MSG_ID_RADIO_STATUS: 1.0, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 0.0,
+}
+# REQUEST_DATA_STREAM's groups (MAV_DATA_STREAM), as ArduPilot fills them.
+STREAM_GROUPS = {
+    M.MAV_DATA_STREAM_RAW_SENSORS: (M.MAVLINK_MSG_ID_GPS_RAW_INT,),
+    M.MAV_DATA_STREAM_EXTENDED_STATUS: (M.MAVLINK_MSG_ID_SYS_STATUS, M.MAVLINK_MSG_ID_GPS_RAW_INT,
+                                        M.MAVLINK_MSG_ID_MISSION_CURRENT,
+                                        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT),
+    M.MAV_DATA_STREAM_RC_CHANNELS: (M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,),
+    M.MAV_DATA_STREAM_POSITION: (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
+    M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
+    M.MAV_DATA_STREAM_EXTRA2: (M.MAVLINK_MSG_ID_VFR_HUD,),
+    M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_BATTERY_STATUS,
+                               M.MAVLINK_MSG_ID_EKF_STATUS_REPORT,
+                               M.MAVLINK_MSG_ID_SYSTEM_TIME),
+}
+# SYS_STATUS sensor bits: gyro, accel, mag, GPS, RC, prearm checks.
+SENSORS = 1 | 2 | 4 | 32 | 0x10000 | 0x10000000
+GLOBAL_FRAMES = frozenset({M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                           M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                           M.MAV_FRAME_GLOBAL_TERRAIN_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
+FTP_NAK, FTP_FILE_NOT_FOUND = 129, 10
+
+
+def passphrase_key(passphrase: str) -> bytes:
+    """The 32-byte signing key of a passphrase, as MAVProxy's `signing key` makes it."""
+    import hashlib
+
+    return hashlib.sha256(passphrase.encode("utf-8")).digest()
+
+
+def signing_timestamp(unix_s: float) -> int:
+    """MAVLink 2 signing time: 10 us units since 2015-01-01 00:00 UTC."""
+    return int((unix_s - 1420070400) * 100_000)
+
+
+class _Collector:
+    """The file pymavlink's encoder writes to: collects the bytes of one message."""
+
+    def __init__(self):
+        self.buf = bytearray()
+
+    def write(self, b: bytes) -> None:
+        self.buf += b
+
+
+@dataclass
+class Counters:
+    received: int = 0
+    malformed: int = 0  # bad CRC, junk, truncated
+    foreign: int = 0  # addressed to another sysid
+    rejected_signature: int = 0  # unsigned or wrongly signed with a key configured
+    sent: int = 0
+
+
+@dataclass(frozen=True)
+class Item:
+    """One mission item as a GCS uploaded it (seq is its place in the list)."""
+
+    command: int
+    frame: int
+    params: tuple[float, float, float, float]
+    lat_deg: float
+    lon_deg: float
+    alt_m: float = 0.0
+
+
+@dataclass
+class _Upload:
+    count: int
+    items: list = field(default_factory=list)
+    asked_t: float = 0.0
+    tries: int = 0
+
+
+@dataclass
+class _PendingAck:
+    command: int
+    outcome: Outcome
+    target: tuple[int, int]  # the sender's sysid, compid
+    deadline_t: float
+
+
+class Endpoint:
+    """One vessel's MAVLink vehicle. send(bytes) goes to all of its connections."""
+
+    def __init__(self, sysid: int, vehicle: Vehicle, send: Callable[[bytes], None],
+                 params: dict[str, float], key: bytes | None = None,
+                 tlog: BinaryIO | None = None, clock: Callable[[], float] = time.time,
+                 mission: list[tuple[float, float]] = ()):
+        """mission: the waypoints the vehicle already steers through (its scenario route)."""
+        self.sysid, self.vehicle, self._send = sysid, vehicle, send
+        self.key, self.tlog, self.clock = key, tlog, clock
+        self.counters = Counters()
+        self.values = {p.name: float(params.get(p.name, p.low)) for p in PARAMS}
+        self.values["SYSID_THISMAV"] = float(sysid)
+        self._out = _Collector()
+        self.mav = self._encoder(COMPONENT)
+        self.radio = self._encoder(RADIO_COMPONENT)
+        self.parsers: dict[object, M.MAVLink] = {}
+        self.intervals = {m: (1.0 / hz if hz > 0 else None) for m, hz in DEFAULT_RATES_HZ.items()}
+        self.next_due = dict.fromkeys(self.intervals, 0.0)
+        # The mission as uploaded: item 0 is home (ArduPilot's convention), waypoints and
+        # DO_CHANGE_SPEED items follow; waypoint k is item wp_seqs[k].
+        self.items: list[Item] = []
+        self.wp_seqs: list[int] = []
+        self.reported_seq = 0  # items up to this one have been reported reached
+        self._adopt([Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                          (0, 0, 0, 0), la, lo) for la, lo in mission], tell_vehicle=False)
+        self.upload: _Upload | None = None
+        self.pending: list[_PendingAck] = []
+        self.param_queue: list[int] = []  # indices of a PARAM_REQUEST_LIST still to stream
+        self.last_gcs_heartbeat_t: float | None = None
+        self.gcs_failsafe = False
+        self.t = 0.0
+        self.last_mode_armed: tuple[Mode, bool] | None = None
+
+    def _encoder(self, compid: int) -> M.MAVLink:
+        mav = M.MAVLink(self._out, srcSystem=self.sysid, srcComponent=compid)
+        if self.key is not None:
+            mav.signing.secret_key = self.key
+            mav.signing.sign_outgoing = True
+            mav.signing.link_id = compid & 0xFF
+            mav.signing.timestamp = signing_timestamp(self.clock())
+        return mav
+
+    # -- output ---------------------------------------------------------------------------
+    def emit(self, msg, radio: bool = False) -> None:
+        mav = self.radio if radio else self.mav
+        self._out.buf.clear()
+        mav.send(msg)
+        data = bytes(self._out.buf)
+        self.counters.sent += 1
+        self._log(data)
+        self._send(data)
+
+    def _log(self, data: bytes) -> None:
+        if self.tlog is not None:  # .tlog: 8-byte big-endian microseconds, then the packet
+            self.tlog.write(struct.pack(">Q", int(self.clock() * 1e6)) + data)
+
+    def statustext(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
+        self.emit(M.MAVLink_statustext_message(severity, text[:STATUSTEXT_LEN].encode()))
+
+    # -- input ----------------------------------------------------------------------------
+    def _parser(self, conn) -> M.MAVLink:
+        p = self.parsers.get(conn)
+        if p is None:
+            p = M.MAVLink(None, srcSystem=self.sysid, srcComponent=COMPONENT)
+            p.robust_parsing = True
+            if self.key is not None:
+                p.signing.secret_key = self.key
+                # ArduPilot lets only RADIO_STATUS through unsigned.
+                p.signing.allow_unsigned_callback = \
+                    lambda _mav, msg_id: msg_id == M.MAVLINK_MSG_ID_RADIO_STATUS
+            self.parsers[conn] = p
+        return p
+
+    def forget(self, conn) -> None:
+        self.parsers.pop(conn, None)
+
+    def receive(self, conn, data: bytes, t: float) -> None:
+        """Bytes from one connection (UDP datagram or TCP chunk)."""
+        self.t = t
+        p = self._parser(conn)
+        before = (p.signing.reject_count, p.signing.badsig_count) if self.key else (0, 0)
+        try:
+            msgs = p.parse_buffer(data) or []
+        except (M.MAVError, struct.error, ValueError, IndexError):
+            self.counters.malformed += 1
+            return
+        if self.key is not None:
+            self.counters.rejected_signature += (p.signing.reject_count - before[0]
+                                                 + p.signing.badsig_count - before[1])
+        for msg in msgs:
+            if msg.get_type() == "BAD_DATA":
+                if not (self.key is not None and "signature" in str(getattr(msg, "reason", ""))):
+                    self.counters.malformed += 1
+                continue
+            self.counters.received += 1
+            if self.tlog is not None:
+                self._log(msg.get_msgbuf())
+            try:
+                self._dispatch(msg)
+            except (ValueError, OverflowError, TypeError, IndexError):  # nonsense fields
+                self.counters.malformed += 1
+
+    def _for_me(self, msg) -> bool:
+        target = getattr(msg, "target_system", None)
+        if target is None or target in (0, self.sysid):
+            comp = getattr(msg, "target_component", 0)
+            if comp in (0, COMPONENT):
+                return True
+        self.counters.foreign += 1
+        return False
+
+    def _dispatch(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.type == M.MAV_TYPE_GCS:
+                self.last_gcs_heartbeat_t = self.t
+                if self.gcs_failsafe:
+                    self.gcs_failsafe = False
+                    self.statustext("GCS failsafe cleared")
+            return
+        if not self._for_me(msg):
+            return
+        handler = getattr(self, "_on_" + kind.lower(), None)
+        if handler is not None:
+            handler(msg)
+
+    # -- commands -------------------------------------------------------------------------
+    def _ack(self, command: int, result: int, target: tuple[int, int]) -> None:
+        self.emit(M.MAVLink_command_ack_message(command, result, 0, 0, target[0], target[1]))
+
+    def _on_command_long(self, msg) -> None:
+        self._command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
+                                    msg.param5, msg.param6, msg.param7),
+                      (msg.get_srcSystem(), msg.get_srcComponent()), None)
+
+    def _on_command_int(self, msg) -> None:
+        self._command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
+                                    msg.x, msg.y, msg.z),
+                      (msg.get_srcSystem(), msg.get_srcComponent()), msg.frame)
+
+    def _command(self, cmd: int, p: tuple, sender: tuple[int, int], frame: int | None) -> None:
+        v = self.vehicle
+        outcome: Outcome | int
+        if cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
+            outcome = v.arm(p[0] > 0.5)
+        elif cmd == M.MAV_CMD_DO_SET_MODE:
+            outcome = self._mode(int(p[1])) if int(p[0]) & 1 else DENIED
+        elif cmd == M.MAV_CMD_MISSION_START:
+            outcome = v.set_mode(Mode.AUTO) if self.wp_seqs else DENIED
+        elif cmd == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            outcome = v.set_mode(Mode.RTL)
+        elif cmd == M.MAV_CMD_DO_CHANGE_SPEED:
+            outcome = ACCEPTED if v.set_speed(p[1]) else DENIED
+        elif cmd == M.MAV_CMD_DO_REPOSITION:
+            lat, lon = (p[4] / 1e7, p[5] / 1e7) if frame is not None else (p[4], p[5])
+            outcome = v.goto(lat, lon) if _on_globe(lat, lon) else DENIED
+        elif cmd == M.MAV_CMD_DO_SET_HOME:
+            t = v.telemetry()
+            lat, lon = (t.lat_deg, t.lon_deg) if p[0] > 0.5 else \
+                ((p[4] / 1e7, p[5] / 1e7) if frame is not None else (p[4], p[5]))
+            if _on_globe(lat, lon):
+                v.set_home(lat, lon)
+                outcome = ACCEPTED
+            else:
+                outcome = DENIED
+        elif cmd == M.MAV_CMD_GET_HOME_POSITION:
+            self._home_position()
+            outcome = ACCEPTED
+        elif cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
+            outcome = self._set_interval(int(p[0]), p[1])
+        elif cmd == M.MAV_CMD_REQUEST_MESSAGE:
+            outcome = ACCEPTED if self._send_once(int(p[0])) else UNSUPPORTED
+        elif cmd == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            self._send_once(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+            outcome = ACCEPTED
+        else:
+            outcome = UNSUPPORTED
+        self._resolve(cmd, outcome, sender)
+
+    def _resolve(self, cmd: int, outcome: Outcome | int, sender: tuple[int, int]) -> None:
+        if isinstance(outcome, int):
+            self._ack(cmd, outcome, sender)
+        elif outcome.result is not None:
+            self._ack(cmd, outcome.result, sender)
+        else:  # the boat has not confirmed yet: ack when it does (tick)
+            self._ack(cmd, M.MAV_RESULT_IN_PROGRESS, sender)
+            self.pending.append(_PendingAck(cmd, outcome, sender, self.t + COMMAND_TIMEOUT_S))
+
+    def _mode(self, mode: int) -> Outcome | int:
+        try:
+            m = Mode(mode)
+        except ValueError:
+            return DENIED
+        if m not in SERVED_MODES:
+            return UNSUPPORTED
+        if m == Mode.AUTO and not self.wp_seqs:
+            return DENIED
+        if m == Mode.FOLLOW and not (self.values["FOLL_ENABLE"] and self.values["FOLL_SYSID"]):
+            return DENIED
+        return self.vehicle.set_mode(m)
+
+    def _on_set_mode(self, msg) -> None:
+        outcome = self._mode(msg.custom_mode) if msg.base_mode & 1 else DENIED
+        self._resolve(M.MAVLINK_MSG_ID_SET_MODE, outcome,
+                      (msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def _on_set_position_target_global_int(self, msg) -> None:
+        if self.vehicle.telemetry().mode != Mode.GUIDED:
+            return
+        lat, lon = msg.lat_int / 1e7, msg.lon_int / 1e7
+        if _on_globe(lat, lon):
+            self.vehicle.goto(lat, lon)
+            self.emit(M.MAVLink_position_target_global_int_message(
+                int(self.t * 1000) & 0xFFFFFFFF, msg.coordinate_frame, msg.type_mask,
+                msg.lat_int, msg.lon_int, msg.alt, 0, 0, 0, 0, 0, 0, 0, 0))
+
+    def _on_manual_control(self, msg) -> None:
+        if self.vehicle.telemetry().mode not in MANUAL_MODES:
+            return
+        steer = 0.0 if msg.y == 32767 else max(-1.0, min(1.0, msg.y / 1000.0))
+        throttle = 0.0 if msg.z == 32767 else max(0.0, min(1.0, msg.z / 1000.0))
+        self.vehicle.sticks(steer, throttle)
+
+    def _on_rc_channels_override(self, msg) -> None:
+        if self.vehicle.telemetry().mode not in MANUAL_MODES:
+            return
+        def pwm(v, low):  # 0 and 65535 release the channel
+            return None if v in (0, 65535) else max(low, min(1.0, (v - 1500) / 500.0))
+        steer, throttle = pwm(msg.chan1_raw, -1.0), pwm(msg.chan3_raw, 0.0)
+        self.vehicle.sticks(steer or 0.0, throttle or 0.0)
+
+    def _on_file_transfer_protocol(self, msg) -> None:
+        """MAVFTP: no files here (NAK, file not found): QGC falls back to the parameter list."""
+        req = bytes(msg.payload)
+        seq = struct.unpack_from("<H", req)[0] if len(req) >= 2 else 0
+        nak = struct.pack("<HBBBBBBI", (seq + 1) & 0xFFFF, req[2] if len(req) > 2 else 0,
+                          FTP_NAK, 1, req[3] if len(req) > 3 else 0, 0, 0, 0)
+        payload = list(nak + bytes([FTP_FILE_NOT_FOUND])) + [0] * (251 - len(nak) - 1)
+        self.emit(M.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(),
+                                                           msg.get_srcComponent(), payload))
+
+    # -- parameters -----------------------------------------------------------------------
+    def _param_value(self, k: int) -> None:
+        p = PARAMS[k]
+        self.emit(M.MAVLink_param_value_message(p.name.encode(), self.values[p.name], p.kind,
+                                                len(PARAMS), k))
+
+    def _on_param_request_list(self, msg) -> None:
+        self.param_queue = list(range(len(PARAMS)))
+
+    def _on_param_request_read(self, msg) -> None:
+        name = _text(msg.param_id)
+        k = msg.param_index if msg.param_index >= 0 else PARAM_INDEX.get(name, -1)
+        if 0 <= k < len(PARAMS):
+            self._param_value(k)
+
+    def _on_param_set(self, msg) -> None:
+        k = PARAM_INDEX.get(_text(msg.param_id))
+        if k is None:
+            return  # unknown: no answer, as ArduPilot
+        p = PARAMS[k]
+        value = float(msg.param_value)
+        if p.kind != REAL32:
+            value = float(round(value))
+        if p.writable and math.isfinite(value) and p.low <= value <= p.high \
+                and self.vehicle.set_param(p.name, value):
+            self.values[p.name] = value
+        self._param_value(k)  # the new value, or the old one: that is the answer
+
+    # -- missions -------------------------------------------------------------------------
+    def _adopt(self, items: list[Item], tell_vehicle: bool = True) -> None:
+        """A new mission: items after home; the vehicle gets its waypoints and speeds."""
+        home = Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL, (0, 0, 0, 0), 0.0, 0.0)
+        self.items = [home, *items]
+        self.wp_seqs, points, speeds, speed = [], [], [], math.nan
+        for seq, it in enumerate(self.items[1:], start=1):
+            if it.command == M.MAV_CMD_DO_CHANGE_SPEED and it.params[1] > 0:
+                speed = it.params[1]
+            elif it.command == M.MAV_CMD_NAV_WAYPOINT:
+                self.wp_seqs.append(seq)
+                points.append((it.lat_deg, it.lon_deg))
+                speeds.append(speed)
+        self.reported_seq = 0
+        if tell_vehicle:
+            self.vehicle.set_mission(points, speeds)
+
+    def _current_seq(self, t: Telemetry) -> int:
+        if not self.wp_seqs or t.mission_index < 0:
+            return 0
+        if t.mission_index >= len(self.wp_seqs):
+            return len(self.items) - 1  # done: the last item
+        return self.wp_seqs[t.mission_index]
+
+    def _reached(self, index: int) -> None:
+        """Waypoint index reached: it and the DO items after it, up to the next waypoint."""
+        if not 0 <= index < len(self.wp_seqs):
+            return
+        last = self.wp_seqs[index + 1] - 1 if index + 1 < len(self.wp_seqs) \
+            else len(self.items) - 1
+        for seq in range(max(self.reported_seq + 1, self.wp_seqs[index]), last + 1):
+            self.emit(M.MAVLink_mission_item_reached_message(seq))
+        self.reported_seq = max(self.reported_seq, last)
+
+    def _on_mission_count(self, msg) -> None:
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if msg.mission_type != M.MAV_MISSION_TYPE_MISSION:
+            self._mission_ack(sender, M.MAV_MISSION_UNSUPPORTED, msg.mission_type)
+            return
+        if msg.count == 0:
+            self._adopt([])
+            self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
+            return
+        self.upload = _Upload(msg.count)
+        self._request_item(sender)
+
+    def _request_item(self, sender) -> None:
+        up = self.upload
+        up.asked_t, up.tries = self.t, up.tries + 1
+        self.upload_sender = sender
+        self.emit(M.MAVLink_mission_request_int_message(sender[0], sender[1], len(up.items),
+                                                        M.MAV_MISSION_TYPE_MISSION))
+
+    def _on_mission_item_int(self, msg) -> None:
+        self._item(msg, msg.x / 1e7, msg.y / 1e7)
+
+    def _on_mission_item(self, msg) -> None:
+        self._item(msg, msg.x, msg.y)
+
+    def _item(self, msg, lat: float, lon: float) -> None:
+        up = self.upload
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if msg.mission_type != M.MAV_MISSION_TYPE_MISSION:
+            return
+        if up is None:
+            if msg.current == 2:  # a guided go-to
+                self.vehicle.goto(lat, lon)
+                self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
+            return
+        if msg.seq != len(up.items):
+            self._mission_ack(sender, M.MAV_MISSION_INVALID_SEQUENCE)
+            self.upload = None
+            return
+        item = Item(msg.command, msg.frame, (msg.param1, msg.param2, msg.param3, msg.param4),
+                    lat, lon, msg.z)
+        if msg.seq > 0 and item.command == M.MAV_CMD_NAV_WAYPOINT and \
+                (item.frame not in GLOBAL_FRAMES or not _on_globe(lat, lon)):
+            self._mission_ack(sender, M.MAV_MISSION_INVALID)
+            self.upload = None
+            return
+        up.items.append(item)
+        up.tries = 0
+        if len(up.items) < up.count:
+            self._request_item(sender)
+            return
+        self.upload = None
+        self._adopt(up.items[1:])  # item 0 is home
+        self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
+
+    def _mission_ack(self, sender, result: int, mission_type: int = 0) -> None:
+        self.emit(M.MAVLink_mission_ack_message(sender[0], sender[1], result, mission_type))
+
+    def _on_mission_request_list(self, msg) -> None:
+        count = len(self.items) if msg.mission_type == M.MAV_MISSION_TYPE_MISSION else 0
+        self.emit(M.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                  count, msg.mission_type))
+
+    def _on_mission_request_int(self, msg) -> None:
+        if msg.mission_type != M.MAV_MISSION_TYPE_MISSION or msg.seq >= len(self.items):
+            self._mission_ack((msg.get_srcSystem(), msg.get_srcComponent()),
+                              M.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type)
+            return
+        t = self.vehicle.telemetry()
+        it = self.items[msg.seq]
+        lat, lon = t.home if msg.seq == 0 else (it.lat_deg, it.lon_deg)
+        self.emit(M.MAVLink_mission_item_int_message(
+            msg.get_srcSystem(), msg.get_srcComponent(), msg.seq, it.frame, it.command,
+            int(msg.seq == self._current_seq(t)), 1, *it.params, round(lat * 1e7),
+            round(lon * 1e7), it.alt_m, M.MAV_MISSION_TYPE_MISSION))
+
+    _on_mission_request = _on_mission_request_int  # legacy, answered with the INT item
+
+    def _on_mission_clear_all(self, msg) -> None:
+        if msg.mission_type == M.MAV_MISSION_TYPE_MISSION:
+            self._adopt([])
+        self._mission_ack((msg.get_srcSystem(), msg.get_srcComponent()), M.MAV_MISSION_ACCEPTED,
+                          msg.mission_type)
+
+    def _on_mission_set_current(self, msg) -> None:
+        later = [k for k, seq in enumerate(self.wp_seqs) if seq >= msg.seq]
+        if later and self.vehicle.set_current(later[0]):
+            self.reported_seq = self.wp_seqs[later[0]] - 1
+            self._mission_current()
+
+    # -- streams --------------------------------------------------------------------------
+    def _on_request_data_stream(self, msg) -> None:
+        groups = STREAM_GROUPS.values() if msg.req_stream_id == M.MAV_DATA_STREAM_ALL else \
+            [STREAM_GROUPS.get(msg.req_stream_id, ())]
+        for group in groups:
+            for m in group:
+                hz = msg.req_message_rate if msg.start_stop else 0
+                self.intervals[m] = 1.0 / hz if hz > 0 else None
+                self.next_due[m] = self.t
+
+    def _set_interval(self, msg_id: int, interval_us: float) -> int:
+        if msg_id not in self.intervals and msg_id not in (M.MAVLINK_MSG_ID_HOME_POSITION,):
+            return UNSUPPORTED
+        if interval_us == 0:  # default rate
+            hz = DEFAULT_RATES_HZ.get(msg_id, 0.0)
+            self.intervals[msg_id] = 1.0 / hz if hz > 0 else None
+        elif interval_us < 0:
+            self.intervals[msg_id] = None
+        else:
+            self.intervals[msg_id] = max(interval_us / 1e6, 0.01)
+        self.next_due[msg_id] = self.t
+        return ACCEPTED
+
+    def _send_once(self, msg_id: int) -> bool:
+        if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                    | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                    | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
+            major, minor, patch = VERSION
+            self.emit(M.MAVLink_autopilot_version_message(
+                caps, major << 24 | minor << 16 | patch << 8 | 255, 0, 0, 0,
+                [0] * 8, [0] * 8, [0] * 8, 0, 0, self.sysid))
+            return True
+        if msg_id == M.MAVLINK_MSG_ID_HOME_POSITION:
+            self._home_position()
+            return True
+        if msg_id in DEFAULT_RATES_HZ:
+            self._stream(msg_id, self.vehicle.telemetry())
+            return True
+        return False
+
+    def _home_position(self) -> None:
+        lat, lon = self.vehicle.telemetry().home
+        self.emit(M.MAVLink_home_position_message(round(lat * 1e7), round(lon * 1e7), 0, 0, 0, 0,
+                                                  [1.0, 0.0, 0.0, 0.0], 0, 0, 0))
+
+    def _mission_current(self) -> None:
+        t = self.vehicle.telemetry()
+        done = bool(self.wp_seqs) and t.mission_index >= len(self.wp_seqs)
+        state = (M.MISSION_STATE_NO_MISSION if not self.wp_seqs else
+                 M.MISSION_STATE_COMPLETE if done else
+                 M.MISSION_STATE_ACTIVE if t.mode == Mode.AUTO else
+                 M.MISSION_STATE_NOT_STARTED if t.mission_index <= 0 else
+                 M.MISSION_STATE_PAUSED)
+        self.emit(M.MAVLink_mission_current_message(self._current_seq(t), len(self.items),
+                                                    state, 0))
+
+    def _stream(self, msg_id: int, t: Telemetry) -> None:
+        ms = int(self.t * 1000) & 0xFFFFFFFF
+        lat, lon = round(t.lat_deg * 1e7), round(t.lon_deg * 1e7)
+        sog = math.hypot(t.vn_mps, t.ve_mps)
+        hdg = t.heading_deg % 360.0
+        if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
+            self._heartbeat(t)
+        elif msg_id == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            self.emit(M.MAVLink_global_position_int_message(
+                ms, lat, lon, 0, 0, round(t.vn_mps * 100), round(t.ve_mps * 100), 0,
+                round(hdg * 100) % 36000))
+        elif msg_id == M.MAVLINK_MSG_ID_ATTITUDE:
+            yaw = math.radians(hdg if hdg <= 180 else hdg - 360)
+            self.emit(M.MAVLink_attitude_message(ms, 0.0, 0.0, yaw, 0.0, 0.0, t.yaw_rate_rad_s))
+        elif msg_id == M.MAVLINK_MSG_ID_VFR_HUD:
+            self.emit(M.MAVLink_vfr_hud_message(sog, sog, round(hdg) % 360,
+                                                round(t.throttle_pct), 0.0, 0.0))
+        elif msg_id == M.MAVLINK_MSG_ID_SYS_STATUS:
+            health = SENSORS & ~(32 if not t.position_valid else 0)
+            self.emit(M.MAVLink_sys_status_message(SENSORS, SENSORS, health, 100, 12600, 100,
+                                                   90, 0, t.rx_errors & 0xFFFF, 0, 0, 0, 0))
+        elif msg_id == M.MAVLINK_MSG_ID_GPS_RAW_INT:
+            self.emit(M.MAVLink_gps_raw_int_message(
+                int(self.t * 1e6), 3 if t.position_valid else 0, lat, lon, 0, 150, 200,
+                round(sog * 100), round(hdg * 100) % 36000, 12))
+        elif msg_id == M.MAVLINK_MSG_ID_MISSION_CURRENT:
+            self._mission_current()
+        elif msg_id == M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT:
+            self.emit(M.MAVLink_nav_controller_output_message(
+                0.0, 0.0, round(t.target_bearing_deg), round(t.target_bearing_deg),
+                min(round(t.wp_dist_m), 65535), 0.0, 0.0, t.xtrack_m))
+        elif msg_id == M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
+            self.emit(M.MAVLink_servo_output_raw_message(
+                int(self.t * 1e6) & 0xFFFFFFFF, 0, round(1500 + 500 * t.steering), 0,
+                round(1000 + 10 * t.throttle_pct), 0, 0, 0, 0, 0))
+        elif msg_id == M.MAVLINK_MSG_ID_BATTERY_STATUS:
+            self.emit(M.MAVLink_battery_status_message(0, 0, 0, 32767, [12600] + [65535] * 9,
+                                                       100, -1, -1, 90))
+        elif msg_id == M.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
+            flags = 0x37F if t.position_valid else 0  # all good, not constant-position mode
+            self.emit(M.MAVLink_ekf_status_report_message(flags, 0.1, 0.1, 0.1, 0.1, 0.0))
+        elif msg_id == M.MAVLINK_MSG_ID_SYSTEM_TIME:
+            self.emit(M.MAVLink_system_time_message(int(self.clock() * 1e6), ms))
+        elif msg_id == M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            self.emit(M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_ON_GROUND))
+        elif msg_id == M.MAVLINK_MSG_ID_RADIO_STATUS:
+            if t.link:
+                self.emit(M.MAVLink_radio_status_message(t.rssi, t.remrssi, 100, t.noise,
+                                                         t.noise, t.rx_errors & 0xFFFF,
+                                                         t.fixed & 0xFFFF), radio=True)
+
+    def _heartbeat(self, t: Telemetry) -> None:
+        base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if t.mode in MANUAL_MODES:
+            base |= M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        if t.mode in (Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.FOLLOW):
+            base |= M.MAV_MODE_FLAG_GUIDED_ENABLED
+        if t.armed:
+            base |= M.MAV_MODE_FLAG_SAFETY_ARMED
+        status = (M.MAV_STATE_CRITICAL if t.failsafe or self.gcs_failsafe else
+                  M.MAV_STATE_ACTIVE if t.armed else M.MAV_STATE_STANDBY)
+        self.emit(M.MAVLink_heartbeat_message(M.MAV_TYPE_SURFACE_BOAT,
+                                              M.MAV_AUTOPILOT_ARDUPILOTMEGA, base, int(t.mode),
+                                              status, 3))
+
+    # -- time -----------------------------------------------------------------------------
+    def tick(self, t: float) -> None:
+        """Emit what is due at simulated time t."""
+        self.t = t
+        tel = self.vehicle.telemetry()
+        if (tel.mode, tel.armed) != self.last_mode_armed:  # GCSs read both from heartbeats
+            self.last_mode_armed = (tel.mode, tel.armed)
+            self._heartbeat(tel)
+            self.next_due[M.MAVLINK_MSG_ID_HEARTBEAT] = t + 1.0
+        for msg_id, interval in self.intervals.items():
+            if interval is not None and t >= self.next_due[msg_id]:
+                self.next_due[msg_id] = max(self.next_due[msg_id] + interval, t)
+                self._stream(msg_id, tel)
+        for _ in range(min(len(self.param_queue), 8)):  # a burst per tick, not a flood
+            self._param_value(self.param_queue.pop(0))
+        for p in list(self.pending):
+            if p.outcome.result is not None or t >= p.deadline_t:
+                self.pending.remove(p)
+                self._ack(p.command, FAILED if p.outcome.result is None else p.outcome.result,
+                          p.target)
+        if self.upload is not None and t - self.upload.asked_t >= MISSION_RETRY_S:
+            if self.upload.tries >= MISSION_TRIES:
+                self._mission_ack(self.upload_sender, M.MAV_MISSION_OPERATION_CANCELLED)
+                self.upload = None
+            else:
+                self._request_item(self.upload_sender)
+        for text, reached in self.vehicle.take_events():
+            if text:
+                self.statustext(text)
+            self._reached(reached)
+        self._gcs_failsafe(t)
+
+    def _gcs_failsafe(self, t: float) -> None:
+        if not self.values["FS_GCS_ENABLE"] or self.gcs_failsafe \
+                or self.last_gcs_heartbeat_t is None:
+            return
+        if t - self.last_gcs_heartbeat_t > self.values["FS_TIMEOUT"]:
+            self.gcs_failsafe = True
+            self.statustext("GCS failsafe", M.MAV_SEVERITY_CRITICAL)
+            self.vehicle.gcs_lost(int(self.values["FS_ACTION"]))
+
+
+def _text(field) -> str:
+    raw = field if isinstance(field, str) else field.decode("ascii", "replace")
+    return raw.rstrip("\x00")
+
+
+def _on_globe(lat: float, lon: float) -> bool:
+    return math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90 and abs(lon) <= 180 \
+        and not (lat == 0 and lon == 0)

@@ -1,0 +1,200 @@
+"""`fleet serve` against a real pymavlink GCS on loopback: parameters, behaviour through
+PARAM_SET, signing, hostile packets, twenty vessels on one port, the bridge under loss, the
+GCS failsafe, the .tlog."""
+
+import time
+
+import pytest
+from serving import RawGcs, Served, mavutil, wait_for
+
+from links.mavlink import PARAMS, Mode, passphrase_key
+
+M = mavutil.mavlink
+CRUISER = """
+name: cruiser
+duration: 3600
+vessels:
+  - id: eb
+    type: egoboat
+    start: {speed_mps: 4}
+    route: {waypoints: [[2000, 0], [4000, 0], [6000, 0]]}
+    autopilot: {r_a_m: 15, v_max_mps: 4, v_min_mps: 3}
+"""
+BRIDGED = """
+name: bridged
+duration: 3600
+vessels:
+  - id: eb
+    type: egoboat
+  - id: rr
+    type: rescuerunner
+    control_loop: networked
+    start: {x: -30}
+links:
+  per_link: {rr: {model: fixed, drop_pct: 35, latency_ms: 3}}
+"""
+
+
+@pytest.fixture
+def served(tmp_path):
+    running = []
+
+    def start(text, vessels, **kw):
+        s = Served(text, tmp_path, vessels, **kw)
+        running.append(s)
+        return s
+
+    yield start
+    for s in running:
+        s.stop()
+
+
+def params_of(conn, sysid, timeout_s=10.0):
+    conn.mav.param_request_list_send(sysid, 1)
+    got = {}
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        msg = wait_for(conn, "PARAM_VALUE", deadline - time.monotonic(), sysid)
+        if msg is None:
+            break
+        got[msg.param_index] = msg
+        if len(got) == msg.param_count:
+            break
+    return got
+
+
+def test_full_parameter_list_and_a_param_set_that_changes_the_boat(served):
+    s = served(CRUISER, 1, speedup=4.0)
+    gcs = s.gcs()
+    assert wait_for(gcs, "HEARTBEAT", 10, 1) is not None
+    got = params_of(gcs, 1)
+    assert sorted(got) == list(range(len(PARAMS)))
+    for k, p in enumerate(PARAMS):
+        assert got[k].param_id == p.name and got[k].param_type == p.kind
+        assert got[k].param_count == len(PARAMS)
+    assert got[[p.name for p in PARAMS].index("SYSID_THISMAV")].param_value == 1
+    hud = wait_for(gcs, "VFR_HUD", 10, 1)
+    assert 3.0 < hud.groundspeed < 4.5  # v_max 4
+    gcs.mav.param_set_send(1, 1, b"WP_SPEED", 8.0, M.MAV_PARAM_TYPE_REAL32)
+    echo = wait_for(gcs, "PARAM_VALUE", 5, 1, lambda m: m.param_id == "WP_SPEED")
+    assert echo.param_value == pytest.approx(8.0)
+    fast = wait_for(gcs, "VFR_HUD", 20, 1, lambda m: m.groundspeed > 6.5)
+    assert fast is not None  # the running autopilot took the new speed
+    gcs.mav.param_set_send(1, 1, b"WP_RADIUS", 1000.0, M.MAV_PARAM_TYPE_REAL32)
+    echo = wait_for(gcs, "PARAM_VALUE", 5, 1, lambda m: m.param_id == "WP_RADIUS")
+    assert echo.param_value == pytest.approx(15.0)  # out of range: the old value answers
+    code, out = s.stop()
+    assert code == 0, out
+    tlog = mavutil.mavlink_connection(str(s.out / "eb.tlog"))
+    kinds = set()
+    while (msg := tlog.recv_match(blocking=False)) is not None:
+        kinds.add(msg.get_type())
+    assert {"HEARTBEAT", "PARAM_VALUE", "PARAM_SET", "GLOBAL_POSITION_INT"} <= kinds
+    assert s.metrics()["status"] == "interrupted"  # Ctrl-C: a complete folder
+
+
+def test_signed_access(served):
+    """With a key: the right key is answered; unsigned and wrongly signed are dropped."""
+    s = served(CRUISER, 1, mavlink="signing_passphrase: rescue-runner")
+    right = RawGcs(s.gcs_port, passphrase_key("rescue-runner"))
+    right.find(1)
+    addr = right.where[1]
+    try:
+        for key, answered in ((None, False), (passphrase_key("guess"), False),
+                              (passphrase_key("rescue-runner"), True)):
+            client = RawGcs(0, key)  # a socket of its own: its answers come back to it
+            client.send(client.mav.param_request_read_encode(1, 1, b"WP_RADIUS", -1), addr)
+            client.send(client.mav.command_long_encode(
+                1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, Mode.HOLD, 0, 0, 0, 0, 0), addr)
+            got = {m.get_type() for m in client.receive(2.0)}
+            client.close()
+            assert ({"PARAM_VALUE", "COMMAND_ACK"} <= got) == answered, (key, got)
+    finally:
+        right.close()
+    code, out = s.stop()
+    assert code == 0, out
+    assert s.metrics()["mavlink"][0]["rejected_signature"] >= 4
+
+
+def test_malformed_and_foreign_packets_are_counted_and_ignored(served):
+    s = served(CRUISER, 1)
+    finder = RawGcs(s.gcs_port)
+    finder.find(1)
+    addr = finder.where[1]
+    finder.close()
+    gcs = RawGcs(0)
+    hold = gcs.mav.command_long_encode(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, Mode.HOLD, 0, 0, 0,
+                                       0, 0)
+    good = hold.pack(gcs.mav)
+    bad_crc = bytearray(good)
+    bad_crc[-1] ^= 0xFF
+    for junk in (b"\xfd\x09garbage that is not mavlink" * 3, good[:-5], bytes(bad_crc)):
+        gcs.sock.sendto(junk, addr)
+    gcs.send(gcs.mav.command_long_encode(77, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, Mode.HOLD, 0,
+                                         0, 0, 0, 0), addr)  # for another vehicle
+    assert not [m for m in gcs.receive(1.5) if m.get_type() == "COMMAND_ACK"]
+    gcs.send(hold, addr)
+    acks = [m for m in gcs.receive(2.0) if m.get_type() == "COMMAND_ACK"]
+    gcs.close()
+    assert [a.result for a in acks] == [M.MAV_RESULT_ACCEPTED]  # still answering
+    code, out = s.stop()
+    assert code == 0, out
+    counts = s.metrics()["mavlink"][0]
+    assert counts["malformed"] >= 2 and counts["foreign"] >= 1
+
+
+def test_twenty_vessels_on_one_gcs_port_each_answering_for_itself(served):
+    vessels = "\n".join(
+        f"  - {{id: b{k}, type: rescuerunner, start: {{x: {30 * k}}}}}" for k in range(20))
+    s = served(f"name: twenty\nduration: 3600\nvessels:\n{vessels}\n", 20)
+    gcs = RawGcs(s.gcs_port)
+    try:
+        gcs.find(20)
+        assert sorted(gcs.where) == list(range(1, 21))
+        for target in (3, 11, 20):
+            request = gcs.mav.param_request_read_encode(target, 1, b"SYSID_THISMAV", -1)
+            for addr in set(gcs.where.values()):  # to every vessel: only the target answers
+                gcs.send(request, addr)
+            answers = [(m.get_srcSystem(), m.param_value) for m in gcs.receive(2.0)
+                       if m.get_type() == "PARAM_VALUE"]
+            assert answers == [(target, float(target))]
+    finally:
+        gcs.close()
+
+
+def test_a_mode_change_lands_through_a_lossy_link_and_telemetry_shows_the_loss(served):
+    s = served(BRIDGED, 2)
+    gcs = s.gcs()
+    armed = wait_for(gcs, "HEARTBEAT", 30, 2, lambda m: m.base_mode & 128)
+    assert armed is not None  # the startup sequence got through the loss
+    gcs.mav.command_long_send(2, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, Mode.MANUAL, 0, 0, 0, 0, 0)
+    results = []
+    deadline = time.monotonic() + 15
+    while time.monotonic() < deadline and (not results or results[-1] == 5):
+        ack = wait_for(gcs, "COMMAND_ACK", deadline - time.monotonic(), 2,
+                       lambda m: m.command == M.MAV_CMD_DO_SET_MODE)
+        if ack is not None:
+            results.append(ack.result)
+    assert results[-1] == M.MAV_RESULT_ACCEPTED  # the boat confirmed, retries and all
+    hb = wait_for(gcs, "HEARTBEAT", 5, 2, lambda m: m.custom_mode == Mode.MANUAL)
+    assert hb is not None
+    radio = wait_for(gcs, "RADIO_STATUS", 20, 2, lambda m: m.rxerrors > 0)
+    assert radio is not None and radio.get_srcComponent() == 68
+    code, out = s.stop()
+    assert code == 0, out
+
+
+def test_gcs_failsafe_holds_when_the_ground_station_goes_quiet(served):
+    s = served(CRUISER, 1, speedup=2.0)
+    gcs = s.gcs()
+    assert wait_for(gcs, "HEARTBEAT", 10, 1) is not None
+    for name, value in ((b"FS_TIMEOUT", 2.0), (b"FS_ACTION", 2.0), (b"FS_GCS_ENABLE", 1.0)):
+        gcs.mav.param_set_send(1, 1, name, value, M.MAV_PARAM_TYPE_REAL32)
+        assert wait_for(gcs, "PARAM_VALUE", 5, 1,
+                        lambda m, n=name: m.param_id == n.decode()).param_value == value
+    for _ in range(6):  # a GCS heartbeat, then silence
+        gcs.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        time.sleep(0.2)
+    text = wait_for(gcs, "STATUSTEXT", 10, 1, lambda m: "GCS failsafe" in m.text)
+    assert text is not None
+    assert wait_for(gcs, "HEARTBEAT", 5, 1, lambda m: m.custom_mode == Mode.HOLD) is not None

@@ -2,7 +2,7 @@
 
 For each networked Rescuerunner it connects, starts the engine, initialises the steering,
 takes the steering and the throttle (each command resent every control period until its ACK
-arrives), then every period polls RR_getData (and the leader's getData when following),
+arrives), then every period polls RR_getData (and each tracked leader's getData, once),
 waits `reply_wait_s` for the answers and sends setNav from the autopilot of fleet.autopilot,
 run on what it received, never on the true state: positions from GPS, heading from the IMU
 (the leader's from its GPS course), and between fixes each estimate predicted to the moment
@@ -46,18 +46,17 @@ class Controlled:
     row: int  # its row in the controller's autopilot tables
     node: str  # its board's node name
     manual: bool
-    leader_row: int = -1
-    leader_node: str | None = None
     startup: tuple[Op, ...] = AUTO_STARTUP
     # State-changing commands still to be acknowledged, first the startup sequence; each is
-    # resent every period until its ACK, which resolves its Outcome (links.mavlink).
+    # resent every period until its ACK, which resolves its Outcome (links.mavlink), and the
+    # next goes out at once (send_next) rather than a period later.
     queue: list = field(default_factory=list)
+    send_next: bool = False
     started: bool = False  # the startup sequence is through
     steer: str = STEER_AUTO
     sticks: tuple[float, float] = (0.0, 0.0)  # handlebar deg, throttle % (STEER_STICKS)
     data: BoatData | None = None  # the last RR_getData answer, and when it came
     data_t: float = -math.inf
-    leader_connected: bool = False
     poll_sent_t: float = math.nan
     rtt_sum_s: float = 0.0  # RR_getData to its answer, summed over rtt_count polls
     rtt_count: int = 0
@@ -81,10 +80,10 @@ class Controller:
         self.name = name
         self.controlled = controlled
         self.as_boat = {c.node: c for c in controlled}
-        self.as_leader: dict[str, list[Controlled]] = {}
-        for c in controlled:
-            if c.leader_node is not None:
-                self.as_leader.setdefault(c.leader_node, []).append(c)
+        # The other boats tracked (leaders): polled once a period each, EBconnect first.
+        self.leaders = {node: row for row, node in node_of_row.items()
+                        if node not in self.as_boat}
+        self.leaders_connected: set[str] = set()
         self.by_node = {node: row for row, node in node_of_row.items()}
         self.origin = origin
         self.period = 1.0 / rate_hz
@@ -101,8 +100,8 @@ class Controller:
     def receive(self, t: float, src: str, payload: bytes) -> None:
         if src in self.as_boat:
             self._from_boat(t, self.as_boat[src], payload)
-        for c in self.as_leader.get(src, ()):
-            self._from_leader(t, c, payload)
+        elif src in self.leaders:
+            self._from_leader(t, src, payload)
 
     def _from_boat(self, t: float, c: Controlled, payload: bytes) -> None:
         if c.queue:
@@ -110,6 +109,7 @@ class Controller:
             want = connected(op) if op is Op.RR_CONNECT else ack(op)
             if payload == want:
                 c.queue.pop(0)
+                c.send_next = bool(c.queue)
                 if outcome is not None:
                     outcome.result = ACCEPTED
                 if not c.queue and not c.started:
@@ -126,13 +126,13 @@ class Controller:
             self._estimate(t, c.row, data, c)
             c.data, c.data_t = data, t
 
-    def _from_leader(self, t: float, c: Controlled, payload: bytes) -> None:
+    def _from_leader(self, t: float, node: str, payload: bytes) -> None:
         if payload in (b"EBconnected", b"RRconnected"):
-            c.leader_connected = True
+            self.leaders_connected.add(node)
             return
         data = parse_data(payload)
         if isinstance(data, BoatData):
-            self._estimate(t, c.leader_row, data, None)
+            self._estimate(t, self.leaders[node], data, None)
 
     def _estimate(self, t: float, row: int, d: BoatData, c: Controlled | None) -> None:
         """A fix replaces position, heading and speed; a controlled boat's yaw rate stays the
@@ -156,19 +156,24 @@ class Controller:
         """Call every world step; send(t, src, dst, payload) puts a datagram on the network."""
         if t + 1e-9 >= self.next_poll_t:
             self.next_poll_t += self.period
+            for node in self.leaders:
+                eb = node.startswith("eb:")
+                if node in self.leaders_connected:
+                    op = Op.EB_GET_DATA if eb else Op.RR_GET_DATA
+                else:
+                    op = Op.EB_CONNECT if eb else Op.RR_CONNECT
+                send(t, self.name, node, encode(op))
             for c in self.controlled:
-                if c.leader_node is not None:
-                    kind = "EB" if c.leader_node.startswith("eb:") else "RR"
-                    op = (Op.EB_CONNECT if kind == "EB" else Op.RR_CONNECT) \
-                        if not c.leader_connected else \
-                        (Op.EB_GET_DATA if kind == "EB" else Op.RR_GET_DATA)
-                    send(t, self.name, c.leader_node, encode(op))
                 if c.queue:  # resend until acknowledged
                     send(t, self.name, c.node, encode(c.queue[0][0]))
                 else:
                     c.poll_sent_t = t
                     send(t, self.name, c.node, encode(Op.RR_GET_DATA))
             self.next_steer_t = t + self.reply_wait
+        for c in self.controlled:
+            if c.send_next and c.queue:
+                send(t, self.name, c.node, encode(c.queue[0][0]))
+            c.send_next = False
         if t + 1e-9 >= self.next_steer_t:
             self.next_steer_t = math.inf
             self._steer(t, send)
@@ -222,4 +227,5 @@ class Controller:
 
     def command(self, c: Controlled, op: Op, outcome) -> None:
         """Queue a state-changing command for boat c; outcome.result is set on its ACK."""
+        c.send_next = c.send_next or not c.queue
         c.queue.append((op, outcome))

@@ -144,8 +144,6 @@ class NetworkedLoop:
                 controlled.append(Controlled(
                     row=row_of[i], node=self.node_of[i], manual=manual,
                     nomoto=functools.partial(nomoto_first_order, world.types[i]),
-                    leader_row=row_of.get(lead, -1),
-                    leader_node=self.node_of.get(lead) if v.follow is not None else None,
                     startup=MANUAL_STARTUP if manual else AUTO_STARTUP))
             else:
                 plans.append(plan_of(VesselConfig(id=v.id, type=v.type), -1))  # hold

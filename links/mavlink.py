@@ -267,13 +267,16 @@ class Endpoint:
         self.parsers: dict[object, M.MAVLink] = {}
         self.intervals = {m: (1.0 / hz if hz > 0 else None) for m, hz in DEFAULT_RATES_HZ.items()}
         self.next_due = dict.fromkeys(self.intervals, 0.0)
-        # The mission as uploaded: item 0 is home (ArduPilot's convention), waypoints and
-        # DO_CHANGE_SPEED items follow; waypoint k is item wp_seqs[k].
+        # The mission as uploaded (waypoints, DO_CHANGE_SPEED items); waypoint k is item
+        # wp_seqs[k]. Item 0 is home (ArduPilot's convention, as QGC and MAVProxy upload)
+        # unless the uploader marks it current, as MAVSDK does: then it is a waypoint.
         self.items: list[Item] = []
         self.wp_seqs: list[int] = []
-        self.reported_seq = 0  # items up to this one have been reported reached
-        self._adopt([Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                          (0, 0, 0, 0), la, lo) for la, lo in mission], tell_vehicle=False)
+        self.reported_seq = -1  # items up to this one have been reported reached
+        home = Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL, (0, 0, 0, 0), 0.0, 0.0)
+        self._adopt([home] + [Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                   (0, 0, 0, 0), la, lo) for la, lo in mission],
+                    home_first=True, tell_vehicle=False)
         self.upload: _Upload | None = None
         self.pending: list[_PendingAck] = []
         self.param_queue: list[int] = []  # indices of a PARAM_REQUEST_LIST still to stream
@@ -390,6 +393,8 @@ class Endpoint:
                       (msg.get_srcSystem(), msg.get_srcComponent()), msg.frame)
 
     def _command(self, cmd: int, p: tuple, sender: tuple[int, int], frame: int | None) -> None:
+        if any(a.command == cmd and a.target == sender for a in self.pending):
+            return  # a GCS's retry of a command the boat has yet to confirm: one answer comes
         v = self.vehicle
         outcome: Outcome | int
         if cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
@@ -434,7 +439,6 @@ class Endpoint:
         elif outcome.result is not None:
             self._ack(cmd, outcome.result, sender)
         else:  # the boat has not confirmed yet: ack when it does (tick)
-            self._ack(cmd, M.MAV_RESULT_IN_PROGRESS, sender)
             self.pending.append(_PendingAck(cmd, outcome, sender, self.t + COMMAND_TIMEOUT_S))
 
     def _mode(self, mode: int) -> Outcome | int:
@@ -519,19 +523,19 @@ class Endpoint:
         self._param_value(k)  # the new value, or the old one: that is the answer
 
     # -- missions -------------------------------------------------------------------------
-    def _adopt(self, items: list[Item], tell_vehicle: bool = True) -> None:
-        """A new mission: items after home; the vehicle gets its waypoints and speeds."""
-        home = Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL, (0, 0, 0, 0), 0.0, 0.0)
-        self.items = [home, *items]
+    def _adopt(self, items: list[Item], home_first: bool, tell_vehicle: bool = True) -> None:
+        """A new mission; the vehicle gets its waypoints and speeds."""
+        self.items, self.home_first = items, home_first
         self.wp_seqs, points, speeds, speed = [], [], [], math.nan
-        for seq, it in enumerate(self.items[1:], start=1):
+        first = 1 if home_first else 0
+        for seq, it in enumerate(self.items[first:], start=first):
             if it.command == M.MAV_CMD_DO_CHANGE_SPEED and it.params[1] > 0:
                 speed = it.params[1]
             elif it.command == M.MAV_CMD_NAV_WAYPOINT:
                 self.wp_seqs.append(seq)
                 points.append((it.lat_deg, it.lon_deg))
                 speeds.append(speed)
-        self.reported_seq = 0
+        self.reported_seq = -1
         if tell_vehicle:
             self.vehicle.set_mission(points, speeds)
 
@@ -558,10 +562,11 @@ class Endpoint:
             self._mission_ack(sender, M.MAV_MISSION_UNSUPPORTED, msg.mission_type)
             return
         if msg.count == 0:
-            self._adopt([])
+            self._adopt([], home_first=False)
             self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
             return
         self.upload = _Upload(msg.count)
+        self.upload_home_first = True
         self._request_item(sender)
 
     def _request_item(self, sender) -> None:
@@ -593,7 +598,9 @@ class Endpoint:
             return
         item = Item(msg.command, msg.frame, (msg.param1, msg.param2, msg.param3, msg.param4),
                     lat, lon, msg.z)
-        if msg.seq > 0 and item.command == M.MAV_CMD_NAV_WAYPOINT and \
+        if msg.seq == 0:
+            self.upload_home_first = msg.current == 0
+        if (msg.seq > 0 or not self.upload_home_first) and item.command == M.MAV_CMD_NAV_WAYPOINT and \
                 (item.frame not in GLOBAL_FRAMES or not _on_globe(lat, lon)):
             self._mission_ack(sender, M.MAV_MISSION_INVALID)
             self.upload = None
@@ -604,7 +611,7 @@ class Endpoint:
             self._request_item(sender)
             return
         self.upload = None
-        self._adopt(up.items[1:])  # item 0 is home
+        self._adopt(up.items, self.upload_home_first)
         self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
 
     def _mission_ack(self, sender, result: int, mission_type: int = 0) -> None:
@@ -622,7 +629,7 @@ class Endpoint:
             return
         t = self.vehicle.telemetry()
         it = self.items[msg.seq]
-        lat, lon = t.home if msg.seq == 0 else (it.lat_deg, it.lon_deg)
+        lat, lon = t.home if msg.seq == 0 and self.home_first else (it.lat_deg, it.lon_deg)
         self.emit(M.MAVLink_mission_item_int_message(
             msg.get_srcSystem(), msg.get_srcComponent(), msg.seq, it.frame, it.command,
             int(msg.seq == self._current_seq(t)), 1, *it.params, round(lat * 1e7),
@@ -632,7 +639,7 @@ class Endpoint:
 
     def _on_mission_clear_all(self, msg) -> None:
         if msg.mission_type == M.MAV_MISSION_TYPE_MISSION:
-            self._adopt([])
+            self._adopt([], home_first=False)
         self._mission_ack((msg.get_srcSystem(), msg.get_srcComponent()), M.MAV_MISSION_ACCEPTED,
                           msg.mission_type)
 

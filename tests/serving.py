@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
 ROOT = Path(__file__).resolve().parent.parent
 FLEET = str(Path(sys.executable).with_name("fleet"))

@@ -193,7 +193,7 @@ def control_step(p, s, si, points, leg_speed, eta, nu, dt, events):
             if lead >= 0:
                 desired = min(desired, follow_speed(i, lead, eta, nu, p))
         else:  # a follower that has caught up
-            tx, ty = carrot(i, lead, eta, p)
+            tx, ty = carrot(i, lead, eta, nu, p)
             desired = follow_speed(i, lead, eta, nu, p)
 
         psi_los = los_angle(tx - x, ty - y)

@@ -47,11 +47,15 @@ def station(i, lead, eta, p):
 
 
 @njit(cache=True)
-def carrot(i, lead, eta, p):
-    """The point a caught-up follower steers to: LOOKAHEAD ahead of its station."""
+def carrot(i, lead, eta, nu, p):
+    """The point a caught-up follower steers to: LOOKAHEAD ahead of its station, shortened
+    in proportion while the leader is slower than the follower's v_min (a leader lying
+    still: the station itself, not a point next to the leader's hull)."""
     sx, sy = station(i, lead, eta, p)
     psi = eta[lead, 2]
-    return sx + p[LOOKAHEAD, i] * math.cos(psi), sy + p[LOOKAHEAD, i] * math.sin(psi)
+    lead_sog = math.hypot(nu[lead, 0], nu[lead, 1])
+    ahead = p[LOOKAHEAD, i] * min(1.0, lead_sog / max(p[V_MIN, i], 1e-6))
+    return sx + ahead * math.cos(psi), sy + ahead * math.sin(psi)
 
 
 @njit(cache=True)

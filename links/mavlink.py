@@ -600,7 +600,8 @@ class Endpoint:
                     lat, lon, msg.z)
         if msg.seq == 0:
             self.upload_home_first = msg.current == 0
-        if (msg.seq > 0 or not self.upload_home_first) and item.command == M.MAV_CMD_NAV_WAYPOINT and \
+        navigates = msg.seq > 0 or not self.upload_home_first
+        if navigates and item.command == M.MAV_CMD_NAV_WAYPOINT and \
                 (item.frame not in GLOBAL_FRAMES or not _on_globe(lat, lon)):
             self._mission_ack(sender, M.MAV_MISSION_INVALID)
             self.upload = None

@@ -98,8 +98,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
             if sc.mavlink.tcp_base_port else ""
         print(f"sysid {sysid}: {v.id} ({v.type}) -> udp {gcs}{tcp}")
     print(f"serving {sc.name} at {args.speedup:g}x; Ctrl-C stops; outputs in {out}", flush=True)
+    wall = time.monotonic()
     result = server.serve(args.duration or math.inf)
-    print(f"{sc.name}: {result.status} at t={result.metrics['duration_s']:.1f} s, "
+    wall = time.monotonic() - wall
+    t = result.metrics["duration_s"]
+    print(f"{sc.name}: {result.status} at t={t:.1f} s ({t / wall:.3f}x real time), "
           f"outputs in {out}", flush=True)
     return EXIT_OK if result.status in ("completed", "interrupted") else EXIT_FAILED_RUN
 

@@ -24,9 +24,9 @@ from collections import Counter
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from serving import RawGcs, Served  # noqa: E402
+from serving import RawGcs, Served
 
-from links.mavlink import DEFAULT_RATES_HZ  # noqa: E402
+from links.mavlink import DEFAULT_RATES_HZ
 
 TICKS = os.sysconf("SC_CLK_TCK")
 WARMUP_S = 5.0

@@ -2,6 +2,7 @@
 behaves like the same run on the Python model of the boards."""
 
 import json
+import subprocess
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -9,6 +10,7 @@ import pytest
 from conftest import needs_firmware, scenario, twice
 
 from fleet.cli import main
+from fleet.firmware import SITL
 from fleet.run import run_scenario
 
 FOLLOW = """
@@ -92,3 +94,21 @@ def test_cli_firmware_option_and_bad_values(tmp_path, capsys):
         main(["run", str(path), "--firmware", "arduino-ide"])
     assert exc.value.code == 2
     assert "invalid choice" in capsys.readouterr().err
+
+
+@needs_firmware
+def test_fleet_serve_runs_the_firmware_too_and_stops_its_processes(tmp_path):
+    from serving import free_tcp_base, free_udp_port
+
+    path = tmp_path / "s.yaml"
+    path.write_text(FOLLOW.replace("duration: 60", "duration: 600")
+                    + f"mavlink: {{tcp_base_port: {free_tcp_base(2)}}}\n")
+    out = tmp_path / "served"
+    assert main(["serve", str(path), "--firmware", "sitl", "--duration", "8", "--speedup", "4",
+                 "--gcs", f"127.0.0.1:{free_udp_port()}", "--out", str(out)]) == 0
+    events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
+    assert {"vessel": "rr", "mode": "networked"}.items() <= next(
+        e for e in events if e.get("mode") == "networked").items()
+    assert (out / "rr.tlog").stat().st_size > 0
+    left = subprocess.run(["pgrep", "-f", str(SITL)], capture_output=True, text=True).stdout
+    assert left == ""  # every firmware process the run started is gone

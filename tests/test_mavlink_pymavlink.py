@@ -198,3 +198,33 @@ def test_gcs_failsafe_holds_when_the_ground_station_goes_quiet(served):
     text = wait_for(gcs, "STATUSTEXT", 10, 1, lambda m: "GCS failsafe" in m.text)
     assert text is not None
     assert wait_for(gcs, "HEARTBEAT", 5, 1, lambda m: m.custom_mode == Mode.HOLD) is not None
+
+
+CLEAR_LINK = BRIDGED.replace("  per_link: {rr: {model: fixed, drop_pct: 35, latency_ms: 3}}",
+                             "  radio: {model: fixed, drop_pct: 0, latency_ms: 3}")
+
+
+def test_guided_go_to_and_remote_driving_over_the_bridge(served):
+    s = served(CLEAR_LINK, 2, speedup=4.0)
+    gcs = s.gcs()
+    assert wait_for(gcs, "HEARTBEAT", 20, 2, lambda m: m.base_mode & 128) is not None
+    here = wait_for(gcs, "GLOBAL_POSITION_INT", 5, 2)
+    target = (here.lat + round(80 / 111320 * 1e7), here.lon)  # 80 m north
+    gcs.mav.command_int_send(2, 1, M.MAV_FRAME_GLOBAL_INT, M.MAV_CMD_DO_REPOSITION, 0, 0,
+                             -1, 1, 0, 0, target[0], target[1], 0)
+    ack = wait_for(gcs, "COMMAND_ACK", 10, 2, lambda m: m.command == M.MAV_CMD_DO_REPOSITION)
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+    assert wait_for(gcs, "HEARTBEAT", 5, 2, lambda m: m.custom_mode == Mode.GUIDED)
+
+    def near(m):
+        return abs(m.lat - target[0]) * 111320 / 1e7 < 12 and abs(m.lon - target[1]) < 2000
+
+    assert wait_for(gcs, "GLOBAL_POSITION_INT", 30, 2, near) is not None  # got there
+    gcs.mav.command_long_send(2, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, Mode.STEERING, 0, 0, 0, 0, 0)
+    assert wait_for(gcs, "HEARTBEAT", 10, 2, lambda m: m.custom_mode == Mode.STEERING)
+    deadline = time.monotonic() + 15
+    fast = None
+    while fast is None and time.monotonic() < deadline:  # full throttle on the sticks
+        gcs.mav.manual_control_send(2, 0, 0, 1000, 0, 0)
+        fast = wait_for(gcs, "VFR_HUD", 0.2, 2, lambda m: m.groundspeed > 8.0)
+    assert fast is not None  # setNav from the sticks reached the boat

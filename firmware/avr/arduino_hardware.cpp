@@ -7,11 +7,9 @@ namespace fleet {
 namespace {
 volatile uint32_t g_pulses = 0;
 void onPulse() { ++g_pulses; }
-const int MAX_FRAME = 999;
 }  // namespace
 
 void ArduinoHardware::begin() {
-  Serial.begin(115200);   // the packet transport (a serial Wi-Fi module, or the simulator)
   Serial1.begin(9600);    // GPS
   Serial2.begin(9600);    // compass (NMEA HDT)
   for (int r = 0; r < RELAY_COUNT; ++r) pinMode(PIN_RELAY[r], OUTPUT);
@@ -53,43 +51,9 @@ int ArduinoHardware::gpsRead() { return Serial1.read(); }
 int ArduinoHardware::compassRead() { return Serial2.read(); }
 
 int ArduinoHardware::receive(char* buffer, int capacity) {
-  while (Serial.available() > 0) {
-    char c = (char)Serial.read();
-    if (frame_length_ < 0) {  // "<length>:"; anything else before it resynchronises
-      if (c >= '0' && c <= '9' && length_digits_ < 3) {
-        frame_read_ = frame_read_ * 10 + (c - '0');
-        ++length_digits_;
-      } else if (c == ':' && length_digits_ > 0) {
-        frame_length_ = frame_read_;
-        frame_read_ = 0;
-      } else {
-        frame_read_ = 0;
-        length_digits_ = 0;
-      }
-      if (frame_length_ != 0) continue;
-    } else {
-      if (frame_read_ < (int)sizeof frame_) frame_[frame_read_] = c;
-      ++frame_read_;
-      if (frame_read_ < frame_length_) continue;
-    }
-    // A whole frame: hand over at most `capacity` bytes (an oversized one stays oversized).
-    int n = frame_length_ < capacity ? frame_length_ : capacity;
-    if (n > (int)sizeof frame_) n = sizeof frame_;
-    memcpy(buffer, frame_, (size_t)n);
-    frame_length_ = -1;
-    frame_read_ = 0;
-    length_digits_ = 0;
-    return n;
-  }
-  return -1;
+  return transport_.receive(buffer, capacity);
 }
 
-void ArduinoHardware::reply(const char* data, int length) {
-  if (length > MAX_FRAME) return;
-  Serial.print(length);
-  Serial.write(':');
-  Serial.write((const uint8_t*)data, (size_t)length);
-  Serial.write('\n');
-}
+void ArduinoHardware::reply(const char* data, int length) { transport_.reply(data, length); }
 
 }  // namespace fleet

@@ -1,18 +1,14 @@
 // fleet::Hardware on the Arduino Mega 2560 (Debian's arduino-core-avr). Pins follow the
 // thesis's build (appendix B, table 5.1) where it names them; the rest is chosen here and
 // listed in docs/firmware.md.
-//
-// Transport: the serial-line transport on UART0 at 115200 baud, one datagram per frame
-// "<length>:<bytes>" (the framing of a serial Wi-Fi module's "+IPD,<length>:"), the reply
-// framed the same way and followed by a newline. Builds with FLEET_TRANSPORT_WIFIUDP or
-// FLEET_TRANSPORT_ETHERNETUDP use transport_udp.h instead, where the Arduino IDE has the
-// WiFi / Ethernet library (not shipped by Debian, not part of this build).
+// The packet transport is the sketch's choice (firmware/avr/transport.h).
 #ifndef FLEET_ARDUINO_HARDWARE_H
 #define FLEET_ARDUINO_HARDWARE_H
 
 #include <Arduino.h>
 
 #include "hardware.h"
+#include "transport.h"
 
 namespace fleet {
 
@@ -25,6 +21,7 @@ const uint8_t POT_WRITE_COMMAND = 0x11;  // MCP41xxx: write data, potentiometer 
 
 class ArduinoHardware : public Hardware {
  public:
+  explicit ArduinoHardware(Transport& transport) : transport_(transport) {}
   void begin();
   uint32_t millis() override;
   void setRelay(Relay relay, bool on) override;
@@ -37,11 +34,7 @@ class ArduinoHardware : public Hardware {
   void reply(const char* data, int length) override;
 
  private:
-  // The frame being read: its announced length (-1: reading the length), bytes so far.
-  int frame_length_ = -1;
-  int frame_read_ = 0;
-  int length_digits_ = 0;
-  char frame_[32];
+  Transport& transport_;
 };
 
 }  // namespace fleet

@@ -19,7 +19,8 @@ target_include_directories(arduino_core PUBLIC ${ARDUINO_CORE} ${ARDUINO_AVR}/va
   ${ARDUINO_AVR}/libraries/SPI/src)
 
 foreach(board rescuerunner egoboat)
-  add_executable(${board} ${board}/${board}.cpp avr/arduino_hardware.cpp ${CORE_SOURCES})
+  add_executable(${board} ${board}/${board}.cpp avr/arduino_hardware.cpp avr/transport.cpp
+    ${CORE_SOURCES})
   set_target_properties(${board} PROPERTIES SUFFIX ".elf")
   target_include_directories(${board} PRIVATE core avr)
   target_link_libraries(${board} arduino_core)

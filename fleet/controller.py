@@ -24,19 +24,13 @@ from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.follow import drop_breadcrumbs
 from fleet.geo import Origin
 from links.arduino import BoatData, Op, ack, connected, encode, parse, parse_data, set_nav
+from links.bridge import STEER_AUTO, STEER_OFF, STEER_STICKS
 from links.mavlink import ACCEPTED
 
 AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_RELAY_AUT)
 MANUAL_STARTUP = (Op.RR_CONNECT,)
 CONTROL_SUBSTEP_S = 0.02
 YAW_RATE_GAIN = 0.3  # beta of the alpha-beta heading estimate
-YAW_RATE_SMOOTHING = 1.0
-
-
-# What the controller sends a boat each period once its commands are through: setNav from
-# the autopilot, setNav from a remote driver's sticks, setNav idle and centred, or nothing
-# (the rider has the boat).
-STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF = "auto", "sticks", "idle", "off"
 
 
 @dataclass
@@ -84,7 +78,6 @@ class Controller:
         self.leaders = {node: row for row, node in node_of_row.items()
                         if node not in self.as_boat}
         self.leaders_connected: set[str] = set()
-        self.by_node = {node: row for row, node in node_of_row.items()}
         self.origin = origin
         self.period = 1.0 / rate_hz
         self.reply_wait = reply_wait_s

@@ -33,6 +33,10 @@ from links.mavlink import ACCEPTED, Mode, Outcome, Telemetry
 from links.vehicle import NavigatedVehicle, Navigator
 
 STALE_S = 3.0  # data older than this: the position is reported invalid
+# What the controller sends a boat each period once its commands are through: setNav from
+# the autopilot, setNav from a remote driver's sticks, setNav idle and centred, or nothing
+# (the rider has the boat).
+STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF = "auto", "sticks", "idle", "off"
 RSSI_PER_DB = 1.9  # SiK-style RSSI byte, QGC's inverse: dBm = rssi / 1.9 - 127
 
 
@@ -120,8 +124,8 @@ class Bridge(NavigatedVehicle):
 
     def _enter(self, mode: Mode) -> Outcome:
         """The steering each period, and the commands the boat needs for the mode."""
-        self.link.steer({Mode.MANUAL: "off", Mode.STEERING: "sticks", Mode.HOLD: "idle"}
-                        .get(mode, "auto"))
+        self.link.steer({Mode.MANUAL: STEER_OFF, Mode.STEERING: STEER_STICKS,
+                         Mode.HOLD: STEER_IDLE}.get(mode, STEER_AUTO))
         status = self._status()
         if mode == Mode.MANUAL:
             ops = [op for op, flag in ((Op.RR_RELAY_MAN, "A"), (Op.RR_AUT2MAN, "S"))
@@ -133,4 +137,4 @@ class Bridge(NavigatedVehicle):
 
     def sticks(self, steering: float, throttle: float) -> None:
         if self.mode == Mode.STEERING:
-            self.link.steer("sticks", (steering * STEERING_LIMIT_DEG, throttle * 100.0))
+            self.link.steer(STEER_STICKS, (steering * STEERING_LIMIT_DEG, throttle * 100.0))

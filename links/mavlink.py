@@ -661,6 +661,8 @@ class Endpoint:
                 self.next_due[m] = self.t
 
     def _set_interval(self, msg_id: int, interval_us: float) -> int:
+        if not math.isfinite(interval_us):
+            return DENIED
         if msg_id not in self.intervals and msg_id not in (M.MAVLINK_MSG_ID_HOME_POSITION,):
             return UNSUPPORTED
         if interval_us == 0:  # default rate

@@ -11,7 +11,8 @@ FIRMWARE_DEBS := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr
 	libgtest-dev clang libclang-rt-14-dev cmake ninja-build
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz
+.PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz \
+	sketches
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -45,6 +46,17 @@ firmware: firmware-deps
 	CC=clang CXX=clang++ cmake -S firmware -B $(FW)/fuzz -G Ninja -DFLEET_FUZZ=ON >/dev/null
 	cmake --build $(FW)/fuzz
 	avr-size -C --mcu=atmega2560 $(FW)/avr/rescuerunner.elf $(FW)/avr/egoboat.elf
+
+# Arduino IDE sketch folders (build/firmware/sketches/NAME/NAME.ino + src/), for building the
+# WiFiUDP / EthernetUDP variants where the IDE has those libraries (docs/firmware.md).
+sketches:
+	for b in rescuerunner egoboat; do \
+	  d=$(FW)/sketches/$$b; rm -rf $$d; mkdir -p $$d/src; \
+	  cp firmware/core/*.h firmware/core/*.cpp firmware/avr/arduino_hardware.* \
+	    firmware/avr/transport.* $$d/src/; \
+	  sed 's|#include "\(.*\.h\)"|#include "src/\1"|' firmware/$$b/$$b.cpp > $$d/$$b.ino; \
+	done
+	@echo "Arduino IDE sketches in $(FW)/sketches/"
 
 # The fuzzers for a bounded time each, from the vectors' seed corpus.
 fuzz: firmware $(STAMP)

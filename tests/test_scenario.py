@@ -9,7 +9,7 @@ from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fleet.scenario import ScenarioError, load_scenario, parse_scenario
+from fleet.scenario import ScenarioError, load_scenario, mavlink_sysids, parse_scenario
 
 BAD = """\
 name: bad
@@ -84,6 +84,19 @@ vessels:
     found = problems(text)
     assert any("duplicate vessel id 'b'" in p for p in found)
     assert any("follow cycle" in p for p in found)
+
+
+def test_mavlink_sysids_are_unique_and_fill_up_from_one():
+    text = """name: x
+duration: 5
+vessels:
+  - {id: a, type: rescuerunner, sysid: 2}
+  - {id: b, type: rescuerunner}
+  - {id: c, type: rescuerunner, sysid: 2}
+"""
+    assert any("sysid 2 is given to more than one vessel" in p for p in problems(text))
+    ok = parse_scenario(text.replace("  - {id: c, type: rescuerunner, sysid: 2}\n", ""), "<t>")
+    assert mavlink_sysids(ok.all_vessels()) == [2, 1]
 
 
 def test_yaml_syntax_error_has_a_line():

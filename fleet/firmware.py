@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vessels.onboard import SensorSettings, _GpsImu
+from vessels.onboard import GpsImu, SensorSettings
 from vessels.waterjet import pot_byte_to_throttle_pct
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -178,7 +178,7 @@ class FirmwareBoard:
         self.role = role
         self.fw = FirmwareProcess(kind, role, round(1000 * failsafe_timeout_s))
         self.pulses = pulses
-        self.gps = _GpsImu(rng, sensors or SensorSettings())
+        self.gps = GpsImu(rng, sensors or SensorSettings())
         self.out: dict[str, str] = {}
         self.events: list[tuple[float, str, dict]] = []
         self.pulses_fed = 0

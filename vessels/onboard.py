@@ -44,7 +44,7 @@ class SensorSettings:
     imu_sigma_deg: float = 2.0
 
 
-class _GpsImu:
+class GpsImu:
     """GPS fixes at a rate with noise, course only when moving; an IMU compass heading."""
 
     def __init__(self, rng: np.random.Generator, s: SensorSettings):
@@ -75,7 +75,7 @@ class RescuerunnerBoard:
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None,
                  failsafe_timeout_s: float = 1.5, handlebar_max_deg: float = 30.0,
                  handlebar_rate_deg_s: float = 45.0):
-        self.sensors = _GpsImu(rng, sensors or SensorSettings())
+        self.sensors = GpsImu(rng, sensors or SensorSettings())
         self.failsafe_timeout_s = failsafe_timeout_s
         self.handlebar_max_deg = handlebar_max_deg
         self.init_half_s = handlebar_max_deg / handlebar_rate_deg_s  # one sweep, stop to centre
@@ -199,7 +199,7 @@ class EgoBoatBoard:
     """The ego boat's Arduino: GPS only."""
 
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None):
-        self.sensors = _GpsImu(rng, sensors or SensorSettings())
+        self.sensors = GpsImu(rng, sensors or SensorSettings())
         self.rejected: Counter[str] = Counter()
         self.events: list[tuple[float, str, dict]] = []  # none: the ego boat has no failsafe
 

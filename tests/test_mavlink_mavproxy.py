@@ -27,14 +27,14 @@ vessels:
 MAVPROXY = str(Path(sys.executable).with_name("mavproxy.py"))
 
 
-def test_mavproxy_sees_the_vehicle_changes_mode_arms_and_lists_waypoints(tmp_path):
-    served = Served(SCENARIO, tmp_path, 2)
+def drive_mavproxy(served, folder) -> str:
+    """MAVProxy on vessel 1's TCP port, a few commands on its stdin; what it printed."""
     env = dict(os.environ, MAVLINK20="1")
     mp = subprocess.Popen(
         [MAVPROXY, f"--master=tcp:127.0.0.1:{served.tcp_base + 10}", "--target-system=2",
          "--nowait", "--no-state"],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        env=env, cwd=tmp_path)
+        env=env, cwd=folder)
     try:
         time.sleep(6)  # heartbeat, parameters
         for command, pause in (("mode HOLD", 3), ("arm throttle", 3), ("wp list", 4),
@@ -42,13 +42,22 @@ def test_mavproxy_sees_the_vehicle_changes_mode_arms_and_lists_waypoints(tmp_pat
             mp.stdin.write(command + "\n")
             mp.stdin.flush()
             time.sleep(pause)
-        mp.terminate()
-        out, _ = mp.communicate(timeout=20)
     finally:
-        if mp.poll() is None:
+        mp.terminate()
+        try:
+            out, _ = mp.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
             mp.kill()
-            mp.communicate()
-        code, served_out = served.stop()
+            out, _ = mp.communicate()
+    return out
+
+
+def test_mavproxy_sees_the_vehicle_changes_mode_arms_and_lists_waypoints(tmp_path):
+    served = Served(SCENARIO, tmp_path, 2)
+    try:
+        out = drive_mavproxy(served, tmp_path)
+    finally:
+        code, served_out = served.stop()  # whatever MAVProxy did
     assert "Detected vehicle 2:1" in out, out
     assert re.search(r"Received \d+ parameters", out), out
     assert "AUTO>" in out  # the vessel started on its route: MAVProxy's prompt shows AUTO

@@ -31,7 +31,7 @@ else()  # host
   target_compile_options(sitl PRIVATE ${WARNINGS})
 
   add_executable(simavr_bridge avr/simavr_bridge.c)
-  target_include_directories(simavr_bridge PRIVATE /usr/include/simavr)
+  target_include_directories(simavr_bridge PRIVATE /usr/include/simavr host)
   target_link_libraries(simavr_bridge simavr simavrparts pthread)
 
   enable_testing()

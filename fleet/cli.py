@@ -9,7 +9,7 @@ import time
 import typing
 from pathlib import Path
 
-from fleet.scenario import OnboardSettings, ScenarioError, load_scenario
+from fleet.scenario import MavlinkSettings, OnboardSettings, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_FAILED_RUN, EXIT_BAD_INPUT = 0, 1, 2
 BOARD_IMPLEMENTATIONS = typing.get_args(OnboardSettings.model_fields["firmware"].annotation)
@@ -92,7 +92,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except (OSError, ValueError, FirmwareError) as exc:
         print(f"fleet serve: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    gcs = "{}:{}".format(*args.gcs) if args.gcs else sc.mavlink.gcs
+    gcs = args.gcs or sc.mavlink.gcs
     for i, (v, sysid) in enumerate(zip(server.run.vessels, server.sysids, strict=True)):
         tcp = f", tcp 127.0.0.1:{sc.mavlink.tcp_base_port + 10 * i}" \
             if sc.mavlink.tcp_base_port else ""
@@ -107,11 +107,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return EXIT_OK if result.status in ("completed", "interrupted") else EXIT_FAILED_RUN
 
 
-def _gcs(text: str) -> tuple[str, int]:
-    host, _, port = text.rpartition(":")
-    if not host.startswith("127.") or not port.isdigit() or not 0 < int(port) < 65536:
-        raise argparse.ArgumentTypeError(f"a loopback HOST:PORT, e.g. 127.0.0.1:14550: {text!r}")
-    return host, int(port)
+def _gcs(text: str) -> str:
+    """--gcs: checked by the scenario's own rule for mavlink.gcs (loopback HOST:PORT)."""
+    try:
+        MavlinkSettings(gcs=text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"a loopback HOST:PORT, e.g. 127.0.0.1:14550: {text!r}") from None
+    return text
 
 
 def cmd_validate(args: argparse.Namespace) -> int:

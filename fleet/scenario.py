@@ -177,6 +177,14 @@ class MavlinkSettings(Strict):
 
     gcs: str = Field("127.0.0.1:14550", pattern=r"^127\.\d+\.\d+\.\d+:\d{1,5}$",
                      description="where every vessel sends its stream (loopback only)")
+
+    @field_validator("gcs")
+    @classmethod
+    def _port_in_range(cls, v: str) -> str:
+        if not 0 < int(v.rsplit(":", 1)[1]) < 65536:
+            raise ValueError(f"port out of range: {v!r}")
+        return v
+
     tcp_base_port: int = Field(
         5760, ge=0, le=65000, description="vessel i also serves TCP on base + 10 i; 0: none")
     signing_passphrase: str | None = Field(

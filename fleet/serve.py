@@ -148,7 +148,8 @@ class Transports:
 
 class Server:
     def __init__(self, sc: Scenario, out_dir: Path | None, speedup: float = 1.0,
-                 gcs: tuple[str, int] | None = None):
+                 gcs: str | None = None):
+        """gcs: HOST:PORT in place of the scenario's mavlink.gcs."""
         self.sc, self.speedup = sc, speedup
         self.run = Run(sc, out_dir, serving=True)
         world, vessels, origin = self.run.world, self.run.vessels, sc.origin_frame()
@@ -156,10 +157,10 @@ class Server:
         if 0 in self.sysids:
             raise ValueError("fleet serve takes at most 254 vessels (MAVLink sysids 1..254)")
         index_of_sysid = {s: i for i, s in enumerate(self.sysids)}
-        host, port = (gcs or _address(sc.mavlink.gcs))
+        host, port = (gcs or sc.mavlink.gcs).rsplit(":", 1)
         key = passphrase_key(sc.mavlink.signing_passphrase) \
             if sc.mavlink.signing_passphrase else None
-        self.transports = Transports(len(vessels), (host, port), sc.mavlink.tcp_base_port)
+        self.transports = Transports(len(vessels), (host, int(port)), sc.mavlink.tcp_base_port)
         self.tlogs = []
         self.links: list[ControllerLink] = []
         self.endpoints: list[Endpoint] = []
@@ -263,7 +264,3 @@ class Server:
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
-
-def _address(text: str) -> tuple[str, int]:
-    host, port = text.rsplit(":", 1)
-    return host, int(port)

@@ -14,6 +14,7 @@ a Rescuerunner driven over the Arduino link).
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import struct
@@ -191,8 +192,6 @@ FTP_NAK, FTP_FILE_NOT_FOUND = 129, 10
 
 def passphrase_key(passphrase: str) -> bytes:
     """The 32-byte signing key of a passphrase, as MAVProxy's `signing key` makes it."""
-    import hashlib
-
     return hashlib.sha256(passphrase.encode("utf-8")).digest()
 
 
@@ -234,10 +233,14 @@ class Item:
 
 @dataclass
 class _Upload:
+    """A mission upload under way: from whom, how far, and whether its item 0 is home."""
+
     count: int
+    sender: tuple[int, int]
     items: list = field(default_factory=list)
     asked_t: float = 0.0
     tries: int = 0
+    home_first: bool = True
 
 
 @dataclass
@@ -565,15 +568,14 @@ class Endpoint:
             self._adopt([], home_first=False)
             self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
             return
-        self.upload = _Upload(msg.count)
-        self.upload_home_first = True
-        self._request_item(sender)
+        self.upload = _Upload(msg.count, sender)
+        self._request_item()
 
-    def _request_item(self, sender) -> None:
+    def _request_item(self) -> None:
         up = self.upload
         up.asked_t, up.tries = self.t, up.tries + 1
-        self.upload_sender = sender
-        self.emit(M.MAVLink_mission_request_int_message(sender[0], sender[1], len(up.items),
+        self.emit(M.MAVLink_mission_request_int_message(up.sender[0], up.sender[1],
+                                                        len(up.items),
                                                         M.MAV_MISSION_TYPE_MISSION))
 
     def _on_mission_item_int(self, msg) -> None:
@@ -599,8 +601,8 @@ class Endpoint:
         item = Item(msg.command, msg.frame, (msg.param1, msg.param2, msg.param3, msg.param4),
                     lat, lon, msg.z)
         if msg.seq == 0:
-            self.upload_home_first = msg.current == 0
-        navigates = msg.seq > 0 or not self.upload_home_first
+            up.home_first = msg.current == 0
+        navigates = msg.seq > 0 or not up.home_first
         if navigates and item.command == M.MAV_CMD_NAV_WAYPOINT and \
                 (item.frame not in GLOBAL_FRAMES or not _on_globe(lat, lon)):
             self._mission_ack(sender, M.MAV_MISSION_INVALID)
@@ -609,10 +611,10 @@ class Endpoint:
         up.items.append(item)
         up.tries = 0
         if len(up.items) < up.count:
-            self._request_item(sender)
+            self._request_item()
             return
         self.upload = None
-        self._adopt(up.items, self.upload_home_first)
+        self._adopt(up.items, up.home_first)
         self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
 
     def _mission_ack(self, sender, result: int, mission_type: int = 0) -> None:
@@ -796,10 +798,10 @@ class Endpoint:
                           p.target)
         if self.upload is not None and t - self.upload.asked_t >= MISSION_RETRY_S:
             if self.upload.tries >= MISSION_TRIES:
-                self._mission_ack(self.upload_sender, M.MAV_MISSION_OPERATION_CANCELLED)
+                self._mission_ack(self.upload.sender, M.MAV_MISSION_OPERATION_CANCELLED)
                 self.upload = None
             else:
-                self._request_item(self.upload_sender)
+                self._request_item()
         for text, reached in self.vehicle.take_events():
             if text:
                 self.statustext(text)

@@ -70,7 +70,7 @@ def messages(target):
 
 @pytest.fixture(scope="module")
 def server():
-    s = Server(parse_scenario(SCENARIO, "<test>"), None, 1.0, ("127.0.0.1", 9))
+    s = Server(parse_scenario(SCENARIO, "<test>"), None, 1.0, "127.0.0.1:9")
     yield s
     s.close()
 

@@ -23,6 +23,7 @@
 #include "avr_uart.h"
 #include "sim_avr.h"
 #include "sim_elf.h"
+#include "sim_lines.h"
 
 #define F_CPU 16000000u
 #define PORTA_ADDR 0x22 /* data-space address of PORTA on the ATmega2560 */
@@ -226,34 +227,31 @@ int main(int argc, char** argv) {
     ssize_t n = recvfrom(g_sim_fd, msg, sizeof msg - 1, 0, (struct sockaddr*)&from, &from_len);
     if (n <= 0) continue;
     msg[n] = '\0';
-    for (char* line = msg; line && *line;) {
-      char* end = strchr(line, '\n');
-      if (end) *end = '\0';
-      if (line[0] && (line[1] == ' ' || line[1] == '\0')) {
-        const char* arg = line[1] ? line + 2 : "";
-        if (line[0] == 'G' || line[0] == 'C') {
-          uart_feed_t* u = &g_uart[line[0] == 'G' ? 1 : 2];
-          push(u, arg, (int)strlen(arg));
-          push(u, "\r\n", 2);
-        } else if (line[0] == 'P') {
-          for (long k = strtol(arg, NULL, 10); k > 0; --k) {
-            avr_raise_irq(pulse, 1);
-            run_until(g_avr->cycle + PULSE_HALF_CYCLES);
-            avr_raise_irq(pulse, 0);
-            run_until(g_avr->cycle + PULSE_HALF_CYCLES);
-          }
-        } else if (line[0] == 'T' || line[0] == 'O') {
-          if (line[0] == 'T' &&
-              run_until((avr_cycle_count_t)strtoull(arg, NULL, 10) * (F_CPU / 1000u)) != 0) {
-            fprintf(stderr, "simavr_bridge: the AVR stopped\n");
-            return 1;
-          }
-          char out[256];
-          int len = outputs(out, sizeof out);
-          sendto(g_sim_fd, out, (size_t)len, 0, (struct sockaddr*)&from, from_len);
+    char* cursor = msg;
+    char kind;
+    const char* arg;
+    while (next_sim_line(&cursor, &kind, &arg)) {
+      if (kind == 'G' || kind == 'C') {
+        uart_feed_t* u = &g_uart[kind == 'G' ? 1 : 2];
+        push(u, arg, (int)strlen(arg));
+        push(u, "\r\n", 2);
+      } else if (kind == 'P') {
+        for (long k = strtol(arg, NULL, 10); k > 0; --k) {
+          avr_raise_irq(pulse, 1);
+          run_until(g_avr->cycle + PULSE_HALF_CYCLES);
+          avr_raise_irq(pulse, 0);
+          run_until(g_avr->cycle + PULSE_HALF_CYCLES);
         }
+      } else if (kind == 'T' || kind == 'O') {
+        if (kind == 'T' &&
+            run_until((avr_cycle_count_t)strtoull(arg, NULL, 10) * (F_CPU / 1000u)) != 0) {
+          fprintf(stderr, "simavr_bridge: the AVR stopped\n");
+          return 1;
+        }
+        char out[256];
+        int len = outputs(out, sizeof out);
+        sendto(g_sim_fd, out, (size_t)len, 0, (struct sockaddr*)&from, from_len);
       }
-      line = end ? end + 1 : NULL;
     }
   }
   return 0;

@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include "boards.h"
+#include "sim_lines.h"
 
 namespace {
 
@@ -81,7 +82,8 @@ class HostHardware : public fleet::Hardware {
   HostHardware(int protocol_fd, bool sim_clock) : fd_(protocol_fd), sim_clock_(sim_clock) {
     start_ms_ = wallMillis();
   }
-  uint32_t millis() override { return sim_clock_ ? sim_ms_ : wallMillis() - start_ms_; }
+  uint32_t millis() override { return now(); }
+  uint32_t now() const { return sim_clock_ ? sim_ms_ : wallMillis() - start_ms_; }
   void setRelay(fleet::Relay r, bool on) override { relays_[r] = on; }
   void writePot(uint8_t wiper) override { pot_ = wiper; }
   void setSteeringMotor(int8_t d) override { motor_ = d; }
@@ -109,7 +111,7 @@ class HostHardware : public fleet::Hardware {
   socklen_t sender_len_ = sizeof sender_;
 };
 
-int rejectedText(const fleet::Board& b, const fleet::Fix&, char* out, int cap) {
+int rejectedText(const fleet::Board& b, char* out, int cap) {
   int n = 0;
   for (int r = fleet::REJECT_OVERSIZED; r < fleet::REJECT_COUNT; ++r)
     n += snprintf(out + n, (size_t)(cap - n), " rejected_%s=%u", fleet::rejectName((fleet::Reject)r),
@@ -120,7 +122,7 @@ int rejectedText(const fleet::Board& b, const fleet::Fix&, char* out, int cap) {
 // The outputs line answered to every "T": key=value pairs, see docs/firmware.md.
 int outputs(const HostHardware& hw, const fleet::Board& b, const fleet::Rescuerunner* rr,
             char* out, int cap) {
-  int n = snprintf(out, (size_t)cap, "t=%u", (unsigned)const_cast<HostHardware&>(hw).millis());
+  int n = snprintf(out, (size_t)cap, "t=%u", (unsigned)hw.now());
   if (rr) {
     char flags[8];
     n += snprintf(out + n, (size_t)(cap - n),
@@ -131,7 +133,7 @@ int outputs(const HostHardware& hw, const fleet::Board& b, const fleet::Rescueru
                   (unsigned)hw.pot_, hw.motor_, rr->handlebarTargetDeg(),
                   (long)rr->handlebarMdeg(), rr->status(flags));
   }
-  n += rejectedText(b, b.fix(), out + n, cap - n);
+  n += rejectedText(b, out + n, cap - n);
   n += snprintf(out + n, (size_t)(cap - n), " nmea_dropped=%u\n", (unsigned)b.nmeaDropped());
   return n;
 }
@@ -203,28 +205,25 @@ int main(int argc, char** argv) {
     ssize_t n = recvfrom(sim_fd, msg, sizeof msg - 1, 0, (sockaddr*)&from, &from_len);
     if (n <= 0) continue;
     msg[n] = '\0';
-    for (char* line = msg; line && *line;) {
-      char* end = strchr(line, '\n');
-      if (end) *end = '\0';
-      if (line[0] && (line[1] == ' ' || line[1] == '\0')) {
-        const char* arg = line[1] ? line + 2 : "";
-        if (line[0] == 'G' || line[0] == 'C') {
-          Queue& q = line[0] == 'G' ? hw.gps_ : hw.compass_;
-          q.push(arg, (int)strlen(arg));
-          q.push("\r\n", 2);
-        } else if (line[0] == 'P') {
-          hw.pulses_ += (uint32_t)strtoul(arg, 0, 10);
-        } else if (line[0] == 'T' || line[0] == 'O') {  // O: the outputs, time unchanged
-          if (line[0] == 'T' && sim_clock) {
-            hw.sim_ms_ = (uint32_t)strtoul(arg, 0, 10);
-            if (is_rr) rr.loop(); else eb.loop();
-          }
-          char out[512];
-          int len = outputs(hw, board, is_rr ? &rr : 0, out, sizeof out);
-          sendto(sim_fd, out, (size_t)len, 0, (sockaddr*)&from, from_len);
+    char* cursor = msg;
+    char kind;
+    const char* arg;
+    while (next_sim_line(&cursor, &kind, &arg)) {
+      if (kind == 'G' || kind == 'C') {
+        Queue& q = kind == 'G' ? hw.gps_ : hw.compass_;
+        q.push(arg, (int)strlen(arg));
+        q.push("\r\n", 2);
+      } else if (kind == 'P') {
+        hw.pulses_ += (uint32_t)strtoul(arg, 0, 10);
+      } else if (kind == 'T' || kind == 'O') {  // O: the outputs, time unchanged
+        if (kind == 'T' && sim_clock) {
+          hw.sim_ms_ = (uint32_t)strtoul(arg, 0, 10);
+          if (is_rr) rr.loop(); else eb.loop();
         }
+        char out[512];
+        int len = outputs(hw, board, is_rr ? &rr : 0, out, sizeof out);
+        sendto(sim_fd, out, (size_t)len, 0, (sockaddr*)&from, from_len);
       }
-      line = end ? end + 1 : 0;
     }
   }
   close(fd);

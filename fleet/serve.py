@@ -162,7 +162,6 @@ class Server:
             if sc.mavlink.signing_passphrase else None
         self.transports = Transports(len(vessels), (host, int(port)), sc.mavlink.tcp_base_port)
         self.tlogs = []
-        self.links: list[ControllerLink] = []
         self.endpoints: list[Endpoint] = []
         try:
             for i, v in enumerate(vessels):
@@ -200,8 +199,7 @@ class Server:
         mode = MODE_OF_AUTOPILOT[int(world.autopilot.mode[i])]
         if bridged:
             link = ControllerLink(net.controller, net.controlled_of[i],
-                                  lambda i=i: self._radio(i))
-            self.links.append(link)
+                                  lambda i=i: self._radio(i), world)
             vehicle = Bridge(link, nav, home, nav.params(), mode)
         else:
             vehicle = DirectVehicle(world, i, nav, origin, home, nav.params(), mode)
@@ -228,8 +226,6 @@ class Server:
             ep.receive(conn, data, self.run.world.t)
 
     def _between(self, t: float) -> None:
-        for link in self.links:
-            link.t = t
         for ep in self.endpoints:
             ep.tick(t)
         due = self.wall0 + (t + self.sc.dt) / self.speedup

@@ -191,10 +191,9 @@ class Navigator:
 class ControllerLink:
     """links.bridge.BoatLink for one networked boat on the controller host."""
 
-    def __init__(self, controller: Controller, boat: Controlled, radio):
+    def __init__(self, controller: Controller, boat: Controlled, radio, world: World):
         """radio() gives (rssi dBm, noise dBm, lost, sent) of the boat's link, or None."""
-        self.controller, self.boat, self._radio = controller, boat, radio
-        self.t = 0.0
+        self.controller, self.boat, self._radio, self.world = controller, boat, radio, world
 
     def command(self, op: Op) -> Outcome:
         outcome = Outcome()
@@ -211,7 +210,7 @@ class ControllerLink:
         return self._radio()
 
     def now(self) -> float:
-        return self.t
+        return self.world.t
 
 
 class DirectVehicle(NavigatedVehicle):

@@ -1,0 +1,5 @@
+"""Radio links, the network, the Arduino protocol and MAVLink."""
+
+from vessels.compiled import configure_cache
+
+configure_cache()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numba
 
-PACKAGES = ("vessels", "fleet")
+PACKAGES = ("vessels", "fleet", "links")
 
 
 def configure_cache() -> None:

@@ -1,11 +1,15 @@
-"""What the Arduinos on the boats do (thesis appendix B), in Python, for in-process worlds.
+"""What the Arduinos on the boats do (thesis appendix B), for in-process worlds.
 
-`RescuerunnerBoard`: relays (handlebar or digital throttle; rider or motor steering), engine
+Rescuerunner boards: relays (handlebar or digital throttle; rider or motor steering), engine
 start (a 4 s crank) and stop, the steering initialisation (handlebar full left, count pulses
 back to centre), setNav targets, a link-loss failsafe, GPS fixes and an IMU heading, and the
-replies of docs/protocol.md. `EgoBoatBoard`: EBconnect and EB_getData.
-Both take datagrams through `handle(t, datagram)` and advance with `step(...)`, which has
-work only at `next_due_t()`; neither does I/O. Rejected datagrams are counted by reason.
+replies of docs/protocol.md. Ego-boat boards: EBconnect and EB_getData.
+
+Every board of a run is a column of one `Boards` table, advanced by compiled functions
+(`board_handle` takes a datagram, `board_step` advances time and has work only at
+`board_next_due`), so the networked loop handles a step's datagrams in compiled code.
+`RescuerunnerBoard` and `EgoBoatBoard` are single boards with a Python face on bytes.
+Neither does I/O. Rejected datagrams are counted by reason (links.arduino.REASONS).
 """
 
 from __future__ import annotations
@@ -15,24 +19,29 @@ from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from links.arduino import (
-    ACKNOWLEDGED,
-    EB_OPS,
-    LAT_LON_SCALE,
-    RR_OPS,
-    BoatData,
-    Command,
-    Op,
-    Rejected,
-    ack,
-    connected,
-    format_data,
-    parse,
-)
+from links import arduino as A
+from links.arduino import LAT_LON_SCALE, REASONS, BoatData, status_text
 
 CRANK_S = 4.0  # RR_start(): the starter runs for four seconds
 M_PER_DEG_LAT = 111_320.0
+ROLE_RR, ROLE_EB = 0, 1
+ENGINE_OFF, ENGINE_CRANKING, ENGINE_RUNNING = 0, 1, 2
+ENGINE_NAMES = ("off", "cranking", "running")
+NOISE_RING = 64  # fixes' worth of sensor noise drawn ahead from each board's generator
+
+# Float fields: timers and settings.
+(CRANK_UNTIL, INIT_UNTIL, LAST_SET_NAV_T, NEXT_FIX_T, FAILSAFE_TIMEOUT, BAR_MAX_DEG,
+ INIT_HALF_S, GPS_PERIOD, GPS_SIGMA, SPEED_SIGMA, COURSE_MIN_SPEED, IMU_SIGMA) = range(12)
+FLOAT_FIELDS = 12
+# Integer fields: role, engine, relays, targets, the last fix, the noise ring, rejects.
+(ROLE, ENGINE, THROTTLE_AUTO, STEERING_AUTO, INITIALISED, STEERING_DEG, THROTTLE_CMD,
+ FAILSAFE, LON_E7, LAT_E7, SPEED_CMS, HEADING, IMU, NOISE_HEAD, NOISE_LEFT) = range(15)
+REJECTS = 15  # REJECTS + reason: datagrams rejected for that reason
+INT_FIELDS = REJECTS + len(REASONS)
+# Events: rows (t, kind, board, value) of a float buffer.
+FAILSAFE_ACTIVE, FAILSAFE_CLEARED = 0, 1
 
 
 @dataclass
@@ -44,30 +53,252 @@ class SensorSettings:
     imu_sigma_deg: float = 2.0
 
 
-class GpsImu:
-    """GPS fixes at a rate with noise, course only when moving; an IMU compass heading."""
-
-    def __init__(self, rng: np.random.Generator, s: SensorSettings):
-        self.rng, self.s = rng, s
-        self.next_fix_t = 0.0
-        self.data = BoatData(0, 0, 0, 0, 0, None)
-
-    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
-        if t + 1e-9 < self.next_fix_t:
-            return
-        self.next_fix_t = t + 1.0 / self.s.gps_rate_hz
-        n = self.rng.standard_normal(4)
-        lat = lat_deg + n[0] * self.s.gps_sigma_m / M_PER_DEG_LAT
-        lon = lon_deg + n[1] * self.s.gps_sigma_m / (M_PER_DEG_LAT * math.cos(math.radians(lat)))
-        speed = max(0.0, sog_mps + n[2] * self.s.gps_speed_sigma_mps)
-        course = round(math.degrees(cog_rad)) % 360 if sog_mps >= self.s.course_min_speed_mps \
-            else self.data.heading_deg
-        imu = round(math.degrees(psi_rad) + n[3] * self.s.imu_sigma_deg) % 360
-        self.data = BoatData(round(lon * LAT_LON_SCALE), round(lat * LAT_LON_SCALE),
-                             round(speed * 100), course, imu, None)
+# -- compiled ---------------------------------------------------------------------------------
+@njit(cache=True)
+def _event(events, count, t, kind, k, value):
+    n = count[0]
+    if n < events.shape[0]:
+        events[n, 0], events[n, 1], events[n, 2], events[n, 3] = t, kind, k, value
+    count[0] = n + 1  # past the buffer: the caller sees the overflow
 
 
-class RescuerunnerBoard:
+@njit(cache=True)
+def board_status(bi, k):
+    """The status flags of a Rescuerunner's data line (links.arduino.STATUS_*)."""
+    s = 0
+    if bi[ENGINE, k] == ENGINE_CRANKING:
+        s |= A.STATUS_CRANKING
+    if bi[ENGINE, k] == ENGINE_RUNNING:
+        s |= A.STATUS_ENGINE
+    if bi[THROTTLE_AUTO, k]:
+        s |= A.STATUS_THROTTLE_AUTO
+    if bi[STEERING_AUTO, k]:
+        s |= A.STATUS_STEERING_AUTO
+    if bi[INITIALISED, k]:
+        s |= A.STATUS_INITIALISED
+    if bi[FAILSAFE, k]:
+        s |= A.STATUS_FAILSAFE
+    return s
+
+
+@njit(cache=True)
+def board_handle(bf, bi, k, t, buf, n, reply, events, count):
+    """Board k takes datagram buf[:n] at t; the length of its answer in reply, or -1."""
+    op, steering, throttle = A.parse_command(buf, n)
+    if op >= 0:
+        rr = bi[ROLE, k] == ROLE_RR
+        if A.RR_OP_CODE[op] != rr:
+            op = -1 - A.UNKNOWN
+    if op < 0:
+        bi[REJECTS - 1 - op, k] += 1
+        return -1
+    if op == A.RR_CONNECT or op == A.EB_CONNECT:
+        return A.write_reply(op, reply)
+    if op == A.RR_GET_DATA or op == A.EB_GET_DATA:
+        imu, status = -1, 0
+        if op == A.RR_GET_DATA:
+            imu, status = bi[IMU, k], board_status(bi, k)
+        return A.write_data(bi[LON_E7, k], bi[LAT_E7, k], bi[SPEED_CMS, k], bi[HEADING, k],
+                            imu, status, reply)
+    if op == A.SET_NAV:
+        bi[STEERING_DEG, k], bi[THROTTLE_CMD, k] = steering, throttle
+        bf[LAST_SET_NAV_T, k] = t
+        if bi[FAILSAFE, k]:
+            bi[FAILSAFE, k] = 0
+            _event(events, count, t, FAILSAFE_CLEARED, k, 0.0)
+        return -1
+    if op == A.RR_START:
+        if bi[ENGINE, k] == ENGINE_OFF:
+            bi[ENGINE, k] = ENGINE_CRANKING
+            bf[CRANK_UNTIL, k] = t + CRANK_S
+    elif op == A.RR_STOP:
+        bi[ENGINE, k] = ENGINE_OFF
+    elif op == A.RR_INIT:
+        bi[INITIALISED, k] = 0
+        bf[INIT_UNTIL, k] = t + 3 * bf[INIT_HALF_S, k]  # to the left stop, worst case, and back
+    elif op == A.RR_MAN2AUT:
+        bi[STEERING_AUTO, k] = 1
+    elif op == A.RR_AUT2MAN:
+        bi[STEERING_AUTO, k] = 0
+    elif op == A.RR_RELAY_AUT or op == A.RR_RELAY_MAN:
+        bi[THROTTLE_CMD, k] = 0  # "set minimum throttle" before switching the relays
+        bi[THROTTLE_AUTO, k] = op == A.RR_RELAY_AUT
+        bf[LAST_SET_NAV_T, k] = t
+    return A.write_reply(op, reply)
+
+
+@njit(cache=True)
+def board_step(bf, bi, noise, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, events,
+               count):
+    """Board k's timers, its failsafe and its GPS / IMU at t (the true pose given)."""
+    if bi[ENGINE, k] == ENGINE_CRANKING and t >= bf[CRANK_UNTIL, k]:
+        bi[ENGINE, k] = ENGINE_RUNNING
+    if bf[INIT_UNTIL, k] >= 0 and t >= bf[INIT_UNTIL, k]:
+        bf[INIT_UNTIL, k] = -1.0
+        bi[INITIALISED, k] = 1
+    silence = t - bf[LAST_SET_NAV_T, k]
+    if bi[THROTTLE_AUTO, k] and not bi[FAILSAFE, k] and silence > bf[FAILSAFE_TIMEOUT, k]:
+        bi[FAILSAFE, k] = 1
+        _event(events, count, t, FAILSAFE_ACTIVE, k, silence)
+    if t + 1e-9 < bf[NEXT_FIX_T, k]:
+        return
+    # A fix: GPS with noise, course only when moving; the IMU compass heading.
+    bf[NEXT_FIX_T, k] = t + bf[GPS_PERIOD, k]
+    row = bi[NOISE_HEAD, k]
+    bi[NOISE_HEAD, k] = (row + 1) % noise.shape[1]
+    bi[NOISE_LEFT, k] -= 1
+    n = noise[k, row]
+    lat = lat_deg + n[0] * bf[GPS_SIGMA, k] / M_PER_DEG_LAT
+    lon = lon_deg + n[1] * bf[GPS_SIGMA, k] / (M_PER_DEG_LAT * math.cos(math.radians(lat)))
+    speed = max(0.0, sog_mps + n[2] * bf[SPEED_SIGMA, k])
+    if sog_mps >= bf[COURSE_MIN_SPEED, k]:
+        bi[HEADING, k] = int(np.rint(math.degrees(cog_rad))) % 360
+    bi[IMU, k] = int(np.rint(math.degrees(psi_rad) + n[3] * bf[IMU_SIGMA, k])) % 360
+    bi[LON_E7, k] = int(np.rint(lon * LAT_LON_SCALE))
+    bi[LAT_E7, k] = int(np.rint(lat * LAT_LON_SCALE))
+    bi[SPEED_CMS, k] = int(np.rint(speed * 100))
+
+
+@njit(cache=True)
+def board_next_due(bf, bi, k):
+    """The earliest time at which board_step has something to do (a fix, a timer)."""
+    due = bf[NEXT_FIX_T, k]
+    if bi[ENGINE, k] == ENGINE_CRANKING:
+        due = min(due, bf[CRANK_UNTIL, k])
+    if bf[INIT_UNTIL, k] >= 0:
+        due = min(due, bf[INIT_UNTIL, k])
+    if bi[THROTTLE_AUTO, k] and not bi[FAILSAFE, k]:
+        due = min(due, bf[LAST_SET_NAV_T, k] + bf[FAILSAFE_TIMEOUT, k])
+    return due
+
+
+@njit(cache=True)
+def board_throttle_pct(bi, k):
+    """Digital throttle when the relays give it the engine; 0 (idle) otherwise: the rider's
+    handlebar throttle is not modelled, and the failsafe sets idle."""
+    if not bi[THROTTLE_AUTO, k] or bi[FAILSAFE, k] or bi[ENGINE, k] != ENGINE_RUNNING:
+        return 0.0
+    return float(bi[THROTTLE_CMD, k])
+
+
+@njit(cache=True)
+def board_handlebar_deg(bf, bi, k):
+    """Where the motor drives the handlebar; NaN while the rider steers."""
+    if not bi[STEERING_AUTO, k]:
+        return np.nan
+    if bf[INIT_UNTIL, k] >= 0:  # the initialisation sweep: to the left stop, then centre
+        return -bf[BAR_MAX_DEG, k]
+    if bi[FAILSAFE, k]:
+        return 0.0
+    return float(bi[STEERING_DEG, k])
+
+
+# -- the table --------------------------------------------------------------------------------
+class Boards:
+    """Every board of a run, one column each, with its sensor-noise generator."""
+
+    EVENT_CAPACITY = 1024
+
+    def __init__(self, roles: list[int], rngs: list[np.random.Generator],
+                 sensors: SensorSettings, failsafe_timeout_s: float = 1.5,
+                 handlebar_max_deg: list[float] | None = None,
+                 handlebar_rate_deg_s: list[float] | None = None):
+        n = len(roles)
+        self.n, self.rngs = n, rngs
+        self.f = np.zeros((FLOAT_FIELDS, n))
+        self.i = np.zeros((INT_FIELDS, n), dtype=np.int64)
+        self.noise = np.zeros((n, NOISE_RING, 4))
+        bar = np.array(handlebar_max_deg if handlebar_max_deg is not None else [30.0] * n)
+        rate = np.array(handlebar_rate_deg_s if handlebar_rate_deg_s is not None
+                        else [45.0] * n)
+        f, i = self.f, self.i
+        i[ROLE] = roles
+        f[INIT_UNTIL], f[LAST_SET_NAV_T] = -1.0, -math.inf
+        f[FAILSAFE_TIMEOUT], f[BAR_MAX_DEG], f[INIT_HALF_S] = failsafe_timeout_s, bar, bar / rate
+        f[GPS_PERIOD] = 1.0 / sensors.gps_rate_hz
+        f[GPS_SIGMA], f[SPEED_SIGMA] = sensors.gps_sigma_m, sensors.gps_speed_sigma_mps
+        f[COURSE_MIN_SPEED], f[IMU_SIGMA] = sensors.course_min_speed_mps, sensors.imu_sigma_deg
+        self.events = np.zeros((self.EVENT_CAPACITY, 4))
+        self.event_count = np.zeros(1, dtype=np.int64)
+        self.refill()
+
+    def refill(self, below: int = NOISE_RING // 2) -> None:
+        """Draw ahead for every board with fewer than `below` fixes' noise left: each board
+        takes its normals from its own generator in order, whenever they are drawn."""
+        for k in np.flatnonzero(self.i[NOISE_LEFT] < below).tolist():
+            left, head = int(self.i[NOISE_LEFT, k]), int(self.i[NOISE_HEAD, k])
+            rows = (head + left + np.arange(NOISE_RING - left)) % NOISE_RING
+            self.noise[k, rows] = self.rngs[k].standard_normal((rows.size, 4))
+            self.i[NOISE_LEFT, k] = NOISE_RING
+
+    def take_events(self) -> list[tuple[float, str, int, dict]]:
+        """(t, type, board, fields) of the events since the last call."""
+        n = int(self.event_count[0])
+        if n > self.EVENT_CAPACITY:
+            raise RuntimeError(f"{n} board events in one exchange: raise EVENT_CAPACITY")
+        out = []
+        for t, kind, k, value in self.events[:n].tolist():
+            fields = ({"state": "active", "silence_s": round(value, 3)}
+                      if kind == FAILSAFE_ACTIVE else {"state": "cleared"})
+            out.append((t, "failsafe", int(k), fields))
+        self.event_count[0] = 0
+        return out
+
+    def rejected(self, k: int) -> Counter[str]:
+        return Counter({r: int(self.i[REJECTS + j, k]) for j, r in enumerate(REASONS)
+                        if self.i[REJECTS + j, k]})
+
+    def data(self, k: int) -> BoatData:
+        i = self.i[:, k]
+        rr = i[ROLE] == ROLE_RR
+        return BoatData(int(i[LON_E7]), int(i[LAT_E7]), int(i[SPEED_CMS]), int(i[HEADING]),
+                        int(i[IMU]) if rr else None, None)
+
+
+# -- single boards with a Python face ---------------------------------------------------------
+class _Board:
+    """One board in a table of its own: datagrams and answers as bytes."""
+
+    def __init__(self, boards: Boards):
+        self.table = boards
+        self._reply = np.zeros(A.MAX_REPLY, dtype=np.uint8)
+        self.events: list[tuple[float, str, dict]] = []  # (t, type, fields) for the event log
+
+    def handle(self, t: float, datagram: bytes) -> bytes | None:
+        b = self.table
+        n = board_handle(b.f, b.i, 0, t, np.frombuffer(datagram, dtype=np.uint8),
+                         len(datagram), self._reply, b.events, b.event_count)
+        self._collect()
+        return None if n < 0 else self._reply[:n].tobytes()
+
+    def step(self, t: float, lat_deg: float, lon_deg: float, sog_mps: float, cog_rad: float,
+             psi_rad: float) -> None:
+        b = self.table
+        b.refill()
+        board_step(b.f, b.i, b.noise, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad,
+                   b.events, b.event_count)
+        self._collect()
+
+    def _collect(self) -> None:
+        self.events += [(t, kind, fields) for t, kind, _, fields in self.table.take_events()]
+
+    def next_due_t(self) -> float:
+        return float(board_next_due(self.table.f, self.table.i, 0))
+
+    @property
+    def rejected(self) -> Counter[str]:
+        return self.table.rejected(0)
+
+    @property
+    def sensors(self) -> _Board:  # the fix is `sensors.data`, as on the boards' sketches
+        return self
+
+    @property
+    def data(self) -> BoatData:
+        return self.table.data(0)
+
+
+class RescuerunnerBoard(_Board):
     """One Rescuerunner's Arduino. Outputs: engine_on, throttle_pct (what reaches the engine
     through the relays and the potentiometer), handlebar_target_deg (where the motor is driven;
     None when the rider steers)."""
@@ -75,95 +306,21 @@ class RescuerunnerBoard:
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None,
                  failsafe_timeout_s: float = 1.5, handlebar_max_deg: float = 30.0,
                  handlebar_rate_deg_s: float = 45.0):
-        self.sensors = GpsImu(rng, sensors or SensorSettings())
-        self.failsafe_timeout_s = failsafe_timeout_s
-        self.handlebar_max_deg = handlebar_max_deg
-        self.init_half_s = handlebar_max_deg / handlebar_rate_deg_s  # one sweep, stop to centre
-        self.engine = "off"  # off, cranking, running
-        self.crank_until = 0.0
-        self.throttle_auto = False  # relays: False = handlebar throttle (the rider)
-        self.steering_auto = False  # pulley: False = the rider steers
-        self.steering_initialised = False
-        self.init_until = -1.0  # the steering initialisation runs until then
-        self.steering_deg = 0
-        self.throttle_cmd_pct = 0
-        self.last_set_nav_t = -math.inf
-        self.failsafe = False
-        self.rejected: Counter[str] = Counter()
-        self.events: list[tuple[float, str, dict]] = []  # (t, type, fields) for the event log
+        super().__init__(Boards([ROLE_RR], [rng], sensors or SensorSettings(),
+                                failsafe_timeout_s, [handlebar_max_deg],
+                                [handlebar_rate_deg_s]))
 
-    # -- the protocol -------------------------------------------------------------------------
-    def handle(self, t: float, datagram: bytes) -> bytes | None:
-        cmd = parse(datagram)
-        if isinstance(cmd, Rejected) or cmd.op not in RR_OPS:
-            self.rejected[cmd.reason if isinstance(cmd, Rejected) else "unknown"] += 1
-            return None
-        return self._apply(t, cmd)
+    def _flag(self, field: int) -> bool:
+        return bool(self.table.i[field, 0])
 
-    def _apply(self, t: float, cmd: Command) -> bytes | None:
-        op = cmd.op
-        if op is Op.RR_CONNECT:
-            return connected(op)
-        if op is Op.RR_GET_DATA:
-            d = self.sensors.data
-            return format_data(BoatData(d.lon_e7, d.lat_e7, d.speed_cms, d.heading_deg,
-                                        d.heading_imu_deg, self.status()))
-        if op is Op.SET_NAV:
-            self.steering_deg, self.throttle_cmd_pct = cmd.steering_deg, cmd.throttle_pct
-            self.last_set_nav_t = t
-            if self.failsafe:
-                self.failsafe = False
-                self.events.append((t, "failsafe", {"state": "cleared"}))
-            return None
-        if op is Op.RR_START and self.engine == "off":
-            self.engine, self.crank_until = "cranking", t + CRANK_S
-        elif op is Op.RR_STOP:
-            self.engine = "off"
-        elif op is Op.RR_INIT:
-            self.steering_initialised = False
-            self.init_until = t + 3 * self.init_half_s  # to the left stop, worst case, and back
-        elif op is Op.RR_MAN2AUT:
-            self.steering_auto = True
-        elif op is Op.RR_AUT2MAN:
-            self.steering_auto = False
-        elif op in (Op.RR_RELAY_AUT, Op.RR_RELAY_MAN):
-            self.throttle_cmd_pct = 0  # "set minimum throttle" before switching the relays
-            self.throttle_auto = op is Op.RR_RELAY_AUT
-            self.last_set_nav_t = t
-        assert op in ACKNOWLEDGED
-        return ack(op)
+    engine = property(lambda self: ENGINE_NAMES[self.table.i[ENGINE, 0]])
+    throttle_auto = property(lambda self: self._flag(THROTTLE_AUTO))  # False: the rider's
+    steering_auto = property(lambda self: self._flag(STEERING_AUTO))  # False: the rider steers
+    steering_initialised = property(lambda self: self._flag(INITIALISED))
+    failsafe = property(lambda self: self._flag(FAILSAFE))
 
     def status(self) -> str:
-        flags = ("K" if self.engine == "cranking" else "") + ("E" if self.engine == "running"
-                                                              else "")
-        flags += ("A" if self.throttle_auto else "") + ("S" if self.steering_auto else "")
-        flags += ("I" if self.steering_initialised else "") + ("F" if self.failsafe else "")
-        return flags or "-"
-
-    # -- time ---------------------------------------------------------------------------------
-    def step(self, t: float, lat_deg: float, lon_deg: float, sog_mps: float, cog_rad: float,
-             psi_rad: float) -> None:
-        if self.engine == "cranking" and t >= self.crank_until:
-            self.engine = "running"
-        if self.init_until >= 0 and t >= self.init_until:
-            self.init_until, self.steering_initialised = -1.0, True
-        if (self.throttle_auto and not self.failsafe
-                and t - self.last_set_nav_t > self.failsafe_timeout_s):
-            self.failsafe = True
-            self.events.append((t, "failsafe", {"state": "active",
-                                                "silence_s": round(t - self.last_set_nav_t, 3)}))
-        self.sensors.step(t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
-
-    def next_due_t(self) -> float:
-        """The earliest time at which step() has something to do (a fix, a timer)."""
-        due = self.sensors.next_fix_t
-        if self.engine == "cranking":
-            due = min(due, self.crank_until)
-        if self.init_until >= 0:
-            due = min(due, self.init_until)
-        if self.throttle_auto and not self.failsafe:
-            due = min(due, self.last_set_nav_t + self.failsafe_timeout_s)
-        return due
+        return status_text(board_status(self.table.i, 0))
 
     @property
     def engine_on(self) -> bool:
@@ -172,11 +329,7 @@ class RescuerunnerBoard:
 
     @property
     def throttle_pct(self) -> float:
-        """Digital throttle when the relays give it the engine; 0 (idle) otherwise: the rider's
-        handlebar throttle is not modelled, and the failsafe sets idle."""
-        if not self.throttle_auto or self.failsafe or self.engine != "running":
-            return 0.0
-        return float(self.throttle_cmd_pct)
+        return board_throttle_pct(self.table.i, 0)
 
     @property
     def motor_dir(self) -> None:
@@ -185,36 +338,35 @@ class RescuerunnerBoard:
 
     @property
     def handlebar_target_deg(self) -> float | None:
-        """Where the motor drives the handlebar; None while the rider steers."""
-        if not self.steering_auto:
-            return None
-        if self.init_until >= 0:  # the initialisation sweep: to the left stop, then centre
-            return -self.handlebar_max_deg
-        if self.failsafe:
-            return 0.0
-        return float(self.steering_deg)
+        target = board_handlebar_deg(self.table.f, self.table.i, 0)
+        return None if math.isnan(target) else target
 
 
-class EgoBoatBoard:
+class EgoBoatBoard(_Board):
     """The ego boat's Arduino: GPS only."""
 
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None):
-        self.sensors = GpsImu(rng, sensors or SensorSettings())
-        self.rejected: Counter[str] = Counter()
-        self.events: list[tuple[float, str, dict]] = []  # none: the ego boat has no failsafe
+        super().__init__(Boards([ROLE_EB], [rng], sensors or SensorSettings()))
 
-    def handle(self, t: float, datagram: bytes) -> bytes | None:
-        cmd = parse(datagram)
-        if isinstance(cmd, Rejected) or cmd.op not in EB_OPS:
-            self.rejected[cmd.reason if isinstance(cmd, Rejected) else "unknown"] += 1
-            return None
-        if cmd.op is Op.EB_CONNECT:
-            return connected(cmd.op)
-        d = self.sensors.data
-        return format_data(BoatData(d.lon_e7, d.lat_e7, d.speed_cms, d.heading_deg))
+
+class GpsImu:
+    """The sensors of one board alone (a firmware process's GPS and compass feed)."""
+
+    def __init__(self, rng: np.random.Generator, sensors: SensorSettings):
+        self.table = Boards([ROLE_EB], [rng], sensors)
 
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
-        self.sensors.step(t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
+        b = self.table
+        b.refill()
+        board_step(b.f, b.i, b.noise, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad,
+                   b.events, b.event_count)
 
-    def next_due_t(self) -> float:
-        return self.sensors.next_fix_t
+    @property
+    def next_fix_t(self) -> float:
+        return float(self.table.f[NEXT_FIX_T, 0])
+
+    @property
+    def data(self) -> BoatData:
+        i = self.table.i[:, 0]
+        return BoatData(int(i[LON_E7]), int(i[LAT_E7]), int(i[SPEED_CMS]), int(i[HEADING]),
+                        int(i[IMU]))

@@ -380,7 +380,7 @@ def format_data(d: BoatData) -> bytes:
 
 def parse_data(reply: bytes) -> BoatData | Rejected:
     """A getData answer back into numbers (the controller's side)."""
-    code, lon, lat, speed, heading, imu, status = parse_data_reply(_buffer(reply), len(reply))
+    code, lon, lat, speed, heading, imu, _bits = parse_data_reply(_buffer(reply), len(reply))
     if code < 0:
         return Rejected(REASONS[-1 - code])
     if imu < 0:

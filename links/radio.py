@@ -17,14 +17,20 @@ and fixed loss and latency.
 Randomness: one numpy Generator per link (spawned by the caller from the run's SeedSequence),
 drawn in fixed-size blocks, and every datagram takes the same number of draws from its own
 link: a link's decisions do not depend on what other links do.
+
+One datagram is decided by the compiled `transmit_one` over the links' tables (the networked
+loop decides a step's datagrams in compiled code); `RadioLinks.transmit` is its Python face
+for a batch, one datagram per link.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 C_LIGHT = 299_792_458.0
@@ -89,35 +95,68 @@ class Delivery:
     snr_db: np.ndarray
 
 
-def two_ray_path_loss_db(d, h_a, h_b, frequency_hz=2.437e9, wave_sigma=0.0):
+# -- one datagram, compiled -------------------------------------------------------------------
+@njit(cache=True)
+def two_ray_db(d, h_a, h_b, frequency_hz, wave_sigma):
     """Two-ray path loss over sea water, vertical polarisation (notes/link-model.md)."""
-    d = np.maximum(np.asarray(d, dtype=np.float64), 0.1)
+    d = max(d, 0.1)
     lam = C_LIGHT / frequency_hz
-    d_direct = np.sqrt(d**2 + (h_a - h_b) ** 2)
-    d_reflect = np.sqrt(d**2 + (h_a + h_b) ** 2)
-    grazing = np.arctan((h_a + h_b) / d)
-    s, c = np.sin(grazing), np.cos(grazing)
-    root = np.sqrt(SEA_PERMITTIVITY - c**2)
+    d_direct = math.sqrt(d * d + (h_a - h_b) ** 2)
+    d_reflect = math.sqrt(d * d + (h_a + h_b) ** 2)
+    grazing = math.atan((h_a + h_b) / d)
+    s, c = math.sin(grazing), math.cos(grazing)
+    root = np.sqrt(SEA_PERMITTIVITY - c * c)
     gamma = (SEA_PERMITTIVITY * s - root) / (SEA_PERMITTIVITY * s + root)
-    roughness = np.exp(-2.0 * (2.0 * np.pi * wave_sigma * s / lam) ** 2)
-    phase = np.exp(-2j * np.pi / lam * (d_reflect - d_direct))
-    gain = (lam / (4 * np.pi * d_direct)) ** 2 * np.abs(
+    roughness = math.exp(-2.0 * (2.0 * math.pi * wave_sigma * s / lam) ** 2)
+    phase = np.exp(-2j * math.pi / lam * (d_reflect - d_direct))
+    gain = (lam / (4 * math.pi * d_direct)) ** 2 * abs(
         1.0 + roughness * gamma * (d_direct / d_reflect) * phase) ** 2
-    return -10.0 * np.log10(gain)
+    return -10.0 * math.log10(gain)
+
+
+@njit(cache=True)
+def per_of_attempt(snr_db, snr50_db, width_db, size_bytes):
+    """PER of one attempt: logistic in SNR (PER_FITS), scaled to the frame length L:
+    PER_L = 1 - (1 - PER_ref)^(L / L_ref)."""
+    z = min(max((snr_db - snr50_db) / width_db, -60.0), 60.0)
+    per_ref = 1.0 / (1.0 + math.exp(z))
+    return 1.0 - (1.0 - per_ref) ** (size_bytes / PER_REF_BYTES)
+
+
+@njit(cache=True)
+def frame_us(size_bytes):
+    """ERP-OFDM 6 Mb/s airtime: 20 us preamble, 24 bits per 4 us symbol, 6 us extension."""
+    bits = 16 + 8 * size_bytes + 6
+    return 20.0 + 4.0 * math.ceil(bits / 24.0) + 6.0
+
+
+@njit(cache=True)
+def coherence_s(speed_mps, frequency_hz):
+    """Channel coherence time at a relative speed (Clarke): ~10 ms at 5 m/s."""
+    return CLARKE * C_LIGHT / frequency_hz / max(abs(speed_mps), 0.1)
+
+
+def _elementwise(fn, *args):
+    out = np.vectorize(fn, otypes=[float])(*args)
+    return out[()] if out.ndim == 0 else out
+
+
+def two_ray_path_loss_db(d, h_a, h_b, frequency_hz=2.437e9, wave_sigma=0.0):
+    """two_ray_db elementwise."""
+    return _elementwise(two_ray_db, d, h_a, h_b, frequency_hz, wave_sigma)
 
 
 def packet_error_rate(snr_db, snr50_db, width_db, size_bytes=PER_REF_BYTES):
-    """PER of one attempt: logistic in SNR (PER_FITS), scaled to the frame length L:
-    PER_L = 1 - (1 - PER_ref)^(L / L_ref)."""
-    z = np.clip((np.asarray(snr_db) - snr50_db) / width_db, -60.0, 60.0)
-    per_ref = 1.0 / (1.0 + np.exp(z))
-    return 1.0 - (1.0 - per_ref) ** (np.asarray(size_bytes) / PER_REF_BYTES)
+    """per_of_attempt elementwise."""
+    return _elementwise(per_of_attempt, snr_db, snr50_db, width_db, size_bytes)
 
 
 def frame_time_us(size_bytes):
-    """ERP-OFDM 6 Mb/s airtime: 20 us preamble, 24 bits per 4 us symbol, 6 us extension."""
-    bits = 16 + 8 * np.asarray(size_bytes) + 6
-    return 20.0 + 4.0 * np.ceil(bits / 24.0) + 6.0
+    return _elementwise(frame_us, size_bytes)
+
+
+def coherence_time_s(speed_mps, frequency_hz=2.437e9):
+    return _elementwise(coherence_s, speed_mps, frequency_hz)
 
 
 # Draws per datagram: normals for the shadowing and the complex fading of each attempt;
@@ -131,27 +170,96 @@ def _n_uniforms(attempts: int) -> int:
 
 
 BLOCK = 64  # datagrams' worth of draws fetched from a link's generator at a time
+RING = 2 * BLOCK  # a link's draws ahead: a step's datagrams never exhaust them
+
+# Per-link parameter fields, float.
+(KIND, FREQ, H_A, H_B, WAVE, BUDGET, NOISE_DBM, SHADOW_SIGMA, SHADOW_TAU, LOS_AMP,
+ SCATTER_AMP, BLOCK_PI, BLOCK_MEAN, BLOCK_LOSS, SNR50, PER_WIDTH, ATTEMPTS, HOST_MS,
+ JITTER_MS, RANGE_M, DROP, FIXED_LATENCY_S) = range(22)
+PARAM_FIELDS = 22
+# Per-link channel state and the draw ring.
+LAST_T, SHADOW_DB, BLOCKED, FADING_RE, FADING_IM = range(5)
+STATE_FIELDS = 5
+DRAW_HEAD, DRAW_LEFT = range(2)
+WIFI, DISC, FIXED = 0, 1, 2
 
 
-class _LinkDraws:
-    """Fixed-size blocks of normal and uniform draws from one Generator per link."""
+@njit(cache=True)
+def transmit_one(p, s, ring, normals, uniforms, outages, k, t, d, v, payload_bytes,
+                 broadcast):
+    """Decide the fate of one UDP datagram sent at t on link k, d m apart at relative speed v:
+    (delivered, one-way latency s, attempts, RSSI dBm, SNR dB). The frame on the air adds
+    MPDU_OVERHEAD_BYTES to the payload. delivered is -1 when the link's draws ran out
+    (RadioLinks.refill was not called)."""
+    if ring[DRAW_LEFT, k] <= 0:
+        return -1, 0.0, 0, np.nan, np.nan
+    row = ring[DRAW_HEAD, k]
+    ring[DRAW_HEAD, k] = (row + 1) % normals.shape[1]
+    ring[DRAW_LEFT, k] -= 1
+    nrm, uni = normals[k, row], uniforms[k, row]
+    size = payload_bytes + MPDU_OVERHEAD_BYTES
+    kind = int(p[KIND, k])
+    delivered, latency, used, rssi, snr0 = False, p[FIXED_LATENCY_S, k], 1, np.nan, np.nan
+    if kind == DISC:
+        delivered = d <= p[RANGE_M, k] and uni[0] >= p[DROP, k]
+    elif kind == FIXED:
+        delivered = uni[0] >= p[DROP, k]
+    else:
+        gap = t - s[LAST_T, k]  # inf for a link's first datagram
+        # Slow shadowing, AR(1) in dB with correlation time shadow_tau.
+        a = math.exp(-gap / p[SHADOW_TAU, k])
+        s[SHADOW_DB, k] = a * s[SHADOW_DB, k] + math.sqrt(1 - a * a) * p[SHADOW_SIGMA, k] \
+            * nrm[0]
+        # Blockage: a two-state Markov chain in continuous time (Gilbert-Elliott).
+        pi = p[BLOCK_PI, k]
+        rate = (1.0 / p[BLOCK_MEAN, k]) / max(1.0 - pi, 1e-12)
+        decay = math.exp(-rate * gap)
+        p_bad = pi + (1 - pi) * decay if s[BLOCKED, k] else pi * (1 - decay)
+        s[BLOCKED, k] = uni[0] < p_bad
+        mean_rx = (p[BUDGET, k] - two_ray_db(d, p[H_A, k], p[H_B, k], p[FREQ, k], p[WAVE, k])
+                   + s[SHADOW_DB, k] - s[BLOCKED, k] * p[BLOCK_LOSS, k])
+        # Fast fading: the scattered part is complex Gaussian, AR(1) with the coherence time.
+        coherence = coherence_s(v, p[FREQ, k])
+        frame = frame_us(size)
+        attempts = 1 if broadcast else int(p[ATTEMPTS, k])
+        g = complex(s[FADING_RE, k], s[FADING_IM, k])
+        rho = math.exp(-gap / coherence)
+        dcf_us = 0.0
+        used = 0
+        for n in range(attempts):
+            w = complex(nrm[1 + 2 * n], nrm[2 + 2 * n]) / math.sqrt(2.0)
+            g = rho * g + math.sqrt(1 - rho * rho) * w
+            power = abs(p[LOS_AMP, k] + p[SCATTER_AMP, k] * g) ** 2
+            snr = mean_rx + 10 * math.log10(max(power, 1e-12)) - p[NOISE_DBM, k]
+            if n == 0:
+                snr0 = snr
+            per = per_of_attempt(snr, p[SNR50, k], p[PER_WIDTH, k], size)
+            cw = min(CW_MAX, (CW_MIN + 1) * 2 ** n - 1)
+            backoff = math.floor(uni[4 + 2 * n] * (cw + 1)) * SLOT_US
+            dcf_us += DIFS_US + backoff + frame + SIFS_US + ACK_US
+            used += 1
+            if uni[3 + 2 * n] >= per:
+                delivered = True
+                break
+            rho = math.exp(-(DIFS_US + frame + SIFS_US + ACK_US) * 1e-6 / coherence)
+        s[FADING_RE, k], s[FADING_IM, k] = g.real, g.imag
+        # Host time: fixed part plus Gamma(k=2) jitter, as the sum of two exponentials.
+        jitter_ms = -0.5 * p[JITTER_MS, k] * (math.log1p(-uni[1]) + math.log1p(-uni[2]))
+        latency = (p[HOST_MS, k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
+        rssi = snr0 + p[NOISE_DBM, k]
+    for j in range(outages.shape[1]):
+        if outages[k, j, 0] <= t <= outages[k, j, 1]:
+            delivered = False
+    s[LAST_T, k] = t
+    return int(delivered), latency, used, rssi, snr0
 
-    def __init__(self, generators: list[np.random.Generator], n_normal: int, n_uniform: int):
-        self.gens = generators
-        n = len(generators)
-        self.normal = np.zeros((n, BLOCK, n_normal))
-        self.uniform = np.zeros((n, BLOCK, n_uniform))
-        self.used = np.full(n, BLOCK)
 
-    def take(self, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        for k in links[self.used[links] >= BLOCK]:
-            g = self.gens[k]
-            self.normal[k] = g.standard_normal(self.normal.shape[1:])
-            self.uniform[k] = g.random(self.uniform.shape[1:])
-            self.used[k] = 0
-        rows = self.used[links]
-        self.used[links] += 1
-        return self.normal[links, rows], self.uniform[links, rows]
+@njit(cache=True)
+def _transmit_batch(p, s, ring, normals, uniforms, outages, links, t, d, v, size, bcast,
+                    delivered, latency, attempts, rssi, snr):
+    for j in range(links.size):
+        delivered[j], latency[j], attempts[j], rssi[j], snr[j] = transmit_one(
+            p, s, ring, normals, uniforms, outages, links[j], t, d[j], v[j], size[j], bcast[j])
 
 
 class RadioLinks:
@@ -163,34 +271,58 @@ class RadioLinks:
         self.params = params
         self.n = len(params)
         a = max(p.attempts for p in params) if params else 1
-        self.max_attempts = a
         col = lambda name: np.array([getattr(p, name) for p in params], dtype=float)  # noqa: E731
-        self.kind = np.array([("wifi", "disc", "fixed").index(p.model) for p in params])
-        self.freq = col("frequency_hz")
-        self.h_a, self.h_b = col("antenna_height_a_m"), col("antenna_height_b_m")
-        self.wave = col("wave_height_sigma_m")
-        self.budget = col("tx_power_dbm") + col("tx_gain_dbi") + col("rx_gain_dbi") \
+        p = self.p = np.zeros((PARAM_FIELDS, self.n))
+        p[KIND] = [("wifi", "disc", "fixed").index(x.model) for x in params]
+        p[FREQ], p[WAVE] = col("frequency_hz"), col("wave_height_sigma_m")
+        p[H_A], p[H_B] = col("antenna_height_a_m"), col("antenna_height_b_m")
+        p[BUDGET] = col("tx_power_dbm") + col("tx_gain_dbi") + col("rx_gain_dbi") \
             - col("excess_loss_db")
-        self.noise_dbm = THERMAL_NOISE_DBM_HZ + 10 * np.log10(col("bandwidth_hz")) \
+        p[NOISE_DBM] = THERMAL_NOISE_DBM_HZ + 10 * np.log10(col("bandwidth_hz")) \
             + col("noise_figure_db")
-        self.shadow_sigma, self.shadow_tau = col("shadowing_sigma_db"), col("shadowing_tau_s")
+        p[SHADOW_SIGMA], p[SHADOW_TAU] = col("shadowing_sigma_db"), col("shadowing_tau_s")
         k_lin = 10 ** (col("rician_k_db") / 10)
-        self.los_amp, self.scatter_amp = np.sqrt(k_lin / (k_lin + 1)), np.sqrt(1 / (k_lin + 1))
-        self.block_pi, self.block_mean = col("blockage_fraction"), col("blockage_mean_s")
-        self.block_loss = col("blockage_loss_db")
-        fits = np.array([PER_FITS[p.per_model] for p in params]).reshape(-1, 2)
-        self.snr50, self.per_width = fits[:, 0], fits[:, 1]
-        self.attempts = col("attempts").astype(int)
-        self.host_ms, self.jitter_ms = col("host_delay_ms"), col("host_jitter_mean_ms")
-        self.range_m, self.drop = col("range_m"), col("drop_pct") / 100.0
-        self.fixed_latency_s = col("latency_ms") / 1000.0
-        self.outages = [p.outages_s for p in params]
-        # channel state
-        self.last_t = np.full(self.n, -np.inf)
-        self.shadow_db = np.zeros(self.n)
-        self.blocked = np.zeros(self.n, dtype=bool)
-        self.fading = np.zeros(self.n, dtype=complex)
-        self.draws = _LinkDraws(generators, _n_normals(a), _n_uniforms(a))
+        p[LOS_AMP], p[SCATTER_AMP] = np.sqrt(k_lin / (k_lin + 1)), np.sqrt(1 / (k_lin + 1))
+        p[BLOCK_PI], p[BLOCK_MEAN] = col("blockage_fraction"), col("blockage_mean_s")
+        p[BLOCK_LOSS] = col("blockage_loss_db")
+        fits = np.array([PER_FITS[x.per_model] for x in params]).reshape(-1, 2)
+        p[SNR50], p[PER_WIDTH] = fits[:, 0], fits[:, 1]
+        p[ATTEMPTS] = col("attempts")
+        p[HOST_MS], p[JITTER_MS] = col("host_delay_ms"), col("host_jitter_mean_ms")
+        p[RANGE_M], p[DROP] = col("range_m"), col("drop_pct") / 100.0
+        p[FIXED_LATENCY_S] = col("latency_ms") / 1000.0
+        windows = max([len(x.outages_s) for x in params], default=0)
+        self.outages = np.full((self.n, windows, 2), np.nan)
+        for k, x in enumerate(params):
+            if x.outages_s:
+                self.outages[k, :len(x.outages_s)] = x.outages_s
+        self.s = np.zeros((STATE_FIELDS, self.n))
+        self.s[LAST_T] = -np.inf
+        self.gens = generators
+        self.normals = np.zeros((self.n, RING, _n_normals(a)))
+        self.uniforms = np.zeros((self.n, RING, _n_uniforms(a)))
+        self.ring = np.zeros((2, self.n), dtype=np.int64)
+        self.refill()
+
+    @property
+    def tables(self) -> tuple:
+        """The arguments of transmit_one before the link."""
+        return self.p, self.s, self.ring, self.normals, self.uniforms, self.outages
+
+    @property
+    def blocked(self) -> np.ndarray:
+        return self.s[BLOCKED].astype(bool)
+
+    def refill(self) -> None:
+        """Draw a block ahead for every link with a block or less left (in the same order,
+        normals then uniforms, whenever it happens: the stream does not depend on when)."""
+        for k in np.flatnonzero(self.ring[DRAW_LEFT] <= BLOCK).tolist():
+            g = self.gens[k]
+            head, left = self.ring[:, k]
+            rows = (head + left + np.arange(BLOCK)) % RING
+            self.normals[k, rows] = g.standard_normal((BLOCK, self.normals.shape[2]))
+            self.uniforms[k, rows] = g.random((BLOCK, self.uniforms.shape[2]))
+            self.ring[DRAW_LEFT, k] += BLOCK
 
     def transmit(self, links, t: float, distance_m, relative_speed_mps, payload_bytes,
                  broadcast=None) -> Delivery:
@@ -201,94 +333,20 @@ class RadioLinks:
         if np.unique(links).size != links.size:
             raise ValueError("one datagram per link per transmit call")
         m = links.size
-        per_datagram = lambda x, dtype=float: np.broadcast_to(np.asarray(x, dtype), (m,))  # noqa: E731
-        d, v, payload = (per_datagram(x) for x in (distance_m, relative_speed_mps, payload_bytes))
-        size = payload + MPDU_OVERHEAD_BYTES
-        bcast = None if broadcast is None else per_datagram(broadcast, bool)
-        normals, uniforms = self.draws.take(links)
-        out = Delivery(np.zeros(m, bool), np.zeros(m), np.zeros(m, np.int64),
-                       np.full(m, np.nan), np.full(m, np.nan))
-        for kind, fn in ((0, self._wifi), (1, self._disc), (2, self._fixed)):
-            sel = self.kind[links] == kind
-            if sel.any():
-                fn(sel, links[sel], t, d[sel], v[sel], size[sel], normals[sel], uniforms[sel],
-                   None if bcast is None else bcast[sel], out)
-        for j, k in enumerate(links):
-            if any(a <= t <= b for a, b in self.outages[k]):
-                out.delivered[j] = False
-        self.last_t[links] = t
+        each = lambda x, dtype=float: np.ascontiguousarray(  # noqa: E731
+            np.broadcast_to(np.asarray(x, dtype), (m,)))
+        self.refill()
+        out = Delivery(np.zeros(m, np.int64), np.zeros(m), np.zeros(m, np.int64),
+                       np.zeros(m), np.zeros(m))
+        _transmit_batch(*self.tables, links, float(t), each(distance_m),
+                        each(relative_speed_mps), each(payload_bytes, np.int64),
+                        each(False if broadcast is None else broadcast, np.bool_),
+                        out.delivered, out.latency_s, out.attempts, out.rssi_dbm, out.snr_db)
+        out.delivered = out.delivered.astype(bool)
         return out
-
-    # -- the models ---------------------------------------------------------------------------
-    def _disc(self, sel, k, t, d, v, size, normals, uniforms, broadcast, out):
-        ok = (d <= self.range_m[k]) & (uniforms[:, 0] >= self.drop[k])
-        out.delivered[sel], out.latency_s[sel], out.attempts[sel] = ok, self.fixed_latency_s[k], 1
-
-    def _fixed(self, sel, k, t, d, v, size, normals, uniforms, broadcast, out):
-        ok = uniforms[:, 0] >= self.drop[k]
-        out.delivered[sel], out.latency_s[sel], out.attempts[sel] = ok, self.fixed_latency_s[k], 1
-
-    def _wifi(self, sel, k, t, d, v, size, normals, uniforms, broadcast, out):
-        gap = t - self.last_t[k]  # inf for a link's first datagram
-        # Slow shadowing, AR(1) in dB with correlation time shadow_tau.
-        a = np.exp(-gap / self.shadow_tau[k])
-        self.shadow_db[k] = a * self.shadow_db[k] + np.sqrt(1 - a * a) \
-            * self.shadow_sigma[k] * normals[:, 0]
-        # Blockage: a two-state Markov chain in continuous time (Gilbert-Elliott).
-        leave = 1.0 / self.block_mean[k]
-        rate = leave / np.maximum(1.0 - self.block_pi[k], 1e-12)
-        decay = np.exp(-rate * gap)
-        p_bad = np.where(self.blocked[k], self.block_pi[k] + (1 - self.block_pi[k]) * decay,
-                         self.block_pi[k] * (1 - decay))
-        self.blocked[k] = uniforms[:, 0] < p_bad
-        mean_rx = (self.budget[k] - two_ray_path_loss_db(d, self.h_a[k], self.h_b[k],
-                                                         self.freq[k], self.wave[k])
-                   + self.shadow_db[k] - self.blocked[k] * self.block_loss[k])
-        # Fast fading: the scattered part is complex Gaussian, AR(1) with the coherence time.
-        coherence = coherence_time_s(v, self.freq[k])
-        frame = frame_time_us(size)
-        attempts = self.attempts[k] if broadcast is None else np.where(broadcast, 1,
-                                                                       self.attempts[k])
-        g = self.fading[k]
-        rho = np.exp(-gap / coherence)
-        delivered = np.zeros(k.size, bool)
-        used = np.zeros(k.size, np.int64)
-        dcf_us = np.zeros(k.size)
-        first_snr = np.full(k.size, np.nan)
-        for n in range(self.max_attempts):
-            active = (~delivered) & (n < attempts)
-            if not active.any():
-                break
-            w = (normals[:, 1 + 2 * n] + 1j * normals[:, 2 + 2 * n]) / np.sqrt(2.0)
-            g = np.where(active, rho * g + np.sqrt(1 - rho * rho) * w, g)
-            power = np.abs(self.los_amp[k] + self.scatter_amp[k] * g) ** 2
-            snr = mean_rx + 10 * np.log10(np.maximum(power, 1e-12)) - self.noise_dbm[k]
-            if n == 0:
-                first_snr = snr
-            per = packet_error_rate(snr, self.snr50[k], self.per_width[k], size)
-            ok = active & (uniforms[:, 3 + 2 * n] >= per)
-            cw = min(CW_MAX, (CW_MIN + 1) * 2**n - 1)
-            backoff = np.floor(uniforms[:, 4 + 2 * n] * (cw + 1)) * SLOT_US
-            dcf_us += np.where(active, DIFS_US + backoff + frame + SIFS_US + ACK_US, 0.0)
-            used += active
-            delivered |= ok
-            rho = np.exp(-(DIFS_US + frame + SIFS_US + ACK_US) * 1e-6 / coherence)
-        self.fading[k] = g
-        # Host time: fixed part plus Gamma(k=2) jitter, as the sum of two exponentials.
-        jitter_ms = -0.5 * self.jitter_ms[k] * (np.log1p(-uniforms[:, 1])
-                                                + np.log1p(-uniforms[:, 2]))
-        out.delivered[sel] = delivered
-        out.attempts[sel] = used
-        out.latency_s[sel] = (self.host_ms[k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
-        out.snr_db[sel] = first_snr
-        out.rssi_dbm[sel] = first_snr + self.noise_dbm[k]
 
 
 def link_generators(seed_sequence: np.random.SeedSequence, n: int) -> list[np.random.Generator]:
     """One independent Generator per link, from the run's SeedSequence."""
     return [np.random.default_rng(s) for s in seed_sequence.spawn(n)]
 
-
-def coherence_time_s(speed_mps, frequency_hz=2.437e9):
-    """Channel coherence time at a relative speed (Clarke): ~10 ms at 5 m/s."""
-    return CLARKE * C_LIGHT / frequency_hz / np.maximum(np.abs(speed_mps), 0.1)

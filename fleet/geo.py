@@ -1,11 +1,66 @@
-"""Geodetic edges of the local NED frame (WGS84 through pymap3d)."""
+"""Geodetic edges of the local NED frame: WGS84, through Earth-centred coordinates.
+
+The conversions are compiled so the networked loop can turn GPS fixes into positions, and
+positions into fixes, inside its compiled exchange; `Origin` is their Python face.
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-import pymap3d
+from numba import njit
+
+WGS84_A = 6_378_137.0  # m, semi-major axis
+WGS84_F = 1.0 / 298.257223563
+WGS84_E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared
+LATITUDE_ITERATIONS = 6  # Bowring's iteration: far below a micrometre near the surface
+
+
+@njit(cache=True)
+def _ecef(lat_rad, lon_rad, h):
+    n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * math.sin(lat_rad) ** 2)
+    c = (n + h) * math.cos(lat_rad)
+    return c * math.cos(lon_rad), c * math.sin(lon_rad), (n * (1.0 - WGS84_E2) + h) \
+        * math.sin(lat_rad)
+
+
+@njit(cache=True)
+def geodetic_to_ned(lat0_deg, lon0_deg, lat_deg, lon_deg):
+    """North and east (m) of a point on the ellipsoid from the origin's tangent plane."""
+    la0, lo0 = math.radians(lat0_deg), math.radians(lon0_deg)
+    x0, y0, z0 = _ecef(la0, lo0, 0.0)
+    x, y, z = _ecef(math.radians(lat_deg), math.radians(lon_deg), 0.0)
+    dx, dy, dz = x - x0, y - y0, z - z0
+    sl, cl, sp, cp = math.sin(lo0), math.cos(lo0), math.sin(la0), math.cos(la0)
+    east = -sl * dx + cl * dy
+    north = -sp * cl * dx - sp * sl * dy + cp * dz
+    return north, east
+
+
+@njit(cache=True)
+def ned_to_geodetic(lat0_deg, lon0_deg, north, east):
+    """Latitude and longitude (degrees) of a point of the origin's tangent plane (down 0)."""
+    la0, lo0 = math.radians(lat0_deg), math.radians(lon0_deg)
+    x0, y0, z0 = _ecef(la0, lo0, 0.0)
+    sl, cl, sp, cp = math.sin(lo0), math.cos(lo0), math.sin(la0), math.cos(la0)
+    x = x0 - sl * east - sp * cl * north
+    y = y0 + cl * east - sp * sl * north
+    z = z0 + cp * north
+    p = math.hypot(x, y)
+    lat = math.atan2(z, p * (1.0 - WGS84_E2))
+    for _ in range(LATITUDE_ITERATIONS):
+        n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * math.sin(lat) ** 2)
+        h = p / math.cos(lat) - n
+        lat = math.atan2(z, p * (1.0 - WGS84_E2 * n / (n + h)))
+    return math.degrees(lat), math.degrees(math.atan2(y, x))
+
+
+@njit(cache=True)
+def _to_geodetic(lat0, lon0, x, y, lat, lon):
+    for k in range(x.size):
+        lat[k], lon[k] = ned_to_geodetic(lat0, lon0, x[k], y[k])
 
 
 @dataclass(frozen=True)
@@ -14,10 +69,13 @@ class Origin:
     lon: float  # degrees
 
     def to_ned(self, lat: float, lon: float) -> tuple[float, float]:
-        n, e, _ = pymap3d.geodetic2ned(lat, lon, 0.0, self.lat, self.lon, 0.0)
-        return float(n), float(e)
+        return geodetic_to_ned(self.lat, self.lon, float(lat), float(lon))
 
     def to_geodetic(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """lat, lon in degrees of NED points on the sea surface (z = 0 at the origin)."""
-        lat, lon, _ = pymap3d.ned2geodetic(x, y, np.zeros_like(x), self.lat, self.lon, 0.0)
-        return np.asarray(lat), np.asarray(lon)
+        shape = np.shape(x)
+        x = np.ascontiguousarray(x, dtype=np.float64).ravel()
+        y = np.ascontiguousarray(y, dtype=np.float64).ravel()
+        lat, lon = np.empty_like(x), np.empty_like(x)
+        _to_geodetic(self.lat, self.lon, x, y, lat, lon)
+        return lat.reshape(shape), lon.reshape(shape)

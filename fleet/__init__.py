@@ -1,5 +1,5 @@
 """The world and everything that runs it."""
 
-from vessels.compiled import configure_cache
+from links.compiled import configure_cache
 
 configure_cache()

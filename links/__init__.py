@@ -1,5 +1,5 @@
 """Radio links, the network, the Arduino protocol and MAVLink."""
 
-from vessels.compiled import configure_cache
+from links.compiled import configure_cache
 
 configure_cache()

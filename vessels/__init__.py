@@ -1,5 +1,5 @@
 """The physical boats and their onboard hardware; no I/O."""
 
-from vessels.compiled import configure_cache
+from links.compiled import configure_cache
 
 configure_cache()

@@ -117,15 +117,27 @@ class World:
             self.prop.state[THRUST] *= engine_on
         self.speed_limit = SPEED_LIMIT_FACTOR * np.array([t.top_speed for t in types])
         self.autopilot = Autopilot(plans, self.eta, self.nu, mission_capacity)
-        # Vessels whose actuators are commanded from outside (networked boards): the world's
-        # autopilot still judges their waypoints on the true state, but does not steer them.
-        self.external = np.empty(0, dtype=np.int64)
+        # Vessels whose actuators are commanded from outside (networked boards, a GCS's
+        # sticks): the world's autopilot still judges their waypoints on the true state, but
+        # does not steer them. Set through `external`.
+        self.external_mask = np.zeros(n, dtype=np.bool_)
+        self._external_rows = np.empty(0, dtype=np.int64)
         self.external_handlebar = np.zeros(n)  # rad
         self.external_throttle = np.zeros(n)  # %
         self.external_motor = np.full(n, np.nan)  # a firmware's motor direction; NaN: none
         self.world_vel = np.zeros((n, 2))  # NED velocity before the contact step
         self.n_events = 0
         self._build_space()
+
+    @property
+    def external(self) -> np.ndarray:
+        return self._external_rows
+
+    @external.setter
+    def external(self, vessels: np.ndarray) -> None:
+        self.external_mask[:] = False
+        self.external_mask[vessels] = True
+        self._external_rows = np.flatnonzero(self.external_mask)
 
     # -- pymunk -------------------------------------------------------------------------------
     def _build_space(self) -> None:
@@ -175,9 +187,9 @@ class World:
     def step(self) -> list[Contact]:
         """Advance dt. Autopilot events are in autopilot.events[:, :self.n_events]."""
         dt = self.dt
-        self.n_events = self.autopilot.control(self.eta, self.nu, dt)
-        if self.external.size:
-            ext = self.external
+        self.n_events = self.autopilot.control(self.eta, self.nu, dt, self.external_mask)
+        ext = self._external_rows
+        if ext.size:
             self.autopilot.state[HANDLEBAR_CMD, ext] = self.external_handlebar[ext]
             self.autopilot.state[THROTTLE_CMD, ext] = self.external_throttle[ext]
         _physics(self.eta, self.nu, self.hull, self.prop.params, self.prop.state,

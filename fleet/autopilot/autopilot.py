@@ -123,6 +123,7 @@ class Autopilot:
             elif plan.course is not None:
                 si[T.MODE, i] = T.COURSE
         self.events = np.zeros((3, 4 * n + 4), dtype=np.int64)  # room for every kind at once
+        self.none_external = np.zeros(n, dtype=np.bool_)
 
     @property
     def mode(self) -> np.ndarray:
@@ -140,10 +141,13 @@ class Autopilot:
     def followers(self) -> np.ndarray:
         return np.flatnonzero(self.ints[T.LEADER] >= 0)
 
-    def control(self, eta: np.ndarray, nu: np.ndarray, dt: float) -> int:
-        """One control step on (true or estimated) eta, nu; returns the number of events."""
+    def control(self, eta: np.ndarray, nu: np.ndarray, dt: float,
+                external: np.ndarray | None = None) -> int:
+        """One control step on (true or estimated) eta, nu; returns the number of events.
+        external: a mask of the vessels steered from outside (see control_step)."""
         return control_step(self.params, self.state, self.ints, self.points, self.leg_speed,
-                            eta, nu, dt, self.events)
+                            eta, nu, dt, self.events,
+                            self.none_external if external is None else external)
 
 
 @njit(cache=True)
@@ -155,8 +159,21 @@ def _event(events, n, kind, vessel, waypoint):
 
 
 @njit(cache=True)
-def control_step(p, s, si, points, leg_speed, eta, nu, dt, events):
-    """Handlebar targets into s[HANDLEBAR_CMD], throttles into s[THROTTLE_CMD]."""
+def _follow_the_vessel(i, psi, u, r, s):
+    """A vessel steered from outside: its references and LOS angle follow the vessel and its
+    integrators rest, so handing the steering back to the autopilot is bumpless."""
+    s[T.HEAD_REF, i], s[T.HEAD_REF_RATE, i], s[T.HEAD_REF_ACC, i] = psi, r, 0.0
+    s[T.SPEED_REF, i], s[T.SPEED_REF_RATE, i], s[T.SPEED_REF_ACC, i] = u, 0.0, 0.0
+    s[T.LOS_ACC, i], s[T.LOS_PREV, i] = psi, wrap_pi(psi)
+    s[T.INT_HEADING, i] = s[T.INT_SPEED, i] = 0.0
+    s[T.DESIRED_SPEED, i] = np.nan  # decided elsewhere
+
+
+@njit(cache=True)
+def control_step(p, s, si, points, leg_speed, eta, nu, dt, events, external):
+    """Handlebar targets into s[HANDLEBAR_CMD], throttles into s[THROTTLE_CMD]. Vessels with
+    external[i] set (a networked board's, a GCS's sticks) have their waypoints judged on the
+    given state, and nothing else."""
     n_events = 0
     cap = points.shape[1]
     for i in range(eta.shape[0]):
@@ -170,6 +187,9 @@ def control_step(p, s, si, points, leg_speed, eta, nu, dt, events):
         if si[T.MODE, i] == T.ROUTE and not has_target:
             si[T.MODE, i] = T.HOLD
             n_events = _event(events, n_events, T.MODE_CHANGED, i, -1)
+        if external[i]:
+            _follow_the_vessel(i, psi, u, r, s)
+            continue
 
         if si[T.MODE, i] == T.HOLD:  # idle, centred; the references track the vessel
             ref3_step(s, T.HEAD_REF, i, psi, p[T.HEAD_A1, i], p[T.HEAD_A2, i],

@@ -10,215 +10,386 @@ of steering (heading and yaw rate by the Nomoto model under the handlebar it com
 Modes (5.4):
 Manual (the rider: only polling), Semi manual (hold a heading at a speed) and auto (the
 vessel's route, or Follow me behind its leader, with breadcrumbs from the leader's GPS).
+
+Its state is a set of tables (`Controller.tables`) and its work compiled functions over them:
+`controller_receive` takes one answer, `controller_tick` polls and steers; they send through
+links.network's compiled `net_send`. `Controlled` is the Python face of one boat (the MAVLink
+bridge's handle on it).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from fleet.autopilot import tables as T
-from fleet.autopilot.autopilot import Autopilot, VesselPlan
+from fleet.autopilot.autopilot import Autopilot, VesselPlan, control_step
 from fleet.autopilot.follow import drop_breadcrumbs
-from fleet.geo import Origin
-from links.arduino import BoatData, Op, ack, connected, encode, parse, parse_data, set_nav
-from links.bridge import STEER_AUTO, STEER_OFF, STEER_STICKS
-from links.mavlink import ACCEPTED
+from fleet.autopilot.tuning import nomoto, nomoto_params
+from fleet.geo import Origin, geodetic_to_ned
+from links import arduino as A
+from links.arduino import BoatData, Op, status_text
+from links.bridge import STEER_AUTO, STEER_IDLE, STEER_OFF, STEER_STICKS
+from links.mavlink import ACCEPTED, FAILED, Outcome
+from links.network import net_send
+from vessels.catalog import VesselType
 
 AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_RELAY_AUT)
 MANUAL_STARTUP = (Op.RR_CONNECT,)
-CONTROL_SUBSTEP_S = 0.02
+MAX_SUBSTEP_S = 0.1  # the controller's autopilot advances a period in steps of at most this
 YAW_RATE_GAIN = 0.3  # beta of the alpha-beta heading estimate
+QUEUE_CAPACITY = 32  # state-changing commands waiting for their ACK, per boat
+STEER_KINDS = (STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF)
+AUTO, STICKS, IDLE, OFF = range(len(STEER_KINDS))
+
+# Per controlled boat, float fields: the last answer's time, the pending poll's send time
+# (NaN: none), round trips summed, the last setNav's handlebar, the last fix's time, sticks.
+(DATA_T, POLL_SENT_T, RTT_SUM, HANDLEBAR_RAD, LAST_FIX_T, STICK_DEG, STICK_PCT) = range(7)
+BOAT_FLOATS = 7
+# Integer fields: its autopilot row and node, the mode, the command queue, the last answer.
+(ROW, NODE, MANUAL, STARTED, STEER, SEND_NEXT, RTT_COUNT, Q_HEAD, Q_LEN, HAS_DATA, D_LON,
+ D_LAT, D_SPEED, D_HEADING, D_IMU, D_STATUS) = range(16)
+BOAT_INTS = 16
+# Per tracked leader: its row and node, an ego boat or not, connected yet.
+L_ROW, L_NODE, L_EB, L_CONNECTED = range(4)
+# Scalars.
+NEXT_POLL_T, NEXT_STEER_T, PERIOD, REPLY_WAIT, ORIGIN_LAT, ORIGIN_LON, SELF_NODE = range(7)
+# Events: rows (t, kind, boat, value).
+EV_ACKED, EV_STARTED = range(2)
+# The tables, in the order of Controller.tables.
+(C_BF, C_BI, C_QUEUE, C_LEADERS, C_SCALARS, C_ETA, C_NU, C_ESTIMATE_T, C_BOAT_OF_ROW,
+ C_NODE_BOAT, C_NODE_LEADER, C_NOMOTO, C_EVENTS, C_EVENT_COUNT, C_SCRATCH,
+ C_NONE_EXTERNAL) = range(16)
 
 
-@dataclass
-class Controlled:
-    """One networked vessel as the controller sees it."""
+# -- compiled ---------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _event(ctl, t, kind, j, value):
+    ev, count = ctl[C_EVENTS], ctl[C_EVENT_COUNT]
+    n = count[0]
+    if n < ev.shape[0]:
+        ev[n, 0], ev[n, 1], ev[n, 2], ev[n, 3] = t, kind, j, value
+    count[0] = n + 1  # past the buffer: the caller sees the overflow
+
+
+@njit(cache=True, inline="always")
+def _predict(ctl, t, row, j):
+    """Move row's estimate to time t: position along its heading at its speed; for a
+    controlled boat j the heading and yaw rate by the first-order Nomoto model under the
+    handlebar last commanded, r -> K delta with time constant T (Eq. 3.26). Without it an
+    answer lost during a turn leaves the heading 10-20 degrees stale and the loop
+    overshoots; a leader's heading (j < 0) is held."""
+    eta, nu, est = ctl[C_ETA], ctl[C_NU], ctl[C_ESTIMATE_T]
+    age = t - est[row]
+    if age <= 0.0:
+        return
+    psi0 = eta[row, 2]
+    if j >= 0:
+        k, tau = nomoto(ctl[C_NOMOTO][:, j], max(nu[row, 0], 1.0))
+        r_ss, r0 = k * ctl[C_BF][HANDLEBAR_RAD, j], nu[row, 2]
+        decay = math.exp(-age / tau)
+        eta[row, 2] += r_ss * age + (r0 - r_ss) * tau * (1.0 - decay)
+        nu[row, 2] = r_ss + (r0 - r_ss) * decay
+    mid = 0.5 * (psi0 + eta[row, 2])
+    eta[row, 0] += nu[row, 0] * math.cos(mid) * age
+    eta[row, 1] += nu[row, 0] * math.sin(mid) * age
+    est[row] = t
+
+
+@njit(cache=True, inline="always")
+def _estimate(ctl, t, row, j, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg):
+    """A fix replaces position, heading and speed; a controlled boat's yaw rate stays the
+    Nomoto prediction (differencing 2-degree IMU noise at 3 Hz gives ~9 deg/s of noise)."""
+    _predict(ctl, t, row, j)
+    cs, eta, nu = ctl[C_SCALARS], ctl[C_ETA], ctl[C_NU]
+    x, y = geodetic_to_ned(cs[ORIGIN_LAT], cs[ORIGIN_LON], lat_e7 / 1e7, lon_e7 / 1e7)
+    heading = math.radians(imu_deg if imu_deg >= 0 else heading_deg)
+    if j >= 0:  # the prediction's heading error corrects its yaw rate (alpha-beta)
+        bf = ctl[C_BF]
+        miss = (heading - eta[row, 2] + math.pi) % (2 * math.pi) - math.pi
+        since = t - bf[LAST_FIX_T, j]
+        if 0.0 < since < 2.0:
+            nu[row, 2] += YAW_RATE_GAIN * miss / since
+        bf[LAST_FIX_T, j] = t
+    eta[row, 0], eta[row, 1], eta[row, 2] = x, y, heading
+    nu[row, 0] = speed_cms / 100.0
+
+
+@njit(cache=True, inline="always")
+def _same(buf, n, want, m):
+    if n != m:
+        return False
+    for k in range(n):
+        if buf[k] != want[k]:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def controller_receive(ctl, t, src, buf, n):
+    """An answer from node src at t: a command's ACK, a connect, or data."""
+    j = ctl[C_NODE_BOAT][src]
+    bf, bi, scratch = ctl[C_BF], ctl[C_BI], ctl[C_SCRATCH]
+    if j >= 0:
+        if bi[Q_LEN, j]:
+            m = A.write_reply(ctl[C_QUEUE][j, bi[Q_HEAD, j]], scratch)
+            if _same(buf, n, scratch, m):
+                bi[Q_HEAD, j] = (bi[Q_HEAD, j] + 1) % ctl[C_QUEUE].shape[1]
+                bi[Q_LEN, j] -= 1
+                bi[SEND_NEXT, j] = bi[Q_LEN, j] > 0
+                _event(ctl, t, EV_ACKED, j, 0.0)
+                if bi[Q_LEN, j] == 0 and not bi[STARTED, j]:
+                    bi[STARTED, j] = 1
+                    _event(ctl, t, EV_STARTED, j, bi[MANUAL, j])
+                return
+        code, lon, lat, speed, heading, imu, status = A.parse_data_reply(buf, n)
+        if code < 0:
+            return
+        if not math.isnan(bf[POLL_SENT_T, j]):
+            bf[RTT_SUM, j] += t - bf[POLL_SENT_T, j]
+            bi[RTT_COUNT, j] += 1
+            bf[POLL_SENT_T, j] = np.nan
+        _estimate(ctl, t, bi[ROW, j], j, lon, lat, speed, heading, imu)
+        bi[HAS_DATA, j] = 1
+        bi[D_LON, j], bi[D_LAT, j], bi[D_SPEED, j] = lon, lat, speed
+        bi[D_HEADING, j], bi[D_IMU, j], bi[D_STATUS, j] = heading, imu, status
+        bf[DATA_T, j] = t
+        return
+    lead = ctl[C_NODE_LEADER][src]
+    if lead < 0:
+        return
+    leaders = ctl[C_LEADERS]
+    for op in (A.EB_CONNECT, A.RR_CONNECT):
+        m = A.write_reply(op, scratch)
+        if _same(buf, n, scratch, m):
+            leaders[L_CONNECTED, lead] = 1
+            return
+    code, lon, lat, speed, heading, imu, status = A.parse_data_reply(buf, n)
+    if code == 0:
+        _estimate(ctl, t, leaders[L_ROW, lead], -1, lon, lat, speed, heading, imu)
+
+
+@njit(cache=True, inline="always")
+def _send_command(ctl, net, radio, t, node, op):
+    scratch = ctl[C_SCRATCH]
+    net_send(net, radio, t, int(ctl[C_SCALARS][SELF_NODE]), node, scratch,
+             A.write_command(op, scratch))
+
+
+@njit(cache=True)
+def controller_tick(ctl, ap, net, radio, t):
+    """Every world step: the period's polls (and commands still unacknowledged), the next
+    command after an ACK, and setNav once the answers have had reply_wait to come."""
+    cs, bf, bi, queue, leaders = (ctl[C_SCALARS], ctl[C_BF], ctl[C_BI], ctl[C_QUEUE],
+                                  ctl[C_LEADERS])
+    if t + 1e-9 >= cs[NEXT_POLL_T]:
+        cs[NEXT_POLL_T] += cs[PERIOD]
+        for lead in range(leaders.shape[1]):
+            eb = leaders[L_EB, lead]
+            if leaders[L_CONNECTED, lead]:
+                op = A.EB_GET_DATA if eb else A.RR_GET_DATA
+            else:
+                op = A.EB_CONNECT if eb else A.RR_CONNECT
+            _send_command(ctl, net, radio, t, leaders[L_NODE, lead], op)
+        for j in range(bi.shape[1]):
+            if bi[Q_LEN, j]:  # resend until acknowledged
+                _send_command(ctl, net, radio, t, bi[NODE, j], queue[j, bi[Q_HEAD, j]])
+            else:
+                bf[POLL_SENT_T, j] = t
+                _send_command(ctl, net, radio, t, bi[NODE, j], A.RR_GET_DATA)
+        cs[NEXT_STEER_T] = t + cs[REPLY_WAIT]
+    for j in range(bi.shape[1]):
+        if bi[SEND_NEXT, j] and bi[Q_LEN, j]:
+            _send_command(ctl, net, radio, t, bi[NODE, j], queue[j, bi[Q_HEAD, j]])
+        bi[SEND_NEXT, j] = 0
+    if t + 1e-9 >= cs[NEXT_STEER_T]:
+        cs[NEXT_STEER_T] = np.inf
+        _steer(ctl, ap, net, radio, t)
+
+
+@njit(cache=True)
+def _steer(ctl, ap, net, radio, t):
+    cs, bf, bi, eta, nu = ctl[C_SCALARS], ctl[C_BF], ctl[C_BI], ctl[C_ETA], ctl[C_NU]
+    boat_of_row = ctl[C_BOAT_OF_ROW]
+    for row in range(eta.shape[0]):  # dead reckoning to now
+        _predict(ctl, t, row, boat_of_row[row])
+    p, s, si, points, leg_speed, events = ap
+    drop_breadcrumbs(t, p, s, si, points, leg_speed, eta, events, 0)
+    substeps = math.ceil(cs[PERIOD] / MAX_SUBSTEP_S)
+    for _ in range(substeps):
+        control_step(p, s, si, points, leg_speed, eta, nu, cs[PERIOD] / substeps, events,
+                     ctl[C_NONE_EXTERNAL])
+    scratch = ctl[C_SCRATCH]
+    for j in range(bi.shape[1]):
+        if not bi[STARTED, j] or bi[STEER, j] == OFF:
+            continue
+        if bi[STEER, j] == AUTO:
+            steering_deg = math.degrees(s[T.HANDLEBAR_CMD, bi[ROW, j]])
+            throttle_pct = s[T.THROTTLE_CMD, bi[ROW, j]]
+        elif bi[STEER, j] == STICKS:
+            steering_deg, throttle_pct = bf[STICK_DEG, j], bf[STICK_PCT, j]
+        else:
+            steering_deg = throttle_pct = 0.0
+        n = A.write_set_nav(steering_deg, throttle_pct, scratch)
+        _, sent_deg, _ = A.parse_command(scratch, n)
+        bf[HANDLEBAR_RAD, j] = math.radians(sent_deg)
+        net_send(net, radio, t, int(cs[SELF_NODE]), bi[NODE, j], scratch, n)
+
+
+# -- the Python side --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BoatSpec:
+    """A networked boat as the controller is told of it."""
 
     row: int  # its row in the controller's autopilot tables
-    node: str  # its board's node name
-    manual: bool
-    startup: tuple[Op, ...] = AUTO_STARTUP
-    # State-changing commands still to be acknowledged, first the startup sequence; each is
-    # resent every period until its ACK, which resolves its Outcome (links.mavlink), and the
-    # next goes out at once (send_next) rather than a period later.
-    queue: list = field(default_factory=list)
-    send_next: bool = False
-    started: bool = False  # the startup sequence is through
-    steer: str = STEER_AUTO
-    sticks: tuple[float, float] = (0.0, 0.0)  # handlebar deg, throttle % (STEER_STICKS)
-    data: BoatData | None = None  # the last RR_getData answer, and when it came
-    data_t: float = -math.inf
-    poll_sent_t: float = math.nan
-    rtt_sum_s: float = 0.0  # RR_getData to its answer, summed over rtt_count polls
-    rtt_count: int = 0
-    nomoto: object = None  # (u) -> (K, T) of the vessel type, for the heading prediction
-    handlebar_rad: float = 0.0  # what the last setNav asked for
-    last_fix_t: float = -math.inf
+    node: int  # its board's node (links.network)
+    name: str  # the node's name
+    vtype: VesselType
+    manual: bool = False
 
-    def __post_init__(self):
-        self.queue = [(op, None) for op in self.startup]
-        if self.manual:
-            self.steer = STEER_OFF
+
+class Controlled:
+    """The Python face of controlled boat j (the MAVLink bridge's handle on it)."""
+
+    def __init__(self, controller: Controller, j: int, spec: BoatSpec):
+        self.ctl, self.j, self.row, self.node, self.manual = (controller, j, spec.row,
+                                                               spec.name, spec.manual)
+
+    def _i(self, field: int) -> int:
+        return int(self.ctl.bi[field, self.j])
+
+    @property
+    def steer(self) -> str:
+        return STEER_KINDS[self._i(STEER)]
+
+    @steer.setter
+    def steer(self, kind: str) -> None:
+        self.ctl.bi[STEER, self.j] = STEER_KINDS.index(kind)
+
+    @property
+    def sticks(self) -> tuple[float, float]:
+        """Handlebar deg and throttle % sent while steering is STEER_STICKS."""
+        return float(self.ctl.bf[STICK_DEG, self.j]), float(self.ctl.bf[STICK_PCT, self.j])
+
+    @sticks.setter
+    def sticks(self, value: tuple[float, float]) -> None:
+        self.ctl.bf[STICK_DEG, self.j], self.ctl.bf[STICK_PCT, self.j] = value
+
+    @property
+    def started(self) -> bool:
+        """The startup sequence is through."""
+        return bool(self._i(STARTED))
+
+    @property
+    def data(self) -> BoatData | None:
+        """The last RR_getData answer (data_t: when it came)."""
+        if not self._i(HAS_DATA):
+            return None
+        return BoatData(self._i(D_LON), self._i(D_LAT), self._i(D_SPEED), self._i(D_HEADING),
+                        self._i(D_IMU), status_text(self._i(D_STATUS)))
+
+    @property
+    def data_t(self) -> float:
+        return float(self.ctl.bf[DATA_T, self.j]) if self._i(HAS_DATA) else -math.inf
+
+    @property
+    def rtt_count(self) -> int:
+        return self._i(RTT_COUNT)
+
+    @property
+    def rtt_sum_s(self) -> float:
+        """RR_getData to its answer, summed over rtt_count polls."""
+        return float(self.ctl.bf[RTT_SUM, self.j])
 
 
 class Controller:
-    def __init__(self, name: str, controlled: list[Controlled], rows: list[VesselPlan],
-                 node_of_row: dict[int, str], start_eta: np.ndarray, origin: Origin,
+    EVENT_CAPACITY = 4096
+
+    def __init__(self, node: int, boats: list[BoatSpec], plans: list[VesselPlan],
+                 leaders: list[tuple[int, int, bool]], start_eta: np.ndarray, origin: Origin,
                  rate_hz: float, reply_wait_s: float, mission_capacity: int = 1):
-        """rows: the autopilot plans of every vessel the controller tracks (the controlled
-        ones and their leaders, whose plans hold); start_eta their poses at t = 0, the
-        controller's first estimate."""
-        self.name = name
-        self.controlled = controlled
-        self.as_boat = {c.node: c for c in controlled}
-        # The other boats tracked (leaders): polled once a period each, EBconnect first.
-        self.leaders = {node: row for row, node in node_of_row.items()
-                        if node not in self.as_boat}
-        self.leaders_connected: set[str] = set()
-        self.origin = origin
-        self.period = 1.0 / rate_hz
-        self.reply_wait = reply_wait_s
+        """node: the controller's own node; boats: the networked ones; plans: the autopilot
+        plans of every row the controller tracks (the controlled boats and their leaders,
+        whose plans hold); leaders: (row, node, is an ego boat) of each tracked leader;
+        start_eta: the rows' poses at t = 0, the controller's first estimate."""
+        n, rows = len(boats), len(plans)
         self.eta = np.array(start_eta, dtype=np.float64)
         self.nu = np.zeros_like(self.eta)
-        self.estimate_t = np.zeros(len(self.eta))  # when each row's estimate was last moved
-        self.autopilot = Autopilot(rows, self.eta, self.nu, mission_capacity)
-        self.next_poll_t = 0.0
-        self.next_steer_t = math.inf
-        self.events: list[tuple[float, str, str, dict]] = []  # (t, type, node, fields)
+        self.autopilot = Autopilot(plans, self.eta, self.nu, mission_capacity)
+        self.bf = np.zeros((BOAT_FLOATS, n))
+        self.bf[POLL_SENT_T] = np.nan
+        self.bf[DATA_T] = self.bf[LAST_FIX_T] = -np.inf
+        self.bi = np.zeros((BOAT_INTS, n), dtype=np.int64)
+        self.queue = np.zeros((n, QUEUE_CAPACITY), dtype=np.int64)
+        self.outcomes: list[deque[Outcome | None]] = [deque() for _ in boats]
+        nodes = 1 + max([node] + [b.node for b in boats] + [x[1] for x in leaders])
+        node_boat = np.full(nodes, -1, dtype=np.int64)
+        node_leader = np.full(nodes, -1, dtype=np.int64)
+        boat_of_row = np.full(rows, -1, dtype=np.int64)
+        for j, b in enumerate(boats):
+            self.bi[ROW, j], self.bi[NODE, j], self.bi[MANUAL, j] = b.row, b.node, b.manual
+            self.bi[STEER, j] = OFF if b.manual else AUTO
+            node_boat[b.node], boat_of_row[b.row] = j, j
+            for op in MANUAL_STARTUP if b.manual else AUTO_STARTUP:
+                self._push(j, op, None)
+        self.leaders = np.array([[r for r, _, _ in leaders], [x for _, x, _ in leaders],
+                                 [int(eb) for _, _, eb in leaders], [0] * len(leaders)],
+                                dtype=np.int64).reshape(4, -1)
+        for lead, (_, x, _) in enumerate(leaders):
+            node_leader[x] = lead
+        self.scalars = np.array([0.0, np.inf, 1.0 / rate_hz, reply_wait_s, origin.lat,
+                                 origin.lon, node])
+        nomotos = np.zeros((10, n))
+        for j, b in enumerate(boats):
+            nomotos[:, j] = nomoto_params(b.vtype)
+        self.events = np.zeros((self.EVENT_CAPACITY, 4))
+        self.event_count = np.zeros(1, dtype=np.int64)
+        self.tables = (self.bf, self.bi, self.queue, self.leaders, self.scalars, self.eta,
+                       self.nu, np.zeros(rows), boat_of_row, node_boat, node_leader, nomotos,
+                       self.events, self.event_count, np.zeros(A.MAX_REPLY, dtype=np.uint8),
+                       self.autopilot.none_external)
+        self.controlled = [Controlled(self, j, b) for j, b in enumerate(boats)]
 
-    # -- receiving ----------------------------------------------------------------------------
-    def receive(self, t: float, src: str, payload: bytes) -> None:
-        if src in self.as_boat:
-            self._from_boat(t, self.as_boat[src], payload)
-        elif src in self.leaders:
-            self._from_leader(t, src, payload)
+    @property
+    def autopilot_tables(self) -> tuple:
+        ap = self.autopilot
+        return ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, ap.events
 
-    def _from_boat(self, t: float, c: Controlled, payload: bytes) -> None:
-        if c.queue:
-            op, outcome = c.queue[0]
-            want = connected(op) if op is Op.RR_CONNECT else ack(op)
-            if payload == want:
-                c.queue.pop(0)
-                c.send_next = bool(c.queue)
+    def _push(self, j: int, op: Op, outcome: Outcome | None) -> bool:
+        head, size = self.bi[Q_HEAD, j], self.bi[Q_LEN, j]
+        if size == QUEUE_CAPACITY:
+            return False
+        self.queue[j, (head + size) % QUEUE_CAPACITY] = A.CODE[op]
+        self.bi[Q_LEN, j] += 1
+        self.outcomes[j].append(outcome)
+        return True
+
+    def command(self, c: Controlled, op: Op, outcome: Outcome) -> None:
+        """Queue a state-changing command for boat c; outcome.result is set on its ACK (FAILED
+        at once when the boat has QUEUE_CAPACITY commands waiting)."""
+        if self.bi[Q_LEN, c.j] == 0:
+            self.bi[SEND_NEXT, c.j] = 1
+        if not self._push(c.j, op, outcome):
+            outcome.result = FAILED
+
+    def take_events(self) -> list[tuple[float, str, str, dict]]:
+        """(t, type, node, fields) of the events since the last call; resolves the Outcomes
+        of the commands acknowledged."""
+        n = int(self.event_count[0])
+        if n > self.EVENT_CAPACITY:
+            raise RuntimeError(f"{n} controller events in one exchange: raise EVENT_CAPACITY")
+        out = []
+        for t, kind, j, value in self.events[:n].tolist():
+            c = self.controlled[int(j)]
+            if kind == EV_ACKED:
+                outcome = self.outcomes[c.j].popleft()
                 if outcome is not None:
                     outcome.result = ACCEPTED
-                if not c.queue and not c.started:
-                    c.started = True
-                    self.events.append((t, "mode", c.node, {"mode": "manual" if c.manual
-                                                           else "networked"}))
-                return
-        data = parse_data(payload)
-        if isinstance(data, BoatData):
-            if not math.isnan(c.poll_sent_t):
-                c.rtt_sum_s += t - c.poll_sent_t
-                c.rtt_count += 1
-                c.poll_sent_t = math.nan
-            self._estimate(t, c.row, data, c)
-            c.data, c.data_t = data, t
-
-    def _from_leader(self, t: float, node: str, payload: bytes) -> None:
-        if payload in (b"EBconnected", b"RRconnected"):
-            self.leaders_connected.add(node)
-            return
-        data = parse_data(payload)
-        if isinstance(data, BoatData):
-            self._estimate(t, self.leaders[node], data, None)
-
-    def _estimate(self, t: float, row: int, d: BoatData, c: Controlled | None) -> None:
-        """A fix replaces position, heading and speed; a controlled boat's yaw rate stays the
-        Nomoto prediction (differencing 2-degree IMU noise at 3 Hz gives ~9 deg/s of noise)."""
-        self._predict(t, row, c)
-        x, y = self.origin.to_ned(d.lat_e7 / 1e7, d.lon_e7 / 1e7)
-        heading = math.radians(d.heading_imu_deg if d.heading_imu_deg is not None
-                               else d.heading_deg)
-        if c is not None:  # the prediction's heading error corrects its yaw rate (alpha-beta)
-            miss = (heading - self.eta[row, 2] + math.pi) % (2 * math.pi) - math.pi
-            since = t - c.last_fix_t
-            if 0.0 < since < 2.0:
-                self.nu[row, 2] += YAW_RATE_GAIN * miss / since
-            c.last_fix_t = t
-        self.eta[row, 0], self.eta[row, 1] = x, y
-        self.eta[row, 2] = heading
-        self.nu[row, 0] = d.speed_cms / 100.0
-
-    # -- sending ------------------------------------------------------------------------------
-    def tick(self, t: float, send) -> None:
-        """Call every world step; send(t, src, dst, payload) puts a datagram on the network."""
-        if t + 1e-9 >= self.next_poll_t:
-            self.next_poll_t += self.period
-            for node in self.leaders:
-                eb = node.startswith("eb:")
-                if node in self.leaders_connected:
-                    op = Op.EB_GET_DATA if eb else Op.RR_GET_DATA
-                else:
-                    op = Op.EB_CONNECT if eb else Op.RR_CONNECT
-                send(t, self.name, node, encode(op))
-            for c in self.controlled:
-                if c.queue:  # resend until acknowledged
-                    send(t, self.name, c.node, encode(c.queue[0][0]))
-                else:
-                    c.poll_sent_t = t
-                    send(t, self.name, c.node, encode(Op.RR_GET_DATA))
-            self.next_steer_t = t + self.reply_wait
-        for c in self.controlled:
-            if c.send_next and c.queue:
-                send(t, self.name, c.node, encode(c.queue[0][0]))
-            c.send_next = False
-        if t + 1e-9 >= self.next_steer_t:
-            self.next_steer_t = math.inf
-            self._steer(t, send)
-
-    def _predict(self, t: float, row: int, c: Controlled | None) -> None:
-        """Move row's estimate to time t: position along its heading at its speed; for a
-        controlled boat the heading and yaw rate by the first-order Nomoto model under the
-        handlebar last commanded, r -> K delta with time constant T (Eq. 3.26). Without it an
-        answer lost during a turn leaves the heading 10-20 degrees stale and the loop
-        overshoots; a leader's heading is held."""
-        age = t - self.estimate_t[row]
-        if age <= 0.0:
-            return
-        psi0 = self.eta[row, 2]
-        if c is not None:
-            k, tau = c.nomoto(max(self.nu[row, 0], 1.0))
-            r_ss, r0 = k * c.handlebar_rad, self.nu[row, 2]
-            decay = math.exp(-age / tau)
-            self.eta[row, 2] += r_ss * age + (r0 - r_ss) * tau * (1.0 - decay)
-            self.nu[row, 2] = r_ss + (r0 - r_ss) * decay
-        mid = 0.5 * (psi0 + self.eta[row, 2])
-        self.eta[row, 0] += self.nu[row, 0] * math.cos(mid) * age
-        self.eta[row, 1] += self.nu[row, 0] * math.sin(mid) * age
-        self.estimate_t[row] = t
-
-    def _dead_reckon(self, t: float) -> None:
-        by_row = {c.row: c for c in self.controlled}
-        for row in range(len(self.eta)):
-            self._predict(t, row, by_row.get(row))
-
-    def _steer(self, t: float, send) -> None:
-        self._dead_reckon(t)
-        ap = self.autopilot
-        drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, self.eta,
-                         ap.events, 0)
-        for _ in range(max(1, round(self.period / CONTROL_SUBSTEP_S))):
-            ap.control(self.eta, self.nu, CONTROL_SUBSTEP_S)
-        for c in self.controlled:
-            if not c.started or c.steer == STEER_OFF:
-                continue
-            if c.steer == STEER_AUTO:
-                steering_deg = math.degrees(ap.state[T.HANDLEBAR_CMD, c.row])
-                throttle_pct = ap.state[T.THROTTLE_CMD, c.row]
-            elif c.steer == STEER_STICKS:
-                steering_deg, throttle_pct = c.sticks
             else:
-                steering_deg = throttle_pct = 0.0
-            datagram = set_nav(steering_deg, throttle_pct)
-            c.handlebar_rad = math.radians(parse(datagram).steering_deg)
-            send(t, self.name, c.node, datagram)
-
-    def command(self, c: Controlled, op: Op, outcome) -> None:
-        """Queue a state-changing command for boat c; outcome.result is set on its ACK."""
-        c.send_next = c.send_next or not c.queue
-        c.queue.append((op, outcome))
+                out.append((t, "mode", c.node, {"mode": "manual" if value else "networked"}))
+        self.event_count[0] = 0
+        return out

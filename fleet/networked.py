@@ -5,9 +5,12 @@ controller host on the router's vessel (fleet.controller) talks to the boards ov
 links.network, whose Wi-Fi hop between each boat and its router is decided by links.radio.
 A Rescuerunner's router is the ego boat it follows (up a convoy), else links.router.
 Vessels the controller polls as leaders get a board too (sensors and replies only).
-Per world step: actuators from the boards -> world.step() -> boards read their sensors ->
-datagrams due are handled (boards answer, the controller listens) -> the controller's tick
--> the network decides what was sent.
+Per world step: actuators from the boards -> world.step() -> datagrams due are handled at
+their delivery times (boards answer, the controller listens) -> boards with a fix or a timer
+due step -> the controller's tick; every datagram is decided by the radio when it is sent.
+The exchange runs in compiled code over the tables of the boards, the network, the radio and
+the controller: three calls a step, whatever the fleet. Firmware boards (processes) are the
+exception: their datagrams come back to Python, one by one.
 """
 
 from __future__ import annotations
@@ -16,18 +19,34 @@ import functools
 import math
 
 import numpy as np
+from numba import njit
 
-from fleet.autopilot.tuning import nomoto_first_order
-from fleet.controller import AUTO_STARTUP, MANUAL_STARTUP, Controlled, Controller
+from fleet.autopilot import tables as T
+from fleet.controller import BoatSpec, Controller, controller_receive, controller_tick
 from fleet.firmware import FirmwareBoard
+from fleet.geo import ned_to_geodetic
 from fleet.scenario import Scenario, VesselConfig, start_ned
 from fleet.world import World
-from links.network import Node, SimNetwork
+from links import network as N
+from links.arduino import MAX_REPLY
+from links.network import Node, SimNetwork, net_pop, net_release, net_send
 from links.radio import RadioLinks, link_generators
-from vessels.onboard import EgoBoatBoard, RescuerunnerBoard, SensorSettings
+from vessels.onboard import (
+    ENGINE,
+    ENGINE_RUNNING,
+    ROLE_EB,
+    ROLE_RR,
+    Boards,
+    SensorSettings,
+    board_handle,
+    board_handlebar_deg,
+    board_next_due,
+    board_step,
+    board_throttle_pct,
+)
 from vessels.waterjet import ENGINE_ON, PULSE_COUNT
 
-CONTROLLER = "ctl"
+CONTROLLER = "ctl"  # node 0; board k is node 1 + k
 
 
 # A loop closed at the controller's rate through the link: its heading bandwidth at most a
@@ -69,6 +88,65 @@ def node_name(v: VesselConfig) -> str:
     return ("eb:" if v.type == "egoboat" else "rr:") + v.id
 
 
+# -- compiled ---------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _outputs(bf, bi, k, out_slot, outs):
+    """Networked board k's outputs onto the world's actuators (they change only when it
+    handles or steps)."""
+    slot = out_slot[k]
+    if slot < 0:
+        return
+    handlebar, throttle, engine = outs
+    target = board_handlebar_deg(bf, bi, k)
+    handlebar[slot] = 0.0 if math.isnan(target) else math.radians(target)
+    throttle[slot] = board_throttle_pct(bi, k)
+    engine[slot] = 1.0 if bi[ENGINE, k] == ENGINE_RUNNING else 0.0
+
+
+@njit(cache=True)
+def deliver(t, net, radio, bt, ctl, out_slot, outs, due_t):
+    """Handle every datagram due by t at its delivery time, answers sent then (a request and
+    its answer can both arrive within one world step: the field's 6 ms round trip). Returns
+    the queue slot of a datagram for a board that is not in the table (a firmware process),
+    for the caller to handle and release, or -1 when all due are handled."""
+    qt, qi, qp = net[N.Q_TIME], net[N.Q_INT], net[N.Q_PAYLOAD]
+    bf, bi, _, events, count, reply = bt
+    while True:
+        slot = net_pop(net, t)
+        if slot < 0:
+            return -1
+        src, dst, n = qi[slot, N.SRC], qi[slot, N.DST], qi[slot, N.LENGTH]
+        at = qt[slot, N.DELIVER_T]
+        k = dst - 1
+        if dst == 0:
+            controller_receive(ctl, at, src, qp[slot], n)
+        elif k < bi.shape[1]:
+            m = board_handle(bf, bi, k, at, qp[slot], n, reply, events, count)
+            due_t[k] = board_next_due(bf, bi, k)
+            _outputs(bf, bi, k, out_slot, outs)
+            if m >= 0:
+                net_send(net, radio, at, dst, src, reply, m)
+        else:
+            return slot
+        net_release(net, slot)
+
+
+@njit(cache=True)
+def step_boards(t, bt, vessels, eta, world_vel, lat0, lon0, due_t, out_slot, outs):
+    """Every board with a fix or a timer due by t, on its vessel's true pose."""
+    bf, bi, noise, events, count, _ = bt
+    for k in range(bi.shape[1]):
+        if due_t[k] > t + 1e-9:
+            continue
+        i = vessels[k]
+        lat, lon = ned_to_geodetic(lat0, lon0, eta[i, 0], eta[i, 1])
+        cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
+        sog = math.hypot(world_vel[i, 0], world_vel[i, 1])
+        board_step(bf, bi, noise, k, t, lat, lon, sog, cog, eta[i, 2], events, count)
+        due_t[k] = board_next_due(bf, bi, k)
+        _outputs(bf, bi, k, out_slot, outs)
+
+
 class NetworkedLoop:
     def __init__(self, sc: Scenario, vessels: list[VesselConfig], world: World, plan_of,
                  mission_capacity: int = 1, poll_every_egoboat: bool = False):
@@ -87,7 +165,6 @@ class NetworkedLoop:
         polled = sorted(polled - set(networked))
         self.networked = np.array(networked, dtype=np.int64)
         world.external = self.networked
-        self.out_slot = {i: k for k, i in enumerate(networked)}
         self.out_handlebar = np.zeros(len(networked))  # rad, where each board drives the bar
         self.out_throttle = np.zeros(len(networked))  # %, what reaches each engine
         self.out_engine = np.zeros(len(networked))  # 1.0 when running
@@ -102,16 +179,29 @@ class NetworkedLoop:
         sensors = SensorSettings(gps_rate_hz=o.gps_rate_hz, gps_sigma_m=o.gps_sigma_m,
                                  gps_speed_sigma_mps=o.gps_speed_sigma_mps,
                                  imu_sigma_deg=o.imu_sigma_deg)
-        self.boards: dict[int, RescuerunnerBoard | EgoBoatBoard | FirmwareBoard] = {}
+        # Board k (node 1 + k) is vessel boarded[k]: the Python model's in one table, or
+        # the firmware's, a process each.
+        self.board_vessels = np.array(boarded, dtype=np.int64)
+        self.out_slot = np.array([networked.index(i) if i in networked else -1
+                                  for i in boarded], dtype=np.int64)
+        self.firmware: list[FirmwareBoard] = []
+        python = o.firmware == "python"
+        types = [world.types[i] for i in boarded]
+        self.boards = Boards(
+            [ROLE_EB if vessels[i].type == "egoboat" else ROLE_RR for i in boarded]
+            if python else [], board_rngs if python else [], sensors, o.failsafe_timeout_s,
+            [t.handlebar_max_deg for t in types] if python else [],
+            [t.handlebar_rate_deg_s for t in types] if python else [])
         try:
-            for i, rng in zip(boarded, board_rngs, strict=True):
-                self.boards[i] = self._board(o, vessels[i].type, world, i, rng, sensors)
+            if not python:
+                for i, rng in zip(boarded, board_rngs, strict=True):
+                    self.firmware.append(self._firmware(o, vessels[i].type, world, i, rng,
+                                                        sensors))
         except BaseException:
             self.close()
             raise
-        self.board_vessels = np.array(boarded, dtype=np.int64)
-        self.board_slot = {i: k for k, i in enumerate(boarded)}
-        self.due_t = np.zeros(len(boarded))  # each board's next_due_t()
+        self._reply = np.zeros(MAX_REPLY, dtype=np.uint8)
+        self.due_t = np.zeros(len(boarded))  # each board's next fix or timer
         self.node_of = {i: node_name(vessels[i]) for i in boarded}
         self.vessel_of_node = {n: i for i, n in self.node_of.items()}
 
@@ -133,7 +223,7 @@ class NetworkedLoop:
         # The controller tracks the networked vessels and their leaders, in its own tables.
         rows = networked + polled
         row_of = {i: r for r, i in enumerate(rows)}
-        plans, controlled = [], []
+        plans, boats = [], []
         for i in rows:
             v = vessels[i]
             lead = index[v.follow.leader] if v.follow is not None else -1
@@ -141,49 +231,42 @@ class NetworkedLoop:
                 plans.append(plan_of(sampled(v, links.controller.rate_hz),
                                      row_of.get(lead, -1)))
                 manual = v.controller is not None and v.controller.mode == "manual"
-                controlled.append(Controlled(
-                    row=row_of[i], node=self.node_of[i], manual=manual,
-                    nomoto=functools.partial(nomoto_first_order, world.types[i]),
-                    startup=MANUAL_STARTUP if manual else AUTO_STARTUP))
+                boats.append(BoatSpec(row_of[i], 1 + boarded.index(i), self.node_of[i],
+                                      world.types[i], manual))
             else:
                 plans.append(plan_of(VesselConfig(id=v.id, type=v.type), -1))  # hold
+        leaders = [(row_of[i], 1 + boarded.index(i), vessels[i].type == "egoboat")
+                   for i in polled]
         start = np.array([(*start_ned(vessels[i].start, self.origin),
                            math.radians(vessels[i].start.heading_deg)) for i in rows])
         c = links.controller
-        self.controller = Controller(CONTROLLER, controlled, plans,
-                                     {row_of[i]: self.node_of[i] for i in rows}, start,
-                                     self.origin, c.rate_hz, c.reply_wait_s,
-                                     mission_capacity)
+        self.controller = Controller(0, boats, plans, leaders, start.reshape(-1, 3),
+                                     self.origin, c.rate_hz, c.reply_wait_s, mission_capacity)
+        # A step's sends at most: every poll or command, a command after an ACK and a setNav
+        # per boat, and as many answers.
+        self.sends_per_step = 2 * (len(polled) + 3 * len(networked)) + 16
         self.row_of = row_of  # vessel index -> controller row
-        self.controlled_of = {i: ctl for i, ctl in zip(networked, controlled, strict=True)}
+        self.controlled_rows = np.array([row_of[i] for i in networked], dtype=np.int64)
+        self.controlled_of = dict(zip(networked, self.controller.controlled, strict=True))
         self.link_of = link_index  # vessel index -> its Wi-Fi link
-        self.last_radio = np.full((len(wifi), 2), np.nan)  # per link: last RSSI, SNR (dB)
         self.events: list[tuple[float, str, int, dict]] = []  # (t, type, vessel, fields)
         # Per link and 10 m range bin: datagrams sent and lost, for loss_pct_by_range.
-        self.range_sent: dict[tuple[int, int], int] = {}
-        self.range_lost: dict[tuple[int, int], int] = {}
-        for i in networked:
-            self._outputs(i)
+        self.range_sent = np.zeros((len(wifi), 32), dtype=np.int64)
+        self.range_lost = np.zeros_like(self.range_sent)
+        for k in range(len(boarded)):
+            self._outputs(k)
 
     @staticmethod
-    def _board(o, kind: str, world: World, i: int, rng, sensors: SensorSettings):
-        """Vessel i's board: the Python model, or the firmware in a process."""
+    def _firmware(o, kind: str, world: World, i: int, rng, sensors: SensorSettings):
         role = "eb" if kind == "egoboat" else "rr"
-        if o.firmware != "python":
-            pulses = functools.partial(lambda k: float(world.prop.state[PULSE_COUNT, k]), i)
-            return FirmwareBoard(o.firmware, role, rng, sensors, o.failsafe_timeout_s,
-                                 pulses if role == "rr" else None)
-        if role == "eb":
-            return EgoBoatBoard(rng, sensors)
-        vt = world.types[i]
-        return RescuerunnerBoard(rng, sensors, o.failsafe_timeout_s, vt.handlebar_max_deg,
-                                 vt.handlebar_rate_deg_s)
+        pulses = functools.partial(lambda k: float(world.prop.state[PULSE_COUNT, k]), i)
+        return FirmwareBoard(o.firmware, role, rng, sensors, o.failsafe_timeout_s,
+                             pulses if role == "rr" else None)
 
     def close(self) -> None:
         """Stop the firmware processes, if any."""
-        for b in self.boards.values():
-            if isinstance(b, FirmwareBoard):
-                b.close()
+        for b in self.firmware:
+            b.close()
 
     def _geometry(self, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance and relative speed of the two ends of each of `links`."""
@@ -191,6 +274,11 @@ class NetworkedLoop:
         d = np.hypot(w.eta[i, 0] - w.eta[r, 0], w.eta[i, 1] - w.eta[r, 1])
         return d, np.hypot(w.world_vel[i, 0] - w.world_vel[r, 0],
                            w.world_vel[i, 1] - w.world_vel[r, 1])
+
+    @property
+    def last_radio(self) -> np.ndarray:
+        """Per link: RSSI and SNR (dB) of its last datagram (nan before one)."""
+        return self.net.tables[N.LINK_RADIO].T
 
     # -- per step -----------------------------------------------------------------------------
     def actuate(self) -> None:
@@ -201,82 +289,123 @@ class NetworkedLoop:
         w.prop.state[ENGINE_ON, i] = self.out_engine
         w.external_motor[i] = self.out_motor
 
-    def _outputs(self, i: int) -> None:
-        """Read networked board i's outputs; they change only when it handles or steps."""
-        k = self.out_slot.get(i)
-        if k is None:
+    @property
+    def _outs(self) -> tuple:
+        return self.out_handlebar, self.out_throttle, self.out_engine
+
+    @property
+    def _board_tables(self) -> tuple:
+        b = self.boards
+        return b.f, b.i, b.noise, b.events, b.event_count, self._reply
+
+    def _outputs(self, k: int) -> None:
+        """Board k's outputs: the model's (compiled), or a firmware process's."""
+        if not self.firmware:
+            b = self.boards
+            _outputs(b.f, b.i, k, self.out_slot, self._outs)
             return
-        b = self.boards[i]
+        slot = self.out_slot[k]
+        if slot < 0:
+            return
+        b = self.firmware[k]
         target = b.handlebar_target_deg
-        self.out_handlebar[k] = math.radians(target) if target is not None else 0.0
-        self.out_throttle[k] = b.throttle_pct
-        self.out_engine[k] = float(b.engine_on)
-        motor = b.motor_dir
-        self.out_motor[k] = np.nan if motor is None else motor
+        self.out_handlebar[slot] = math.radians(target) if target is not None else 0.0
+        self.out_throttle[slot] = b.throttle_pct
+        self.out_engine[slot] = float(b.engine_on)
+        self.out_motor[slot] = b.motor_dir
 
     def exchange(self, t: float, link_log=None) -> None:
-        """Deliveries, sensors and timers, the controller, the network (after world.step()).
-        The step's radio decisions go to link_log (a fleet.record.LinkRecorder) and leave
-        memory."""
-        self._deliver(t)  # what arrived during the step, before the boards' timers run
+        """Deliveries, sensors and timers, the controller (after world.step()). The step's
+        radio decisions go to link_log (a fleet.record.LinkRecorder) and leave memory."""
+        net, w = self.net, self.world
+        net.reserve(self.sends_per_step + int(net.tables[N.Q_COUNT][N.HEAP_SIZE]),
+                    self.sends_per_step)
+        self.radio.refill()
+        self.boards.refill()
+        net.update_geometry()
+        tables, radio, ctl, bt = net.tables, self.radio.tables, self.controller.tables, \
+            self._board_tables
+        while (slot := deliver(t, tables, radio, bt, ctl, self.out_slot, self._outs,
+                               self.due_t)) >= 0:
+            self._firmware_delivery(slot)
+        if self.firmware:
+            self._step_firmware(t)
+        else:
+            step_boards(t, bt, self.board_vessels, w.eta, w.world_vel, self.origin.lat,
+                        self.origin.lon, self.due_t, self.out_slot, self._outs)
+        controller_tick(ctl, self.controller.autopilot_tables, tables, radio, t)
+        net.check()
+        # What the controller asks of each networked boat is its desired speed in the tracks.
+        w.autopilot.state[T.DESIRED_SPEED, self.networked] = \
+            self.controller.autopilot.state[T.DESIRED_SPEED, self.controlled_rows]
+        self._collect(link_log)
+
+    def _firmware_delivery(self, slot: int) -> None:
+        """A datagram for firmware board k: the process answers at its delivery time."""
+        tables = self.net.tables
+        src, dst, n = tables[N.Q_INT][slot, N.SRC:].tolist()
+        at = float(tables[N.Q_TIME][slot, N.DELIVER_T])
+        k = dst - 1
+        b = self.firmware[k]
+        reply = b.handle(at, tables[N.Q_PAYLOAD][slot, :n].tobytes())
+        net_release(tables, slot)
+        self.due_t[k] = b.next_due_t()
+        self._outputs(k)
+        if reply is not None:
+            net_send(tables, self.radio.tables, at, dst, src,
+                     np.frombuffer(reply, dtype=np.uint8), len(reply))
+
+    def _step_firmware(self, t: float) -> None:
         w = self.world
-        slots = np.flatnonzero(self.due_t <= t + 1e-9)  # boards with a fix or a timer due
-        idx = self.board_vessels[slots]
+        due = np.flatnonzero(self.due_t <= t + 1e-9)
+        idx = self.board_vessels[due]
         lat, lon = self.origin.to_geodetic(w.eta[idx, 0], w.eta[idx, 1])
         cog = np.arctan2(w.world_vel[idx, 1], w.world_vel[idx, 0])
         sog = np.hypot(w.world_vel[idx, 0], w.world_vel[idx, 1])
-        for k, (slot, i) in enumerate(zip(slots.tolist(), idx.tolist(), strict=True)):
-            b = self.boards[i]
-            b.step(t, float(lat[k]), float(lon[k]), float(sog[k]), float(cog[k]),
+        for j, (k, i) in enumerate(zip(due.tolist(), idx.tolist(), strict=True)):
+            b = self.firmware[k]
+            b.step(t, float(lat[j]), float(lon[j]), float(sog[j]), float(cog[j]),
                    float(w.eta[i, 2]))
-            self.due_t[slot] = b.next_due_t()
-            self._outputs(i)
-            if b.events:
-                self.events += [(et, kind, i, f) for et, kind, f in b.events]
-                b.events.clear()
-        self.controller.tick(t, self.net.send)
-        self.net.flush(t)
-        for et, kind, node, f in self.controller.events:
-            self.events.append((et, kind, self.vessel_of_node[node], f))
-        self.controller.events.clear()
-        for rec in self.net.log:
-            self.last_radio[rec.link] = rec.rssi_dbm, rec.snr_db
-            key = (rec.link, int(rec.distance_m // 10))
-            self.range_sent[key] = self.range_sent.get(key, 0) + 1
-            if not rec.delivered:
-                self.range_lost[key] = self.range_lost.get(key, 0) + 1
-                self.events.append((rec.t, "packet_lost", int(self.link_vessel[rec.link]),
-                                    {"distance_m": round(rec.distance_m, 1),
-                                     "attempts": rec.attempts}))
-        if link_log is not None:
-            link_log.extend(self.net.log)
-        self.net.log.clear()
+            self.due_t[k] = b.next_due_t()
+            self._outputs(k)
+            self.events += [(et, kind, i, f) for et, kind, f in b.events]
+            b.events.clear()
 
-    def _deliver(self, t: float) -> None:
-        """Handle every datagram due by t at its delivery time, answers sent then: a request
-        and its answer can both arrive within one world step (the field's 6 ms round trip)."""
-        while due := self.net.due(t):
-            for d in due:
-                if d.dst == CONTROLLER:
-                    self.controller.receive(d.deliver_t, d.src, d.payload)
-                    continue
-                i = self.vessel_of_node[d.dst]
-                reply = self.boards[i].handle(d.deliver_t, d.payload)
-                self.due_t[self.board_slot[i]] = self.boards[i].next_due_t()
-                self._outputs(i)
-                if reply is not None:
-                    self.net.send(d.deliver_t, d.dst, d.src, reply)
-            self.net.flush(t)
+    def _collect(self, link_log) -> None:
+        """The step's events, and its Wi-Fi records into the range bins and link_log."""
+        self.events += [(t, kind, int(self.board_vessels[k]), f)
+                        for t, kind, k, f in self.boards.take_events()]
+        self.events += [(t, kind, self.vessel_of_node[node], f)
+                        for t, kind, node, f in self.controller.take_events()]
+        log = self.net.take_log()
+        if not log.size:
+            return
+        links = log[:, N.LOG_LINK].astype(np.int64)
+        bins = (log[:, N.LOG_DISTANCE] // 10).astype(np.int64)
+        if bins.max() >= self.range_sent.shape[1]:
+            extra = bins.max() + 1 - self.range_sent.shape[1]
+            self.range_sent = np.pad(self.range_sent, ((0, 0), (0, extra)))
+            self.range_lost = np.pad(self.range_lost, ((0, 0), (0, extra)))
+        lost = log[:, N.LOG_DELIVERED] == 0
+        np.add.at(self.range_sent, (links, bins), 1)
+        np.add.at(self.range_lost, (links[lost], bins[lost]), 1)
+        for t, k, d, attempts in log[lost][:, [N.LOG_T, N.LOG_LINK, N.LOG_DISTANCE,
+                                               N.LOG_ATTEMPTS]].tolist():
+            self.events.append((t, "packet_lost", int(self.link_vessel[int(k)]),
+                                {"distance_m": round(d, 1), "attempts": int(attempts)}))
+        if link_log is not None:
+            link_log.extend(log)
 
     # -- results ------------------------------------------------------------------------------
     def link_metrics(self) -> list[dict]:
         rtt = {c.node: c for c in self.controller.controlled}
+        counters = self.net.counters
         out = []
         for k, name in enumerate(self.link_names):
-            c = self.net.counters[k]
-            by_range = {f"{b * 10}-{b * 10 + 10}": round(
-                100.0 * self.range_lost.get((k, b), 0) / self.range_sent[(k, b)], 2)
-                for kk, b in sorted(self.range_sent) if kk == k}
+            c = counters[k]
+            sent, lost = self.range_sent[k], self.range_lost[k]
+            by_range = {f"{b * 10}-{b * 10 + 10}": round(100.0 * lost[b] / sent[b], 2)
+                        for b in np.flatnonzero(sent).tolist()}
             polled = rtt.get(self.node_of[int(self.link_vessel[k])])
             mean_rtt = (round(1000 * polled.rtt_sum_s / polled.rtt_count, 3)
                         if polled is not None and polled.rtt_count else None)

@@ -20,6 +20,7 @@ from numba import njit
 from fleet.autopilot.tables import ACTIVE, COUNT, LEADER
 from fleet.autopilot.waypoints import cross_track
 from fleet.geo import Origin
+from links import network as N
 
 TRACK_FIELDS = ("x", "y", "psi", "u", "v", "r", "sog", "throttle", "steering",
                 "active_waypoint", "desired_speed")
@@ -97,35 +98,39 @@ class TrackRecorder:
 
 
 class LinkRecorder:
-    """links.parquet: one row per Wi-Fi datagram (links.network.LinkRecord), written in
-    row groups as they fill, so a long networked run keeps no history in memory."""
+    """links.parquet: one row per Wi-Fi datagram (the LOG_* columns of links.network's
+    records), written in row groups as they fill, so a long networked run keeps no history
+    in memory."""
 
     CHUNK = 65_536
 
     def __init__(self, path: Path | None, link_names: list[str]):
-        self.names = link_names
-        self.rows: list = []
+        self.names = np.array(link_names, dtype=object)
+        self.chunks: list[np.ndarray] = []
+        self.rows = 0
         self._file = RowGroupWriter(path) if path is not None else None
 
-    def extend(self, records: list) -> None:
+    def extend(self, records: np.ndarray) -> None:
         if self._file is not None:
-            self.rows.extend(records)
-            if len(self.rows) >= self.CHUNK:
+            self.chunks.append(records)
+            self.rows += len(records)
+            if self.rows >= self.CHUNK:
                 self._flush()
 
     def _flush(self) -> None:
-        rows, self.rows = self.rows, []
-        if self._file is None or (not rows and self._file.opened):
+        chunks, self.chunks, self.rows = self.chunks, [], 0
+        if self._file is None or (not chunks and self._file.opened):
             return  # an empty run still gets a file with the schema
+        r = np.concatenate(chunks) if chunks else np.zeros((0, N.LOG_FIELDS))
         self._file.write(pa.table({
-            "t": pa.array([r.t for r in rows], pa.float64()),
-            "link": pa.array([self.names[r.link] for r in rows], pa.string()),
-            "distance_m": pa.array([r.distance_m for r in rows], pa.float64()),
-            "rssi_dbm": pa.array([r.rssi_dbm for r in rows], pa.float64()),
-            "snr_db": pa.array([r.snr_db for r in rows], pa.float64()),
-            "delivered": pa.array([r.delivered for r in rows], pa.bool_()),
-            "latency_ms": pa.array([r.latency_s * 1000 for r in rows], pa.float64()),
-            "attempts": pa.array([r.attempts for r in rows], pa.int32())}))
+            "t": pa.array(r[:, N.LOG_T], pa.float64()),
+            "link": pa.array(self.names[r[:, N.LOG_LINK].astype(np.int64)], pa.string()),
+            "distance_m": pa.array(r[:, N.LOG_DISTANCE], pa.float64()),
+            "rssi_dbm": pa.array(r[:, N.LOG_RSSI], pa.float64()),
+            "snr_db": pa.array(r[:, N.LOG_SNR], pa.float64()),
+            "delivered": pa.array(r[:, N.LOG_DELIVERED] != 0, pa.bool_()),
+            "latency_ms": pa.array(r[:, N.LOG_LATENCY] * 1000, pa.float64()),
+            "attempts": pa.array(r[:, N.LOG_ATTEMPTS].astype(np.int32), pa.int32())}))
 
     def close(self) -> None:
         self._flush()

@@ -82,7 +82,7 @@ class Rejected:
 
 
 # -- compiled ---------------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _digits(buf, start, count):
     """The integer of buf[start:start+count] if all are ASCII digits, else -1."""
     value = 0
@@ -136,7 +136,7 @@ def parse_command(buf, n):
     return SET_NAV, steering, throttle
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _put_uint(out, at, value, width):
     """value (>= 0) in decimal, zero-padded to width digits, at out[at:]; the new end."""
     digits = 1
@@ -151,7 +151,7 @@ def _put_uint(out, at, value, width):
     return at + digits
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def write_command(op, out):
     """The text of command op (not setNav) into out; its length."""
     for k in range(_TEXT_LEN[op]):
@@ -159,7 +159,7 @@ def write_command(op, out):
     return _TEXT_LEN[op]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def write_reply(op, out):
     """The answer of a state-changing command ("ACK <command>") or of RRconnect / EBconnect
     ("RRconnected" / "EBconnected") into out; its length."""
@@ -189,7 +189,7 @@ def write_set_nav(steering_deg, throttle_pct, out):
     return _put_uint(out, n + 1, t, 3)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _put_fixed7(out, at, value_e7):
     """A 1e-7 degree integer as TinyGPS-style fixed point with seven decimals."""
     if value_e7 < 0:
@@ -230,7 +230,7 @@ def write_data(lon_e7, lat_e7, speed_cms, heading_deg, imu_deg, status, out):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _field_end(buf, start, n):
     k = start
     while k < n and buf[k] != SLASH:
@@ -238,7 +238,7 @@ def _field_end(buf, start, n):
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _number(buf, start, end, signed, max_whole, decimals):
     """[-]D{1,max_whole}[.D{decimals}] in buf[start:end] as an integer scaled by
     10**decimals; (ok, value)."""
@@ -268,26 +268,37 @@ def parse_data_reply(buf, n):
     for k in range(n):
         if buf[k] >= 128:
             return -1 - NOT_ASCII, 0, 0, 0, 0, -1, -1
-    ends = np.empty(7, dtype=np.int64)
+    # the ends of up to six '/'-separated fields; fields counts them (7: too many)
+    e0 = e1 = e2 = e3 = e4 = e5 = n
     fields, at = 0, 0
-    while fields < 7:
-        ends[fields] = _field_end(buf, at, n)
-        at = ends[fields] + 1
+    while fields < 7 and at <= n:
+        end = _field_end(buf, at, n)
+        if fields == 0:
+            e0 = end
+        elif fields == 1:
+            e1 = end
+        elif fields == 2:
+            e2 = end
+        elif fields == 3:
+            e3 = end
+        elif fields == 4:
+            e4 = end
+        elif fields == 5:
+            e5 = end
         fields += 1
-        if at > n:
-            break
+        at = end + 1
     if fields != 4 and fields != 6:
         return -1 - MALFORMED, 0, 0, 0, 0, -1, -1
-    ok1, lon = _number(buf, 0, ends[0], True, 3, 7)
-    ok2, lat = _number(buf, ends[0] + 1, ends[1], True, 3, 7)
-    ok3, speed = _number(buf, ends[1] + 1, ends[2], False, 3, 2)
-    ok4, heading = _number(buf, ends[2] + 1, ends[3], False, 3, 0)
+    ok1, lon = _number(buf, 0, e0, True, 3, 7)
+    ok2, lat = _number(buf, e0 + 1, e1, True, 3, 7)
+    ok3, speed = _number(buf, e1 + 1, e2, False, 3, 2)
+    ok4, heading = _number(buf, e2 + 1, e3, False, 3, 0)
     if not (ok1 and ok2 and ok3 and ok4):
         return -1 - MALFORMED, 0, 0, 0, 0, -1, -1
     imu, status = -1, -1
     if fields == 6:
-        ok5, imu = _number(buf, ends[3] + 1, ends[4], False, 3, 0)
-        start, end = ends[4] + 1, ends[5]
+        ok5, imu = _number(buf, e3 + 1, e4, False, 3, 0)
+        start, end = e4 + 1, e5
         status = 0
         ok6 = end > start
         if end - start == 1 and buf[start] == MINUS:

@@ -6,24 +6,40 @@ hops (the ego boat's Ethernet: lossless, WIRED_LATENCY_S) and at most one Wi-Fi 
 boat and the router, decided by links.radio. Two implementations of one interface:
 
 - `SimNetwork`: in simulated time. `send` decides the datagram's fate at once and queues it
-  with its delivery time; `due(t)` hands out what has arrived by t, in delivery order.
+  with its delivery time; `due(t)` hands out what has arrived by t, in delivery order (ties in
+  send order). The queue, the decision and the per-link records are compiled functions over
+  tables (`net_send`, `net_pop`), which the networked loop calls from its compiled exchange.
 - `UdpNetwork`: real UDP sockets on 127.0.0.1 for serving in real time; every node is a bound
   socket and `due()` returns what the sockets have received.
 """
 
 from __future__ import annotations
 
-import heapq
 import selectors
 import socket
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
-from links.radio import Delivery, RadioLinks
+from links.arduino import MAX_REPLY
+from links.radio import RadioLinks, transmit_one
 
 WIRED_LATENCY_S = 0.0002  # Ethernet hop and the router's switching
+MAX_PAYLOAD = MAX_REPLY  # bytes a queued datagram can hold; longer ones are cut (counted)
+
+# The queue's tables, in the order of SimNetwork.tables.
+(Q_TIME, Q_INT, Q_PAYLOAD, Q_HEAP, Q_FREE, Q_COUNT, NODE_LINK, LINK_COUNT, LINK_RADIO,
+ LOG, LINK_GEOMETRY) = range(11)
+SENT_T, DELIVER_T = range(2)  # Q_TIME columns
+SEQ, SRC, DST, LENGTH = range(4)  # Q_INT columns
+HEAP_SIZE, FREE_TOP, NEXT_SEQ, LOG_SIZE, TRUNCATED, SEND_FAILED = range(6)  # Q_COUNT entries
+SENT, DELIVERED, LOST = range(3)  # LINK_COUNT rows
+LAST_RSSI, LAST_SNR = range(2)  # LINK_RADIO rows
+# LOG columns: one row per Wi-Fi datagram.
+(LOG_T, LOG_LINK, LOG_DISTANCE, LOG_RSSI, LOG_SNR, LOG_DELIVERED, LOG_LATENCY,
+ LOG_ATTEMPTS) = range(8)
+LOG_FIELDS = 8
 
 
 @dataclass(frozen=True)
@@ -44,19 +60,6 @@ class Datagram:
     sent_t: float = 0.0
 
 
-class LinkRecord(NamedTuple):
-    """One Wi-Fi datagram as the radio decided it."""
-
-    t: float
-    link: int
-    distance_m: float
-    rssi_dbm: float
-    snr_db: float
-    delivered: bool
-    latency_s: float
-    attempts: int
-
-
 @dataclass
 class LinkCounters:
     sent: int = 0
@@ -64,63 +67,211 @@ class LinkCounters:
     lost: int = 0
 
 
-class SimNetwork:
-    """Delivery in simulated time. geometry(links) must give (distance m, relative speed m/s)
-    arrays of the Wi-Fi links' two ends at the time of sending."""
+# -- compiled ---------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _earlier(qt, qi, a, b):
+    return qt[a, DELIVER_T] < qt[b, DELIVER_T] or (
+        qt[a, DELIVER_T] == qt[b, DELIVER_T] and qi[a, SEQ] < qi[b, SEQ])
 
-    def __init__(self, nodes: list[Node], radio: RadioLinks | None, geometry):
-        self.nodes = {n.name: n for n in nodes}
-        self.radio = radio
+
+@njit(cache=True, inline="always")
+def _enqueue(net, deliver_t, sent_t, src, dst, buf, n):
+    """Queue a datagram for delivery at deliver_t; False when the queue is full."""
+    qt, qi, qp, heap, free, count = (net[Q_TIME], net[Q_INT], net[Q_PAYLOAD], net[Q_HEAP],
+                                     net[Q_FREE], net[Q_COUNT])
+    if count[FREE_TOP] == 0:
+        count[SEND_FAILED] += 1
+        return False
+    count[FREE_TOP] -= 1
+    slot = free[count[FREE_TOP]]
+    qt[slot, SENT_T], qt[slot, DELIVER_T] = sent_t, deliver_t
+    if n > qp.shape[1]:
+        count[TRUNCATED] += 1
+        n = qp.shape[1]
+    qi[slot, SEQ], qi[slot, SRC], qi[slot, DST], qi[slot, LENGTH] = count[NEXT_SEQ], src, dst, n
+    count[NEXT_SEQ] += 1
+    qp[slot, :n] = buf[:n]
+    j = count[HEAP_SIZE]
+    count[HEAP_SIZE] += 1
+    heap[j] = slot
+    while j > 0:  # sift up
+        parent = (j - 1) // 2
+        if not _earlier(qt, qi, heap[j], heap[parent]):
+            break
+        heap[j], heap[parent] = heap[parent], heap[j]
+        j = parent
+    return True
+
+
+@njit(cache=True, inline="always")
+def net_send(net, radio, t, src, dst, buf, n):
+    """Send buf[:n] from node src to node dst at t: the Wi-Fi hop (if any) decided and
+    recorded, the datagram queued with its delivery time. False (and counted in SEND_FAILED)
+    when a table is full or the link's draws ran out: the caller reserves room for a step's
+    traffic (SimNetwork.reserve, RadioLinks.refill), so this is a bug, not a loss."""
+    link = net[NODE_LINK][src]
+    if link < 0:
+        link = net[NODE_LINK][dst]
+    if link < 0:
+        return _enqueue(net, t + WIRED_LATENCY_S, t, src, dst, buf, n)
+    d, v = net[LINK_GEOMETRY][0, link], net[LINK_GEOMETRY][1, link]
+    p, s, ring, normals, uniforms, outages = radio
+    ok, latency, attempts, rssi, snr = transmit_one(p, s, ring, normals, uniforms, outages,
+                                                    link, t, d, v, n, False)
+    count, log = net[Q_COUNT], net[LOG]
+    if ok < 0 or count[LOG_SIZE] >= log.shape[0]:
+        count[SEND_FAILED] += 1
+        return False
+    c = net[LINK_COUNT]
+    c[SENT, link] += 1
+    c[DELIVERED if ok else LOST, link] += 1
+    net[LINK_RADIO][LAST_RSSI, link], net[LINK_RADIO][LAST_SNR, link] = rssi, snr
+    row = log[count[LOG_SIZE]]
+    count[LOG_SIZE] += 1
+    row[LOG_T], row[LOG_LINK], row[LOG_DISTANCE], row[LOG_RSSI] = t, link, d, rssi
+    row[LOG_SNR], row[LOG_DELIVERED], row[LOG_LATENCY], row[LOG_ATTEMPTS] = (
+        snr, ok, latency, attempts)
+    if not ok:
+        return True
+    return _enqueue(net, t + 2 * WIRED_LATENCY_S + latency, t, src, dst, buf, n)
+
+
+@njit(cache=True, inline="always")
+def net_pop(net, t):
+    """The slot of the earliest datagram delivered by t, out of the queue, or -1. The caller
+    reads it (Q_INT, Q_PAYLOAD) and then returns the slot with net_release."""
+    qt, qi, heap, count = net[Q_TIME], net[Q_INT], net[Q_HEAP], net[Q_COUNT]
+    size = count[HEAP_SIZE]
+    if size == 0 or qt[heap[0], DELIVER_T] > t:
+        return -1
+    top = heap[0]
+    size -= 1
+    count[HEAP_SIZE] = size
+    heap[0] = heap[size]
+    j = 0
+    while True:  # sift down
+        a, b, best = 2 * j + 1, 2 * j + 2, j
+        if a < size and _earlier(qt, qi, heap[a], heap[best]):
+            best = a
+        if b < size and _earlier(qt, qi, heap[b], heap[best]):
+            best = b
+        if best == j:
+            break
+        heap[j], heap[best] = heap[best], heap[j]
+        j = best
+    return top
+
+
+@njit(cache=True, inline="always")
+def net_release(net, slot):
+    count = net[Q_COUNT]
+    net[Q_FREE][count[FREE_TOP]] = slot
+    count[FREE_TOP] += 1
+
+
+class SimNetwork:
+    """Delivery in simulated time. geometry(links) gives (distance m, relative speed m/s)
+    arrays of the Wi-Fi links' two ends; `update_geometry()` takes them before a step's
+    sends (the world does not move while its datagrams are exchanged)."""
+
+    def __init__(self, nodes: list[Node], radio: RadioLinks | None, geometry,
+                 capacity: int = 256):
+        self.node_names = [n.name for n in nodes]
+        self.index = {n.name: k for k, n in enumerate(nodes)}
+        self.radio = radio or RadioLinks([], [])
         self.geometry = geometry
-        self.queue: list[tuple[float, int, Datagram]] = []  # a heap on (deliver_t, seq)
-        self.seq = 0
-        self.counters = [LinkCounters() for _ in range(radio.n if radio else 0)]
-        self.log: list[LinkRecord] = []
-        self._pending: dict[int, list[tuple]] = {}
+        links = self.radio.n
+        self._tables = [
+            np.zeros((0, 2)), np.zeros((0, 4), dtype=np.int64),
+            np.zeros((0, MAX_PAYLOAD), dtype=np.uint8), np.zeros(0, dtype=np.int64),
+            np.zeros(0, dtype=np.int64), np.zeros(6, dtype=np.int64),
+            np.array([n.wifi_link for n in nodes], dtype=np.int64),
+            np.zeros((3, links), dtype=np.int64), np.full((2, links), np.nan),
+            np.zeros((0, LOG_FIELDS)), np.zeros((2, links))]
+        self.reserve(capacity, capacity)
+
+    @property
+    def tables(self) -> tuple:
+        return tuple(self._tables)
+
+    def reserve(self, in_flight: int, records: int) -> None:
+        """Room for in_flight more queued datagrams and `records` more Wi-Fi records."""
+        t = self._tables
+        count = t[Q_COUNT]
+        if count[FREE_TOP] < in_flight:
+            old = t[Q_TIME].shape[0]
+            new = max(2 * old, old + in_flight - count[FREE_TOP])
+            t[Q_TIME] = np.concatenate([t[Q_TIME], np.zeros((new - old, 2))])
+            t[Q_INT] = np.concatenate([t[Q_INT], np.zeros((new - old, 4), dtype=np.int64)])
+            t[Q_PAYLOAD] = np.concatenate([t[Q_PAYLOAD],
+                                           np.zeros((new - old, MAX_PAYLOAD), dtype=np.uint8)])
+            t[Q_HEAP] = np.concatenate([t[Q_HEAP], np.zeros(new - old, dtype=np.int64)])
+            free = np.concatenate([t[Q_FREE][:count[FREE_TOP]],
+                                   np.arange(old, new, dtype=np.int64),
+                                   np.zeros(old - count[FREE_TOP], dtype=np.int64)])
+            t[Q_FREE] = free
+            count[FREE_TOP] += new - old
+        if t[LOG].shape[0] - count[LOG_SIZE] < records:
+            grown = np.zeros((max(2 * t[LOG].shape[0], count[LOG_SIZE] + records), LOG_FIELDS))
+            grown[:count[LOG_SIZE]] = t[LOG][:count[LOG_SIZE]]
+            t[LOG] = grown
+
+    def update_geometry(self) -> None:
+        if self.radio.n:
+            d, v = self.geometry(np.arange(self.radio.n))
+            self._tables[LINK_GEOMETRY][0], self._tables[LINK_GEOMETRY][1] = d, v
 
     def send(self, t: float, src: str, dst: str, payload: bytes) -> None:
-        """Queue a datagram sent at t; its fate is decided when `flush(t)` runs."""
-        a, b = self.nodes[src], self.nodes[dst]
-        link = a.wifi_link if a.wifi_link >= 0 else b.wifi_link
-        self._pending.setdefault(link, []).append((t, src, dst, payload))
+        """Decide a datagram sent at t and queue it."""
+        self.reserve(1, 1)
+        self.radio.refill()
+        self.update_geometry()
+        net_send(self.tables, self.radio.tables, t, self.index[src], self.index[dst],
+                 np.frombuffer(payload, dtype=np.uint8), len(payload))
+        self.check()
 
     def flush(self, t: float) -> None:
-        """Decide every datagram sent since the last flush: all Wi-Fi links at once."""
-        pending, self._pending = self._pending, {}
-        wired = pending.pop(-1, [])
-        for sent_t, src, dst, payload in wired:
-            self._enqueue(sent_t + WIRED_LATENCY_S, sent_t, src, dst, payload)
-        rounds = max((len(v) for v in pending.values()), default=0)
-        for r in range(rounds):  # one datagram per link per radio call
-            batch = [(k, v[r]) for k, v in sorted(pending.items()) if r < len(v)]
-            links = np.array([k for k, _ in batch])
-            dist, speed = self.geometry(links)
-            sizes = [len(item[3]) for _, item in batch]
-            sent = min(item[0] for _, item in batch)
-            out: Delivery = self.radio.transmit(links, sent, dist, speed, sizes)
-            for j, (k, (sent_t, src, dst, payload)) in enumerate(batch):
-                c = self.counters[k]
-                c.sent += 1
-                ok = bool(out.delivered[j])
-                c.delivered += ok
-                c.lost += not ok
-                self.log.append(LinkRecord(sent_t, int(k), float(dist[j]),
-                                           float(out.rssi_dbm[j]), float(out.snr_db[j]), ok,
-                                           float(out.latency_s[j]), int(out.attempts[j])))
-                if ok:
-                    self._enqueue(sent_t + 2 * WIRED_LATENCY_S + float(out.latency_s[j]),
-                                  sent_t, src, dst, payload)
-
-    def _enqueue(self, deliver_t, sent_t, src, dst, payload) -> None:
-        d = Datagram(deliver_t, self.seq, src, dst, payload, sent_t)
-        heapq.heappush(self.queue, (deliver_t, self.seq, d))
-        self.seq += 1
+        """Nothing left to decide: send() decides at once (as UdpNetwork's kernel does)."""
 
     def due(self, t: float) -> list[Datagram]:
         out = []
-        while self.queue and self.queue[0][0] <= t:
-            out.append(heapq.heappop(self.queue)[2])
+        tables = self.tables
+        while (slot := net_pop(tables, t)) >= 0:
+            seq, src, dst, n = tables[Q_INT][slot].tolist()
+            out.append(Datagram(float(tables[Q_TIME][slot, DELIVER_T]), seq,
+                                self.node_names[src], self.node_names[dst],
+                                tables[Q_PAYLOAD][slot, :n].tobytes(),
+                                float(tables[Q_TIME][slot, SENT_T])))
+            net_release(tables, slot)
         return out
+
+    @property
+    def counters(self) -> list[LinkCounters]:
+        c = self._tables[LINK_COUNT]
+        return [LinkCounters(int(a), int(b), int(x)) for a, b, x in c.T.tolist()]
+
+    def last_radio(self, link: int) -> tuple[float, float]:
+        """RSSI and SNR (dB) of the link's last datagram (nan before one, or without a
+        model)."""
+        r = self._tables[LINK_RADIO]
+        return float(r[LAST_RSSI, link]), float(r[LAST_SNR, link])
+
+    def take_log(self) -> np.ndarray:
+        """The Wi-Fi records (LOG_* columns) since the last call."""
+        count = self._tables[Q_COUNT]
+        out = self._tables[LOG][:count[LOG_SIZE]].copy()
+        count[LOG_SIZE] = 0
+        return out
+
+    def check(self) -> None:
+        """Raise if a send found its tables full since the start."""
+        if self._tables[Q_COUNT][SEND_FAILED]:
+            raise RuntimeError("network tables full: reserve() was not called for a step")
+
+    @property
+    def truncated(self) -> int:
+        """Datagrams longer than MAX_PAYLOAD, queued cut."""
+        return int(self._tables[Q_COUNT][TRUNCATED])
 
 
 class UdpNetwork:

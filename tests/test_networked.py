@@ -223,13 +223,13 @@ def test_manual_mode_leaves_the_boat_to_its_rider(tmp_path):
 def test_link_records_stream_to_parquet_in_row_groups(tmp_path, monkeypatch):
     """A long networked run writes its link log as it goes, keeping nothing in memory."""
     from fleet.record import LinkRecorder
-    from links.network import LinkRecord
 
     monkeypatch.setattr(LinkRecorder, "CHUNK", 4)
     rec = LinkRecorder(tmp_path / "links.parquet", ["rr"])
     for k in range(10):
-        rec.extend([LinkRecord(k * 0.1, 0, 100.0 + k, -90.0, 4.0, k % 3 != 0, 0.003, 1)])
-        assert len(rec.rows) < 4
+        # t, link, distance_m, rssi_dbm, snr_db, delivered, latency_s, attempts (LOG_*)
+        rec.extend(np.array([[k * 0.1, 0, 100.0 + k, -90.0, 4.0, k % 3 != 0, 0.003, 1]]))
+        assert rec.rows < 4
     rec.close()
     f = pq.ParquetFile(tmp_path / "links.parquet")
     assert f.metadata.num_row_groups == 3 and f.metadata.num_rows == 10

@@ -54,7 +54,7 @@ class SensorSettings:
 
 
 # -- compiled ---------------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _event(events, count, t, kind, k, value):
     n = count[0]
     if n < events.shape[0]:
@@ -62,7 +62,7 @@ def _event(events, count, t, kind, k, value):
     count[0] = n + 1  # past the buffer: the caller sees the overflow
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def board_status(bi, k):
     """The status flags of a Rescuerunner's data line (links.arduino.STATUS_*)."""
     s = 0
@@ -159,7 +159,7 @@ def board_step(bf, bi, noise, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad,
     bi[SPEED_CMS, k] = int(np.rint(speed * 100))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def board_next_due(bf, bi, k):
     """The earliest time at which board_step has something to do (a fix, a timer)."""
     due = bf[NEXT_FIX_T, k]
@@ -172,7 +172,7 @@ def board_next_due(bf, bi, k):
     return due
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def board_throttle_pct(bi, k):
     """Digital throttle when the relays give it the engine; 0 (idle) otherwise: the rider's
     handlebar throttle is not modelled, and the failsafe sets idle."""
@@ -181,7 +181,7 @@ def board_throttle_pct(bi, k):
     return float(bi[THROTTLE_CMD, k])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def board_handlebar_deg(bf, bi, k):
     """Where the motor drives the handlebar; NaN while the rider steers."""
     if not bi[STEERING_AUTO, k]:

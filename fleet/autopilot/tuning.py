@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from vessels.catalog import VesselType, steady_thrust
 
@@ -25,27 +26,41 @@ def natural_frequency(omega_b: float, zeta: float) -> float:
     return omega_b / np.sqrt(1 - 2 * zeta**2 + np.sqrt(4 * zeta**4 - 4 * zeta**2 + 2))
 
 
-def nomoto_first_order(vt: VesselType, u0: float) -> tuple[float, float]:
-    """(K [1/s per rad of handlebar], T [s]) of the linearised sway-yaw model at surge speed u0.
+def nomoto_params(vt: VesselType) -> np.ndarray:
+    """What `nomoto` needs of a vessel type: m11, m22, m66, Y_v, N_r, the Munk factor times
+    the added-mass difference, the surge damping X_u and X_uu, the nozzle ratio, the jet arm."""
+    m = vt.model3
+    munk = m.munk_factor * (m.m_a_diag[1] - m.m_a_diag[0])
+    return np.array([*m.mass_diag, m.damping.d_lin[1], m.damping.d_lin[2], munk,
+                     *vt.surge_damping, vt.nozzle_ratio, vt.jet_arm], dtype=np.float64)
+
+
+@njit(cache=True)
+def nomoto(q, u0):
+    """(K [1/s per rad of handlebar], T [s]) of the linearised sway-yaw model at surge speed u0,
+    q from nomoto_params.
 
     x = (v, r), delta = handlebar angle; the jet gives Y = -T0 n delta, N = l T0 n delta
     (n = nozzle ratio). With r / delta = K (1 + T3 s) / ((1 + T1 s)(1 + T2 s)) the first-order
     equivalent is T = T1 + T2 - T3 (Fossen 2011, 7.1).
     """
-    m = vt.model3
-    m11, m22, m66 = m.mass_diag
-    y_v, n_r = m.damping.d_lin[1], m.damping.d_lin[2]
-    munk = m.munk_factor * (m.m_a_diag[1] - m.m_a_diag[0])
-    t0 = steady_thrust(*vt.surge_damping, u0) * vt.nozzle_ratio
+    m11, m22, m66, y_v, n_r, munk, x_u, x_uu, nozzle, jet_arm = q[0], q[1], q[2], q[3], q[4], \
+        q[5], q[6], q[7], q[8], q[9]
+    t0 = steady_thrust(x_u, x_uu, u0) * nozzle
     a11, a12 = -y_v / m22, -m11 * u0 / m22
     a21, a22 = -munk * u0 / m66, -n_r / m66
-    b1, b2 = -t0 / m22, vt.jet_arm * t0 / m66
+    b1, b2 = -t0 / m22, jet_arm * t0 / m66
     det = a11 * a22 - a12 * a21
     trace = a11 + a22
     num0 = a21 * b1 - a11 * b2
     gain = num0 / det
     t3 = b2 / num0
     return gain, -trace / det - t3
+
+
+def nomoto_first_order(vt: VesselType, u0: float) -> tuple[float, float]:
+    """`nomoto` of a vessel type."""
+    return nomoto(nomoto_params(vt), float(u0))
 
 
 @dataclass(frozen=True)

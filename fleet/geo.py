@@ -15,7 +15,7 @@ from numba import njit
 WGS84_A = 6_378_137.0  # m, semi-major axis
 WGS84_F = 1.0 / 298.257223563
 WGS84_E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared
-LATITUDE_ITERATIONS = 6  # Bowring's iteration: far below a micrometre near the surface
+LATITUDE_ITERATIONS = 3  # Bowring's iteration: 0.2 um at 50 km from the origin, 3e-5 m with 2
 
 
 @njit(cache=True)

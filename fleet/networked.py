@@ -209,7 +209,6 @@ class NetworkedLoop:
         routers = {i: router_of(i, vessels, index, links.router) for i in boarded}
         wifi = [i for i in boarded if routers[i] != i]
         self.link_vessel = np.array(wifi, dtype=np.int64)
-        self.link_router = np.array([routers[i] for i in wifi], dtype=np.int64)
         link_index = {i: k for k, i in enumerate(wifi)}
         params = [links.per_link.get(vessels[i].id, links.radio) for i in wifi]
         self.radio = RadioLinks(params, link_generators(link_seq, len(wifi)))
@@ -217,7 +216,8 @@ class NetworkedLoop:
             Node(self.node_of[i], f"192.168.{k // 100}.{101 + k % 100}",
                  2390 if vessels[i].type == "rescuerunner" else 2391, link_index.get(i, -1))
             for k, i in enumerate(boarded)]
-        self.net = SimNetwork(nodes, self.radio, self._geometry)
+        self.net = SimNetwork(nodes, self.radio, np.array([wifi, [routers[i] for i in wifi]]),
+                              world.eta, world.world_vel)
         self.link_names = [vessels[i].id for i in wifi]
 
         # The controller tracks the networked vessels and their leaders, in its own tables.
@@ -268,13 +268,6 @@ class NetworkedLoop:
         for b in self.firmware:
             b.close()
 
-    def _geometry(self, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distance and relative speed of the two ends of each of `links`."""
-        w, i, r = self.world, self.link_vessel[links], self.link_router[links]
-        d = np.hypot(w.eta[i, 0] - w.eta[r, 0], w.eta[i, 1] - w.eta[r, 1])
-        return d, np.hypot(w.world_vel[i, 0] - w.world_vel[r, 0],
-                           w.world_vel[i, 1] - w.world_vel[r, 1])
-
     @property
     def last_radio(self) -> np.ndarray:
         """Per link: RSSI and SNR (dB) of its last datagram (nan before one)."""
@@ -322,7 +315,6 @@ class NetworkedLoop:
                     self.sends_per_step)
         self.radio.refill()
         self.boards.refill()
-        net.update_geometry()
         tables, radio, ctl, bt = net.tables, self.radio.tables, self.controller.tables, \
             self._board_tables
         while (slot := deliver(t, tables, radio, bt, ctl, self.out_slot, self._outs,

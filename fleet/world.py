@@ -33,6 +33,7 @@ _VEL_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
 _ARB_FIELDS = (pb.ArbiterFields.BODY_A_ID | pb.ArbiterFields.BODY_B_ID
                | pb.ArbiterFields.IS_FIRST_CONTACT | pb.ArbiterFields.NORMAL)
 SPEED_LIMIT_FACTOR = 3.0  # a speed beyond this many times the type's top speed is a blow-up
+CONTACT_MARGIN_M = 0.5  # hulls closer than this (bounding circles) may touch within a step
 
 
 class BlowUp(RuntimeError):
@@ -71,6 +72,87 @@ def _physics(eta, nu, hull, prop_p, prop_s, ap_s, motor_cmd, current_x, current_
         vel_rows[row, vel_col] = xd
         vel_rows[row, vel_col + 1] = yd
         vel_rows[row, angvel_col] = nu[i, 2]
+
+
+@njit(cache=True)
+def _cell_key(cx, cy, mask):
+    return ((cx * 73856093) ^ (cy * 19349663)) & mask
+
+
+@njit(cache=True)
+def _may_touch(eta, world_vel, reach, dt):
+    """Whether any two hulls' bounding circles, grown by a step's travel, can meet within
+    the step. A uniform grid of cells as wide as the widest grown circle, bucketed by a hash
+    of the cell (a counting sort): each vessel is tested against its own cell and the four
+    that follow it, linear in the fleet whatever its formation."""
+    n = eta.shape[0]
+    grown = np.empty(n)
+    widest = 0.0
+    for i in range(n):
+        grown[i] = reach[i] + math.hypot(world_vel[i, 0], world_vel[i, 1]) * dt
+        widest = max(widest, grown[i])
+    cell = 2.0 * widest + CONTACT_MARGIN_M
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    mask = size - 1
+    cx, cy = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    start = np.zeros(size + 1, dtype=np.int64)
+    for i in range(n):
+        cx[i], cy[i] = math.floor(eta[i, 0] / cell), math.floor(eta[i, 1] / cell)
+        start[_cell_key(cx[i], cy[i], mask) + 1] += 1
+    for k in range(size):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    bucket = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = _cell_key(cx[i], cy[i], mask)
+        bucket[fill[k]] = i
+        fill[k] += 1
+    for i in range(n):
+        for dx, dy in ((0, 0), (1, -1), (1, 0), (1, 1), (0, 1)):
+            ox, oy = cx[i] + dx, cy[i] + dy
+            k = _cell_key(ox, oy, mask)
+            for b in range(start[k], start[k + 1]):
+                j = bucket[b]
+                if cx[j] != ox or cy[j] != oy or (dx == 0 and dy == 0 and j <= i):
+                    continue
+                if math.hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1]) \
+                        <= grown[i] + grown[j] + CONTACT_MARGIN_M:
+                    return True
+    return False
+
+
+@njit(cache=True)
+def _drift(eta, nu, world_vel, dt, speed_limit):
+    """The pose step pymunk takes for a body no contact touches (no forces, no damping:
+    p += v dt, angle += w dt), then nu in the body frame, as _read_back; returns the first
+    vessel whose state is not finite or beyond its speed limit, or -1."""
+    bad = -1
+    for i in range(eta.shape[0]):
+        xd, yd = world_vel[i, 0], world_vel[i, 1]
+        eta[i, 0] += xd * dt
+        eta[i, 1] += yd * dt
+        eta[i, 2] += nu[i, 2] * dt
+        c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
+        nu[i, 0] = xd * c + yd * s
+        nu[i, 1] = -xd * s + yd * c
+        ok = (abs(nu[i, 0]) <= speed_limit[i] and abs(nu[i, 1]) <= speed_limit[i]
+              and math.isfinite(eta[i, 0] + eta[i, 1] + eta[i, 2] + nu[i, 2]))
+        if not ok and (bad < 0 or i < bad):
+            bad = i
+    return bad
+
+
+@njit(cache=True)
+def _pose_rows(eta, nu, world_vel, order, pos_col, angle_col, vel_col, angvel_col, rows):
+    """pymunk's pose rows (body order) from the world's state, to hand it back to pymunk."""
+    for j in range(order.size):
+        i = order[j]
+        rows[j, pos_col], rows[j, pos_col + 1], rows[j, angle_col] = eta[i, 0], eta[i, 1], \
+            eta[i, 2]
+        rows[j, vel_col], rows[j, vel_col + 1] = world_vel[i, 0], world_vel[i, 1]
+        rows[j, angvel_col] = nu[i, 2]
 
 
 @njit(cache=True)
@@ -127,6 +209,13 @@ class World:
         self.external_motor = np.full(n, np.nan)  # a firmware's motor direction; NaN: none
         self.world_vel = np.zeros((n, 2))  # NED velocity before the contact step
         self.n_events = 0
+        # pymunk steps only when two hulls may touch; otherwise the world takes its pose
+        # step itself (the same arithmetic) and pymunk's bodies are brought up to date
+        # before its next step.
+        self.reach = np.array([max(math.hypot(x, y) for x, y in t.hull_outline())
+                               for t in types])  # m, bounding circle about the CG
+        self._pymunk_current = True  # pymunk's bodies hold the world's state
+        self._touching = False  # pymunk had arbiters after its last step
         self._build_space()
 
     @property
@@ -196,14 +285,11 @@ class World:
                  self.autopilot.state, self.external_motor, self.current[0], self.current[1],
                  dt, self._vel_rows, self.row_of, self._vel_col, self._angvel_col,
                  self.world_vel)
-        pb.set_space_bodies(self.space, _VEL_FIELDS, self._vel_buf)
-        self.space.step(dt)
-        contacts = self._contacts()
-        self._pose_buf.clear()
-        pb.get_space_bodies(self.space, _POSE_FIELDS, self._pose_buf)
-        rows = np.frombuffer(self._pose_buf.float_buf(), dtype=np.float64).reshape(self.n, -1)
-        bad = _read_back(rows, self.order, *self._pose_cols, self.eta, self.nu,
-                         self.speed_limit)
+        if self._touching or _may_touch(self.eta, self.world_vel, self.reach, dt):
+            contacts, bad = self._pymunk_step(dt)
+        else:
+            contacts, bad = [], _drift(self.eta, self.nu, self.world_vel, dt, self.speed_limit)
+            self._pymunk_current = False
         self.steps += 1
         self.t = self.steps * dt
         if bad >= 0:
@@ -213,11 +299,32 @@ class World:
                          else "state is not finite")
         return contacts
 
+    def _pymunk_step(self, dt: float) -> tuple[list[Contact], int]:
+        """pymunk integrates the poses and resolves the contacts; (new contacts, the first
+        vessel out of bounds or -1)."""
+        if self._pymunk_current:
+            pb.set_space_bodies(self.space, _VEL_FIELDS, self._vel_buf)
+        else:
+            rows = np.zeros((self.n, pb.get_body_layout(_POSE_FIELDS).float_stride))
+            _pose_rows(self.eta, self.nu, self.world_vel, self.order, *self._pose_cols, rows)
+            buf = pb.Buffer()
+            buf.set_float_buf(rows.reshape(-1))
+            pb.set_space_bodies(self.space, _POSE_FIELDS, buf)
+        self.space.step(dt)
+        contacts = self._contacts()
+        self._pose_buf.clear()
+        pb.get_space_bodies(self.space, _POSE_FIELDS, self._pose_buf)
+        rows = np.frombuffer(self._pose_buf.float_buf(), dtype=np.float64).reshape(self.n, -1)
+        self._pymunk_current = True
+        return contacts, _read_back(rows, self.order, *self._pose_cols, self.eta, self.nu,
+                                    self.speed_limit)
+
     def _contacts(self) -> list[Contact]:
         """New hull contacts of this step, with the closing speed just before impact."""
         self._arb_buf.clear()
         pb.get_space_arbiters(self.space, _ARB_FIELDS, self._arb_buf)
         ints = np.frombuffer(self._arb_buf.int_buf(), dtype=np.uintp)
+        self._touching = bool(ints.size)
         if not ints.size:
             return []
         lay = self._arb_layout

@@ -15,6 +15,7 @@ boat and the router, decided by links.radio. Two implementations of one interfac
 
 from __future__ import annotations
 
+import math
 import selectors
 import socket
 from dataclasses import dataclass
@@ -30,7 +31,7 @@ MAX_PAYLOAD = MAX_REPLY  # bytes a queued datagram can hold; longer ones are cut
 
 # The queue's tables, in the order of SimNetwork.tables.
 (Q_TIME, Q_INT, Q_PAYLOAD, Q_HEAP, Q_FREE, Q_COUNT, NODE_LINK, LINK_COUNT, LINK_RADIO,
- LOG, LINK_GEOMETRY) = range(11)
+ LOG, LINK_ENDS, POSE, VELOCITY) = range(13)
 SENT_T, DELIVER_T = range(2)  # Q_TIME columns
 SEQ, SRC, DST, LENGTH = range(4)  # Q_INT columns
 HEAP_SIZE, FREE_TOP, NEXT_SEQ, LOG_SIZE, TRUNCATED, SEND_FAILED = range(6)  # Q_COUNT entries
@@ -68,6 +69,9 @@ class LinkCounters:
 
 
 # -- compiled ---------------------------------------------------------------------------------
+# The compiled functions index the tables through their tuple (net[Q_INT][slot, SRC]) and
+# never bind an array to a name: numba counts references to named arrays on every call, and
+# those atomic counts cost more than the work here.
 @njit(cache=True, inline="always")
 def _earlier(qt, qi, a, b):
     return qt[a, DELIVER_T] < qt[b, DELIVER_T] or (
@@ -114,23 +118,23 @@ def net_send(net, radio, t, src, dst, buf, n):
         link = net[NODE_LINK][dst]
     if link < 0:
         return _enqueue(net, t + WIRED_LATENCY_S, t, src, dst, buf, n)
-    d, v = net[LINK_GEOMETRY][0, link], net[LINK_GEOMETRY][1, link]
-    p, s, ring, normals, uniforms, outages = radio
-    ok, latency, attempts, rssi, snr = transmit_one(p, s, ring, normals, uniforms, outages,
-                                                    link, t, d, v, n, False)
-    count, log = net[Q_COUNT], net[LOG]
-    if ok < 0 or count[LOG_SIZE] >= log.shape[0]:
-        count[SEND_FAILED] += 1
+    a, b = net[LINK_ENDS][0, link], net[LINK_ENDS][1, link]
+    d = math.hypot(net[POSE][a, 0] - net[POSE][b, 0], net[POSE][a, 1] - net[POSE][b, 1])
+    v = math.hypot(net[VELOCITY][a, 0] - net[VELOCITY][b, 0],
+                   net[VELOCITY][a, 1] - net[VELOCITY][b, 1])
+    ok, latency, attempts, rssi, snr = transmit_one(radio, link, t, d, v, n, False)
+    row = net[Q_COUNT][LOG_SIZE]
+    if ok < 0 or row >= net[LOG].shape[0]:
+        net[Q_COUNT][SEND_FAILED] += 1
         return False
-    c = net[LINK_COUNT]
-    c[SENT, link] += 1
-    c[DELIVERED if ok else LOST, link] += 1
+    net[LINK_COUNT][SENT, link] += 1
+    net[LINK_COUNT][DELIVERED if ok else LOST, link] += 1
     net[LINK_RADIO][LAST_RSSI, link], net[LINK_RADIO][LAST_SNR, link] = rssi, snr
-    row = log[count[LOG_SIZE]]
-    count[LOG_SIZE] += 1
-    row[LOG_T], row[LOG_LINK], row[LOG_DISTANCE], row[LOG_RSSI] = t, link, d, rssi
-    row[LOG_SNR], row[LOG_DELIVERED], row[LOG_LATENCY], row[LOG_ATTEMPTS] = (
-        snr, ok, latency, attempts)
+    net[Q_COUNT][LOG_SIZE] += 1
+    net[LOG][row, LOG_T], net[LOG][row, LOG_LINK], net[LOG][row, LOG_DISTANCE] = t, link, d
+    net[LOG][row, LOG_RSSI], net[LOG][row, LOG_SNR], net[LOG][row, LOG_DELIVERED] = (
+        rssi, snr, ok)
+    net[LOG][row, LOG_LATENCY], net[LOG][row, LOG_ATTEMPTS] = latency, attempts
     if not ok:
         return True
     return _enqueue(net, t + 2 * WIRED_LATENCY_S + latency, t, src, dst, buf, n)
@@ -170,16 +174,15 @@ def net_release(net, slot):
 
 
 class SimNetwork:
-    """Delivery in simulated time. geometry(links) gives (distance m, relative speed m/s)
-    arrays of the Wi-Fi links' two ends; `update_geometry()` takes them before a step's
-    sends (the world does not move while its datagrams are exchanged)."""
+    """Delivery in simulated time. Wi-Fi link k joins vessels link_ends[:, k]; their
+    distance and relative speed at the time of sending come from `pose` (N, >= 2: north,
+    east) and `velocity` (N, 2: NED m/s), arrays the world updates in place."""
 
-    def __init__(self, nodes: list[Node], radio: RadioLinks | None, geometry,
-                 capacity: int = 256):
+    def __init__(self, nodes: list[Node], radio: RadioLinks | None, link_ends: np.ndarray,
+                 pose: np.ndarray, velocity: np.ndarray, capacity: int = 256):
         self.node_names = [n.name for n in nodes]
         self.index = {n.name: k for k, n in enumerate(nodes)}
         self.radio = radio or RadioLinks([], [])
-        self.geometry = geometry
         links = self.radio.n
         self._tables = [
             np.zeros((0, 2)), np.zeros((0, 4), dtype=np.int64),
@@ -187,7 +190,8 @@ class SimNetwork:
             np.zeros(0, dtype=np.int64), np.zeros(6, dtype=np.int64),
             np.array([n.wifi_link for n in nodes], dtype=np.int64),
             np.zeros((3, links), dtype=np.int64), np.full((2, links), np.nan),
-            np.zeros((0, LOG_FIELDS)), np.zeros((2, links))]
+            np.zeros((0, LOG_FIELDS)), np.asarray(link_ends, dtype=np.int64).reshape(2, links),
+            pose, velocity]
         self.reserve(capacity, capacity)
 
     @property
@@ -216,16 +220,10 @@ class SimNetwork:
             grown[:count[LOG_SIZE]] = t[LOG][:count[LOG_SIZE]]
             t[LOG] = grown
 
-    def update_geometry(self) -> None:
-        if self.radio.n:
-            d, v = self.geometry(np.arange(self.radio.n))
-            self._tables[LINK_GEOMETRY][0], self._tables[LINK_GEOMETRY][1] = d, v
-
     def send(self, t: float, src: str, dst: str, payload: bytes) -> None:
         """Decide a datagram sent at t and queue it."""
         self.reserve(1, 1)
         self.radio.refill()
-        self.update_geometry()
         net_send(self.tables, self.radio.tables, t, self.index[src], self.index[dst],
                  np.frombuffer(payload, dtype=np.uint8), len(payload))
         self.check()

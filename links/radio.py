@@ -181,85 +181,100 @@ PARAM_FIELDS = 22
 LAST_T, SHADOW_DB, BLOCKED, FADING_RE, FADING_IM = range(5)
 STATE_FIELDS = 5
 DRAW_HEAD, DRAW_LEFT = range(2)
+R_P, R_S, R_RING, R_NORMALS, R_UNIFORMS, R_OUTAGES = range(6)  # RadioLinks.tables
 WIFI, DISC, FIXED = 0, 1, 2
 
 
 @njit(cache=True)
-def transmit_one(p, s, ring, normals, uniforms, outages, k, t, d, v, payload_bytes,
-                 broadcast):
+def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
     """Decide the fate of one UDP datagram sent at t on link k, d m apart at relative speed v:
-    (delivered, one-way latency s, attempts, RSSI dBm, SNR dB). The frame on the air adds
-    MPDU_OVERHEAD_BYTES to the payload. delivered is -1 when the link's draws ran out
-    (RadioLinks.refill was not called)."""
-    if ring[DRAW_LEFT, k] <= 0:
+    (delivered, one-way latency s, attempts, RSSI dBm, SNR dB). radio: RadioLinks.tables.
+    The frame on the air adds MPDU_OVERHEAD_BYTES to the payload. delivered is -1 when the
+    link's draws ran out (RadioLinks.refill was not called).
+
+    The tables are read through their tuple (radio[R_P][FIELD, k]) into scalars: numba
+    counts references to every array bound to a name, which would cost more than the model.
+    """
+    if radio[R_RING][DRAW_LEFT, k] <= 0:
         return -1, 0.0, 0, np.nan, np.nan
-    row = ring[DRAW_HEAD, k]
-    ring[DRAW_HEAD, k] = (row + 1) % normals.shape[1]
-    ring[DRAW_LEFT, k] -= 1
-    nrm, uni = normals[k, row], uniforms[k, row]
+    row = radio[R_RING][DRAW_HEAD, k]
+    radio[R_RING][DRAW_HEAD, k] = (row + 1) % RING
+    radio[R_RING][DRAW_LEFT, k] -= 1
     size = payload_bytes + MPDU_OVERHEAD_BYTES
-    kind = int(p[KIND, k])
-    delivered, latency, used, rssi, snr0 = False, p[FIXED_LATENCY_S, k], 1, np.nan, np.nan
+    kind = int(radio[R_P][KIND, k])
+    u0 = radio[R_UNIFORMS][k, row, 0]
+    delivered, latency, used = False, radio[R_P][FIXED_LATENCY_S, k], 1
+    rssi = snr0 = np.nan
     if kind == DISC:
-        delivered = d <= p[RANGE_M, k] and uni[0] >= p[DROP, k]
+        delivered = d <= radio[R_P][RANGE_M, k] and u0 >= radio[R_P][DROP, k]
     elif kind == FIXED:
-        delivered = uni[0] >= p[DROP, k]
+        delivered = u0 >= radio[R_P][DROP, k]
     else:
-        gap = t - s[LAST_T, k]  # inf for a link's first datagram
+        gap = t - radio[R_S][LAST_T, k]  # inf for a link's first datagram
         # Slow shadowing, AR(1) in dB with correlation time shadow_tau.
-        a = math.exp(-gap / p[SHADOW_TAU, k])
-        s[SHADOW_DB, k] = a * s[SHADOW_DB, k] + math.sqrt(1 - a * a) * p[SHADOW_SIGMA, k] \
-            * nrm[0]
+        a = math.exp(-gap / radio[R_P][SHADOW_TAU, k])
+        shadow = a * radio[R_S][SHADOW_DB, k] + math.sqrt(1 - a * a) \
+            * radio[R_P][SHADOW_SIGMA, k] * radio[R_NORMALS][k, row, 0]
+        radio[R_S][SHADOW_DB, k] = shadow
         # Blockage: a two-state Markov chain in continuous time (Gilbert-Elliott).
-        pi = p[BLOCK_PI, k]
-        rate = (1.0 / p[BLOCK_MEAN, k]) / max(1.0 - pi, 1e-12)
+        pi = radio[R_P][BLOCK_PI, k]
+        rate = (1.0 / radio[R_P][BLOCK_MEAN, k]) / max(1.0 - pi, 1e-12)
         decay = math.exp(-rate * gap)
-        p_bad = pi + (1 - pi) * decay if s[BLOCKED, k] else pi * (1 - decay)
-        s[BLOCKED, k] = uni[0] < p_bad
-        mean_rx = (p[BUDGET, k] - two_ray_db(d, p[H_A, k], p[H_B, k], p[FREQ, k], p[WAVE, k])
-                   + s[SHADOW_DB, k] - s[BLOCKED, k] * p[BLOCK_LOSS, k])
+        p_bad = pi + (1 - pi) * decay if radio[R_S][BLOCKED, k] else pi * (1 - decay)
+        blocked = u0 < p_bad
+        radio[R_S][BLOCKED, k] = blocked
+        freq = radio[R_P][FREQ, k]
+        path_loss = two_ray_db(d, radio[R_P][H_A, k], radio[R_P][H_B, k], freq,
+                               radio[R_P][WAVE, k])
+        mean_rx = radio[R_P][BUDGET, k] - path_loss + shadow \
+            - blocked * radio[R_P][BLOCK_LOSS, k]
         # Fast fading: the scattered part is complex Gaussian, AR(1) with the coherence time.
-        coherence = coherence_s(v, p[FREQ, k])
+        coherence = coherence_s(v, freq)
         frame = frame_us(size)
-        attempts = 1 if broadcast else int(p[ATTEMPTS, k])
-        g = complex(s[FADING_RE, k], s[FADING_IM, k])
+        attempts = 1 if broadcast else int(radio[R_P][ATTEMPTS, k])
+        los, scatter = radio[R_P][LOS_AMP, k], radio[R_P][SCATTER_AMP, k]
+        noise = radio[R_P][NOISE_DBM, k]
+        snr50, width = radio[R_P][SNR50, k], radio[R_P][PER_WIDTH, k]
+        g = complex(radio[R_S][FADING_RE, k], radio[R_S][FADING_IM, k])
         rho = math.exp(-gap / coherence)
         dcf_us = 0.0
         used = 0
         for n in range(attempts):
-            w = complex(nrm[1 + 2 * n], nrm[2 + 2 * n]) / math.sqrt(2.0)
+            w = complex(radio[R_NORMALS][k, row, 1 + 2 * n],
+                        radio[R_NORMALS][k, row, 2 + 2 * n]) / math.sqrt(2.0)
             g = rho * g + math.sqrt(1 - rho * rho) * w
-            power = abs(p[LOS_AMP, k] + p[SCATTER_AMP, k] * g) ** 2
-            snr = mean_rx + 10 * math.log10(max(power, 1e-12)) - p[NOISE_DBM, k]
+            power = abs(los + scatter * g) ** 2
+            snr = mean_rx + 10 * math.log10(max(power, 1e-12)) - noise
             if n == 0:
                 snr0 = snr
-            per = per_of_attempt(snr, p[SNR50, k], p[PER_WIDTH, k], size)
+            per = per_of_attempt(snr, snr50, width, size)
             cw = min(CW_MAX, (CW_MIN + 1) * 2 ** n - 1)
-            backoff = math.floor(uni[4 + 2 * n] * (cw + 1)) * SLOT_US
+            backoff = math.floor(radio[R_UNIFORMS][k, row, 4 + 2 * n] * (cw + 1)) * SLOT_US
             dcf_us += DIFS_US + backoff + frame + SIFS_US + ACK_US
             used += 1
-            if uni[3 + 2 * n] >= per:
+            if radio[R_UNIFORMS][k, row, 3 + 2 * n] >= per:
                 delivered = True
                 break
             rho = math.exp(-(DIFS_US + frame + SIFS_US + ACK_US) * 1e-6 / coherence)
-        s[FADING_RE, k], s[FADING_IM, k] = g.real, g.imag
+        radio[R_S][FADING_RE, k], radio[R_S][FADING_IM, k] = g.real, g.imag
         # Host time: fixed part plus Gamma(k=2) jitter, as the sum of two exponentials.
-        jitter_ms = -0.5 * p[JITTER_MS, k] * (math.log1p(-uni[1]) + math.log1p(-uni[2]))
-        latency = (p[HOST_MS, k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
-        rssi = snr0 + p[NOISE_DBM, k]
-    for j in range(outages.shape[1]):
-        if outages[k, j, 0] <= t <= outages[k, j, 1]:
+        jitter_ms = -0.5 * radio[R_P][JITTER_MS, k] * (
+            math.log1p(-radio[R_UNIFORMS][k, row, 1]) + math.log1p(-radio[R_UNIFORMS][k, row, 2]))
+        latency = (radio[R_P][HOST_MS, k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
+        rssi = snr0 + noise
+    for j in range(radio[R_OUTAGES].shape[1]):
+        if radio[R_OUTAGES][k, j, 0] <= t <= radio[R_OUTAGES][k, j, 1]:
             delivered = False
-    s[LAST_T, k] = t
+    radio[R_S][LAST_T, k] = t
     return int(delivered), latency, used, rssi, snr0
 
 
 @njit(cache=True)
-def _transmit_batch(p, s, ring, normals, uniforms, outages, links, t, d, v, size, bcast,
-                    delivered, latency, attempts, rssi, snr):
+def _transmit_batch(radio, links, t, d, v, size, bcast, delivered, latency, attempts, rssi,
+                    snr):
     for j in range(links.size):
         delivered[j], latency[j], attempts[j], rssi[j], snr[j] = transmit_one(
-            p, s, ring, normals, uniforms, outages, links[j], t, d[j], v[j], size[j], bcast[j])
+            radio, links[j], t, d[j], v[j], size[j], bcast[j])
 
 
 class RadioLinks:
@@ -306,7 +321,7 @@ class RadioLinks:
 
     @property
     def tables(self) -> tuple:
-        """The arguments of transmit_one before the link."""
+        """What transmit_one takes (R_* order)."""
         return self.p, self.s, self.ring, self.normals, self.uniforms, self.outages
 
     @property
@@ -315,13 +330,14 @@ class RadioLinks:
 
     def refill(self) -> None:
         """Draw a block ahead for every link with a block or less left (in the same order,
-        normals then uniforms, whenever it happens: the stream does not depend on when)."""
+        normals then uniforms, whenever it happens: the stream does not depend on when). The
+        write position (head + left) moves a whole block at a time: a block never wraps."""
         for k in np.flatnonzero(self.ring[DRAW_LEFT] <= BLOCK).tolist():
             g = self.gens[k]
-            head, left = self.ring[:, k]
-            rows = (head + left + np.arange(BLOCK)) % RING
-            self.normals[k, rows] = g.standard_normal((BLOCK, self.normals.shape[2]))
-            self.uniforms[k, rows] = g.random((BLOCK, self.uniforms.shape[2]))
+            start = int(self.ring[DRAW_HEAD, k] + self.ring[DRAW_LEFT, k]) % RING
+            self.normals[k, start:start + BLOCK] = g.standard_normal(
+                (BLOCK, self.normals.shape[2]))
+            self.uniforms[k, start:start + BLOCK] = g.random((BLOCK, self.uniforms.shape[2]))
             self.ring[DRAW_LEFT, k] += BLOCK
 
     def transmit(self, links, t: float, distance_m, relative_speed_mps, payload_bytes,
@@ -338,7 +354,7 @@ class RadioLinks:
         self.refill()
         out = Delivery(np.zeros(m, np.int64), np.zeros(m), np.zeros(m, np.int64),
                        np.zeros(m), np.zeros(m))
-        _transmit_batch(*self.tables, links, float(t), each(distance_m),
+        _transmit_batch(self.tables, links, float(t), each(distance_m),
                         each(relative_speed_mps), each(payload_bytes, np.int64),
                         each(False if broadcast is None else broadcast, np.bool_),
                         out.delivered, out.latency_s, out.attempts, out.rssi_dbm, out.snr_db)

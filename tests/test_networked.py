@@ -121,7 +121,8 @@ def test_sim_network_orders_deliveries_and_wired_hops_are_lossless():
                        link_generators(np.random.SeedSequence(0), 1))
     nodes = [Node("ctl", "10.0.0.1", 1), Node("eb:eb", "10.0.0.2", 2391),
              Node("rr:rr", "10.0.0.3", 2390, wifi_link=0)]
-    net = SimNetwork(nodes, radio, lambda k: (np.full(len(k), 50.0), np.zeros(len(k))))
+    pose, velocity = np.array([[0.0, 0.0, 0.0], [50.0, 0.0, 0.0]]), np.zeros((2, 2))
+    net = SimNetwork(nodes, radio, np.array([[1], [0]]), pose, velocity)  # 50 m apart
     net.send(0.0, "ctl", "eb:eb", b"EB_getData")
     net.send(0.0, "ctl", "eb:eb", b"EBconnect")
     net.send(0.0, "ctl", "rr:rr", b"RR_getData")  # over the dead Wi-Fi link

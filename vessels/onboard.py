@@ -29,7 +29,8 @@ M_PER_DEG_LAT = 111_320.0
 ROLE_RR, ROLE_EB = 0, 1
 ENGINE_OFF, ENGINE_CRANKING, ENGINE_RUNNING = 0, 1, 2
 ENGINE_NAMES = ("off", "cranking", "running")
-NOISE_RING = 64  # fixes' worth of sensor noise drawn ahead from each board's generator
+NOISE_BLOCK = 64  # fixes' worth of sensor noise drawn at a time from a board's generator
+NOISE_RING = 2 * NOISE_BLOCK
 
 # Float fields: timers and settings.
 (CRANK_UNTIL, INIT_UNTIL, LAST_SET_NAV_T, NEXT_FIX_T, FAILSAFE_TIMEOUT, BAR_MAX_DEG,
@@ -222,14 +223,15 @@ class Boards:
         self.event_count = np.zeros(1, dtype=np.int64)
         self.refill()
 
-    def refill(self, below: int = NOISE_RING // 2) -> None:
-        """Draw ahead for every board with fewer than `below` fixes' noise left: each board
-        takes its normals from its own generator in order, whenever they are drawn."""
-        for k in np.flatnonzero(self.i[NOISE_LEFT] < below).tolist():
-            left, head = int(self.i[NOISE_LEFT, k]), int(self.i[NOISE_HEAD, k])
-            rows = (head + left + np.arange(NOISE_RING - left)) % NOISE_RING
-            self.noise[k, rows] = self.rngs[k].standard_normal((rows.size, 4))
-            self.i[NOISE_LEFT, k] = NOISE_RING
+    def refill(self) -> None:
+        """Draw a block ahead for every board with a block or less left: each board takes
+        its normals from its own generator in order, whenever they are drawn. The write
+        position (head + left) moves a whole block at a time: a block never wraps."""
+        for k in np.flatnonzero(self.i[NOISE_LEFT] <= NOISE_BLOCK).tolist():
+            start = int(self.i[NOISE_HEAD, k] + self.i[NOISE_LEFT, k]) % NOISE_RING
+            self.noise[k, start:start + NOISE_BLOCK] = self.rngs[k].standard_normal(
+                (NOISE_BLOCK, 4))
+            self.i[NOISE_LEFT, k] += NOISE_BLOCK
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         """(t, type, board, fields) of the events since the last call."""

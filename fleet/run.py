@@ -3,6 +3,7 @@ metrics.json, plots/)."""
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 from collections.abc import Callable
@@ -159,6 +160,10 @@ class Run:
         status, error = "completed", None
         bar = tqdm(total=n_steps, disable=not progress, unit="step", mininterval=0.5,
                    desc=self.sc.name)
+        # The run's long-lived objects (scenario, world, compiled kernels) leave the
+        # collector's view while it steps: its full collections would walk them again and
+        # again for the few short-lived objects a step makes.
+        gc.freeze()
         try:
             k = 0
             while n_steps is None or k < n_steps:
@@ -191,6 +196,7 @@ class Run:
         except KeyboardInterrupt:
             status, error = "interrupted", f"interrupted at t={w.t:.2f} s"
         finally:
+            gc.unfreeze()
             bar.close()
             self.tracks.close()
             self.events.close()

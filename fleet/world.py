@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 import pymunk.batch as pb
-from numba import njit
+from numba import njit, prange
 
 from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.tables import HANDLEBAR_CMD, THROTTLE_CMD
@@ -51,11 +51,12 @@ class Contact:
     impact_speed: float  # m/s, closing speed along the contact normal
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _physics(eta, nu, hull, prop_p, prop_s, ap_s, motor_cmd, current_x, current_y, dt,
              vel_rows, row_of, vel_col, angvel_col, world_vel):
-    """Actuators, jet forces and hull dynamics; integrates nu; fills pymunk's velocity rows."""
-    for i in range(eta.shape[0]):
+    """Actuators, jet forces and hull dynamics; integrates nu; fills pymunk's velocity rows.
+    Each vessel on its own: shared among the threads."""
+    for i in prange(eta.shape[0]):
         tau_x, tau_y, tau_n = propulsion_step(prop_p, prop_s, i, dt, ap_s[THROTTLE_CMD, i],
                                               ap_s[HANDLEBAR_CMD, i], motor_cmd[i])
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])

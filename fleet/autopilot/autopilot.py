@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from fleet.autopilot import tables as T
 from fleet.autopilot.follow import carrot, follow_speed
@@ -169,24 +169,32 @@ def _follow_the_vessel(i, psi, u, r, s):
     s[T.DESIRED_SPEED, i] = np.nan  # decided elsewhere
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def control_step(p, s, si, points, leg_speed, eta, nu, dt, events, external):
     """Handlebar targets into s[HANDLEBAR_CMD], throttles into s[THROTTLE_CMD]. Vessels with
     external[i] set (a networked board's, a GCS's sticks) have their waypoints judged on the
-    given state, and nothing else."""
-    n_events = 0
+    given state, and nothing else; returns the number of events, in vessel order.
+
+    Every vessel's step reads only the others' state (a leader's pose), so the vessels are
+    shared among the threads; each writes its events (at most two) into its own slots.
+    """
+    n = eta.shape[0]
     cap = points.shape[1]
-    for i in range(eta.shape[0]):
+    own = np.empty((3, 2 * n), dtype=np.int64)
+    own_count = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
         x, y, psi = eta[i, 0], eta[i, 1], eta[i, 2]
         u, r = nu[i, 0], nu[i, 2]
         sog = math.hypot(nu[i, 0], nu[i, 1])
         kind = switch(i, x, y, sog, dt, p, s, si, points)
+        k = 2 * i
         if kind != NO_SWITCH:
-            n_events = _event(events, n_events, kind, i, si[T.ACTIVE, i] - 1)
+            k = _event(own, k, kind, i, si[T.ACTIVE, i] - 1)
         has_target = si[T.ACTIVE, i] < si[T.COUNT, i]
         if si[T.MODE, i] == T.ROUTE and not has_target:
             si[T.MODE, i] = T.HOLD
-            n_events = _event(events, n_events, T.MODE_CHANGED, i, -1)
+            k = _event(own, k, T.MODE_CHANGED, i, -1)
+        own_count[i] = k - 2 * i
         if external[i]:
             _follow_the_vessel(i, psi, u, r, s)
             continue
@@ -248,4 +256,9 @@ def control_step(p, s, si, points, leg_speed, eta, nu, dt, events, external):
         turning = min(max((abs(e_psi) - TURN_RAMP_START) / TURN_RAMP_WIDTH, 0.0), 1.0)
         s[T.HANDLEBAR_CMD, i] = handlebar
         s[T.THROTTLE_CMD, i] = max(throttle, p[T.TURN_THROTTLE, i] * turning)
+    n_events = 0
+    for i in range(n):
+        for e in range(2 * i, 2 * i + own_count[i]):
+            n_events = _event(events, n_events, own[T.EVENT_KIND, e], own[T.EVENT_VESSEL, e],
+                              own[T.EVENT_WAYPOINT, e])
     return n_events

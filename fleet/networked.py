@@ -34,10 +34,12 @@ from links.radio import RadioLinks, link_generators
 from vessels.onboard import (
     ENGINE,
     ENGINE_RUNNING,
+    FAILSAFE_ACTIVE,
     ROLE_EB,
     ROLE_RR,
     Boards,
     SensorSettings,
+    board_event,
     board_handle,
     board_handlebar_deg,
     board_next_due,
@@ -133,18 +135,24 @@ def deliver(t, net, radio, bt, ctl, out_slot, outs, due_t):
 
 @njit(cache=True)
 def step_boards(t, bt, vessels, eta, world_vel, lat0, lon0, due_t, out_slot, outs):
-    """Every board with a fix or a timer due by t, on its vessel's true pose."""
+    """Every board with a fix or a timer due by t, on its vessel's true pose; failsafe
+    events recorded in board order."""
     bf, bi, noise, events, count, _ = bt
-    for k in range(bi.shape[1]):
+    n = bi.shape[1]
+    fired = np.full(n, np.nan)
+    for k in range(n):
         if due_t[k] > t + 1e-9:
             continue
         i = vessels[k]
         lat, lon = ned_to_geodetic(lat0, lon0, eta[i, 0], eta[i, 1])
         cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
         sog = math.hypot(world_vel[i, 0], world_vel[i, 1])
-        board_step(bf, bi, noise, k, t, lat, lon, sog, cog, eta[i, 2], events, count)
+        fired[k] = board_step(bf, bi, noise, k, t, lat, lon, sog, cog, eta[i, 2])
         due_t[k] = board_next_due(bf, bi, k)
         _outputs(bf, bi, k, out_slot, outs)
+    for k in range(n):
+        if not math.isnan(fired[k]):
+            board_event(events, count, t, FAILSAFE_ACTIVE, k, fired[k])
 
 
 class NetworkedLoop:

@@ -15,7 +15,7 @@ from typing import IO
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
-from numba import njit
+from numba import njit, prange
 
 from fleet.autopilot.tables import ACTIVE, COUNT, LEADER
 from fleet.autopilot.waypoints import cross_track
@@ -160,9 +160,9 @@ class EventLog:
 SPEED_SUM, XTE_SUM, XTE_MAX, XTE_STEPS, FOLLOW_SUM = range(5)  # Metrics table fields
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _accumulate(m, eta, nu, ap_s, ap_i, points):
-    for i in range(eta.shape[0]):
+    for i in prange(eta.shape[0]):  # each vessel's sums on their own: shared among threads
         m[SPEED_SUM, i] += math.hypot(nu[i, 0], nu[i, 1])
         if ap_i[ACTIVE, i] < ap_i[COUNT, i]:
             xte = cross_track(i, eta[i, 0], eta[i, 1], ap_s, ap_i, points)

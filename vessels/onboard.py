@@ -56,7 +56,7 @@ class SensorSettings:
 
 # -- compiled ---------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
-def _event(events, count, t, kind, k, value):
+def board_event(events, count, t, kind, k, value):
     n = count[0]
     if n < events.shape[0]:
         events[n, 0], events[n, 1], events[n, 2], events[n, 3] = t, kind, k, value
@@ -106,7 +106,7 @@ def board_handle(bf, bi, k, t, buf, n, reply, events, count):
         bf[LAST_SET_NAV_T, k] = t
         if bi[FAILSAFE, k]:
             bi[FAILSAFE, k] = 0
-            _event(events, count, t, FAILSAFE_CLEARED, k, 0.0)
+            board_event(events, count, t, FAILSAFE_CLEARED, k, 0.0)
         return -1
     if op == A.RR_START:
         if bi[ENGINE, k] == ENGINE_OFF:
@@ -129,9 +129,11 @@ def board_handle(bf, bi, k, t, buf, n, reply, events, count):
 
 
 @njit(cache=True)
-def board_step(bf, bi, noise, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, events,
-               count):
-    """Board k's timers, its failsafe and its GPS / IMU at t (the true pose given)."""
+def board_step(bf, bi, noise, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
+    """Board k's timers, its failsafe and its GPS / IMU at t (the true pose given). Returns
+    the silence (s) when the failsafe fires now, else NaN: the caller records the event (so
+    boards can step in parallel)."""
+    fired = np.nan
     if bi[ENGINE, k] == ENGINE_CRANKING and t >= bf[CRANK_UNTIL, k]:
         bi[ENGINE, k] = ENGINE_RUNNING
     if bf[INIT_UNTIL, k] >= 0 and t >= bf[INIT_UNTIL, k]:
@@ -140,9 +142,9 @@ def board_step(bf, bi, noise, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad,
     silence = t - bf[LAST_SET_NAV_T, k]
     if bi[THROTTLE_AUTO, k] and not bi[FAILSAFE, k] and silence > bf[FAILSAFE_TIMEOUT, k]:
         bi[FAILSAFE, k] = 1
-        _event(events, count, t, FAILSAFE_ACTIVE, k, silence)
+        fired = silence
     if t + 1e-9 < bf[NEXT_FIX_T, k]:
-        return
+        return fired
     # A fix: GPS with noise, course only when moving; the IMU compass heading.
     bf[NEXT_FIX_T, k] = t + bf[GPS_PERIOD, k]
     row = bi[NOISE_HEAD, k]
@@ -158,6 +160,7 @@ def board_step(bf, bi, noise, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad,
     bi[LON_E7, k] = int(np.rint(lon * LAT_LON_SCALE))
     bi[LAT_E7, k] = int(np.rint(lat * LAT_LON_SCALE))
     bi[SPEED_CMS, k] = int(np.rint(speed * 100))
+    return fired
 
 
 @njit(cache=True, inline="always")
@@ -277,8 +280,10 @@ class _Board:
              psi_rad: float) -> None:
         b = self.table
         b.refill()
-        board_step(b.f, b.i, b.noise, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad,
-                   b.events, b.event_count)
+        fired = board_step(b.f, b.i, b.noise, 0, t, lat_deg, lon_deg, sog_mps, cog_rad,
+                           psi_rad)
+        if not math.isnan(fired):
+            board_event(b.events, b.event_count, t, FAILSAFE_ACTIVE, 0, fired)
         self._collect()
 
     def _collect(self) -> None:
@@ -360,8 +365,7 @@ class GpsImu:
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
         b = self.table
         b.refill()
-        board_step(b.f, b.i, b.noise, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad,
-                   b.events, b.event_count)
+        board_step(b.f, b.i, b.noise, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
 
     @property
     def next_fix_t(self) -> float:

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import yaml
 
+from links.compiled import cap_threads
+
 KEY_METRICS = ("mean_follow_distance_m", "mean_cross_track_m", "waypoints_missed", "loss_pct",
                "rtt_mean_ms")
 
@@ -93,12 +95,10 @@ def run_one(text: str, overrides: dict, seed: int) -> dict:
     """One run on a worker: returns its results row, never raises. The sweep's parallelism
     is its runs: each keeps to one thread (numba's kernels would otherwise take every core
     in every worker)."""
-    import numba
-
     from fleet.run import run_scenario
     from fleet.scenario import ScenarioError, parse_scenario
 
-    numba.set_num_threads(1)
+    cap_threads(1)
     row = {**{f"set.{k}": v for k, v in overrides.items()}, "seed": seed}
     try:
         doc = yaml.safe_load(text)

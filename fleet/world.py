@@ -23,6 +23,7 @@ from numba import njit, prange
 
 from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.tables import HANDLEBAR_CMD, THROTTLE_CMD
+from links.compiled import use_threads_for
 from vessels.catalog import VesselType, steady_thrust
 from vessels.hull import hull_table, nu_dot
 from vessels.waterjet import ENGINE_ON, THRUST, Propulsion, propulsion_step
@@ -184,6 +185,7 @@ class World:
         """start is (N, 4): x, y, psi, u (surge speed) at t = 0; mission_capacity: the
         waypoints every autopilot queue holds at least (a GCS may upload missions)."""
         n = len(types)
+        use_threads_for(n)
         self.n, self.dt, self.t, self.steps = n, dt, 0.0, 0
         self.types = types
         self.eta = np.array(start[:, :3], dtype=np.float64)  # x, y, psi

@@ -40,7 +40,7 @@ from vessels.catalog import VesselType
 
 AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_RELAY_AUT)
 MANUAL_STARTUP = (Op.RR_CONNECT,)
-MAX_SUBSTEP_S = 0.1  # the controller's autopilot advances a period in steps of at most this
+MAX_SUBSTEP_S = 0.05  # the controller's autopilot advances a period in steps of at most this
 YAW_RATE_GAIN = 0.3  # beta of the alpha-beta heading estimate
 QUEUE_CAPACITY = 32  # state-changing commands waiting for their ACK, per boat
 STEER_KINDS = (STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF)

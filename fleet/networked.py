@@ -92,7 +92,7 @@ def node_name(v: VesselConfig) -> str:
 
 # -- compiled ---------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
-def _outputs(bf, bi, k, out_slot, outs):
+def _board_outputs(bf, bi, k, out_slot, outs):
     """Networked board k's outputs onto the world's actuators (they change only when it
     handles or steps)."""
     slot = out_slot[k]
@@ -125,7 +125,7 @@ def deliver(t, net, radio, bt, ctl, out_slot, outs, due_t):
         elif k < bi.shape[1]:
             m = board_handle(bf, bi, k, at, qp[slot], n, reply, events, count)
             due_t[k] = board_next_due(bf, bi, k)
-            _outputs(bf, bi, k, out_slot, outs)
+            _board_outputs(bf, bi, k, out_slot, outs)
             if m >= 0:
                 net_send(net, radio, at, dst, src, reply, m)
         else:
@@ -149,7 +149,7 @@ def step_boards(t, bt, vessels, eta, world_vel, lat0, lon0, due_t, out_slot, out
         sog = math.hypot(world_vel[i, 0], world_vel[i, 1])
         fired[k] = board_step(bf, bi, noise, k, t, lat, lon, sog, cog, eta[i, 2])
         due_t[k] = board_next_due(bf, bi, k)
-        _outputs(bf, bi, k, out_slot, outs)
+        _board_outputs(bf, bi, k, out_slot, outs)
     for k in range(n):
         if not math.isnan(fired[k]):
             board_event(events, count, t, FAILSAFE_ACTIVE, k, fired[k])
@@ -262,7 +262,7 @@ class NetworkedLoop:
         self.range_sent = np.zeros((len(wifi), 32), dtype=np.int64)
         self.range_lost = np.zeros_like(self.range_sent)
         for k in range(len(boarded)):
-            self._outputs(k)
+            self._read_outputs(k)
 
     @staticmethod
     def _firmware(o, kind: str, world: World, i: int, rng, sensors: SensorSettings):
@@ -299,11 +299,11 @@ class NetworkedLoop:
         b = self.boards
         return b.f, b.i, b.noise, b.events, b.event_count, self._reply
 
-    def _outputs(self, k: int) -> None:
+    def _read_outputs(self, k: int) -> None:
         """Board k's outputs: the model's (compiled), or a firmware process's."""
         if not self.firmware:
             b = self.boards
-            _outputs(b.f, b.i, k, self.out_slot, self._outs)
+            _board_outputs(b.f, b.i, k, self.out_slot, self._outs)
             return
         slot = self.out_slot[k]
         if slot < 0:
@@ -350,7 +350,7 @@ class NetworkedLoop:
         reply = b.handle(at, tables[N.Q_PAYLOAD][slot, :n].tobytes())
         net_release(tables, slot)
         self.due_t[k] = b.next_due_t()
-        self._outputs(k)
+        self._read_outputs(k)
         if reply is not None:
             net_send(tables, self.radio.tables, at, dst, src,
                      np.frombuffer(reply, dtype=np.uint8), len(reply))
@@ -367,7 +367,7 @@ class NetworkedLoop:
             b.step(t, float(lat[j]), float(lon[j]), float(sog[j]), float(cog[j]),
                    float(w.eta[i, 2]))
             self.due_t[k] = b.next_due_t()
-            self._outputs(k)
+            self._read_outputs(k)
             self.events += [(et, kind, i, f) for et, kind, f in b.events]
             b.events.clear()
 

@@ -307,8 +307,6 @@ class Controlled:
 
 
 class Controller:
-    EVENT_CAPACITY = 4096
-
     def __init__(self, node: int, boats: list[BoatSpec], plans: list[VesselPlan],
                  leaders: list[tuple[int, int, bool]], start_eta: np.ndarray, origin: Origin,
                  rate_hz: float, reply_wait_s: float, mission_capacity: int = 1):
@@ -346,13 +344,28 @@ class Controller:
         nomotos = np.zeros((10, n))
         for j, b in enumerate(boats):
             nomotos[:, j] = nomoto_params(b.vtype)
-        self.events = np.zeros((self.EVENT_CAPACITY, 4))
         self.event_count = np.zeros(1, dtype=np.int64)
-        self.tables = (self.bf, self.bi, self.queue, self.leaders, self.scalars, self.eta,
-                       self.nu, np.zeros(rows), boat_of_row, node_boat, node_leader, nomotos,
-                       self.events, self.event_count, np.zeros(A.MAX_REPLY, dtype=np.uint8),
-                       self.autopilot.none_external)
+        self._tables = [self.bf, self.bi, self.queue, self.leaders, self.scalars, self.eta,
+                        self.nu, np.zeros(rows), boat_of_row, node_boat, node_leader, nomotos,
+                        np.zeros((0, 4)), self.event_count,
+                        np.zeros(A.MAX_REPLY, dtype=np.uint8), self.autopilot.none_external]
+        self.reserve_events(4 * n + 16)
         self.controlled = [Controlled(self, j, b) for j, b in enumerate(boats)]
+
+    @property
+    def tables(self) -> tuple:
+        """What the compiled functions take (C_* order)."""
+        return tuple(self._tables)
+
+    @property
+    def events(self) -> np.ndarray:
+        return self._tables[C_EVENTS]
+
+    def reserve_events(self, n: int) -> None:
+        """Room for n events before the next take_events (one per answer delivered, and a
+        boat's start)."""
+        if self.events.shape[0] < n:
+            self._tables[C_EVENTS] = np.zeros((n, 4))
 
     @property
     def autopilot_tables(self) -> tuple:
@@ -380,8 +393,8 @@ class Controller:
         """(t, type, node, fields) of the events since the last call; resolves the Outcomes
         of the commands acknowledged."""
         n = int(self.event_count[0])
-        if n > self.EVENT_CAPACITY:
-            raise RuntimeError(f"{n} controller events in one exchange: raise EVENT_CAPACITY")
+        if n > self.events.shape[0]:
+            raise RuntimeError(f"{n} controller events in one exchange: reserve_events too low")
         out = []
         for t, kind, j, value in self.events[:n].tolist():
             c = self.controlled[int(j)]

@@ -319,8 +319,10 @@ class NetworkedLoop:
         """Deliveries, sensors and timers, the controller (after world.step()). The step's
         radio decisions go to link_log (a fleet.record.LinkRecorder) and leave memory."""
         net, w = self.net, self.world
-        net.reserve(self.sends_per_step + int(net.tables[N.Q_COUNT][N.HEAP_SIZE]),
-                    self.sends_per_step)
+        in_flight = int(net.tables[N.Q_COUNT][N.HEAP_SIZE])
+        net.reserve(self.sends_per_step + in_flight, self.sends_per_step)
+        # every answer that can reach the controller this step, and each boat's start
+        self.controller.reserve_events(in_flight + self.sends_per_step + len(self.networked))
         self.radio.refill()
         self.boards.refill()
         tables, radio, ctl, bt = net.tables, self.radio.tables, self.controller.tables, \

@@ -238,3 +238,36 @@ def test_link_records_stream_to_parquet_in_row_groups(tmp_path, monkeypatch):
     assert table.column("distance_m").to_pylist() == [100.0 + k for k in range(10)]
     assert table.column("delivered").to_pylist() == [k % 3 != 0 for k in range(10)]
     assert table.column("latency_ms").to_pylist()[0] == pytest.approx(3.0)
+
+
+def test_a_fleet_wide_outage_fires_every_failsafe_at_once(tmp_path):
+    """1100 networked boats lose their links in the same instant: 1100 failsafes in one
+    exchange (more than any fixed buffer this loop once had), all cleared when it ends."""
+    text = """
+name: fleet-outage
+seed: 2
+duration: 14
+outputs: {track_interval_s: 1.0, plots: false}
+links:
+  radio: {model: fixed, drop_pct: 0, latency_ms: 3, outages_s: [[8.0, 11.0]]}
+groups:
+  - count: 1100
+    id_prefix: p
+    spacing_m: 300
+    columns: 50
+    vessels:
+      - {id: eb, type: egoboat, start: {speed_mps: 4}, route: {waypoints: [[400, 0]]}}
+      - id: rr
+        type: rescuerunner
+        control_loop: networked
+        start: {x: -25}
+        follow: {leader: eb, distance_m: 25, angle_deg: 180}
+        autopilot: {r_a_m: 15, v_max_mps: 10}
+"""
+    result = run_scenario(scenario(text), tmp_path, plots=False)
+    assert result.status == "completed", result.error
+    fs = [e for e in events(tmp_path) if e["type"] == "failsafe"]
+    active = [e for e in fs if e["state"] == "active"]
+    cleared = [e for e in fs if e["state"] == "cleared"]
+    assert len(active) == len(cleared) == 1100
+    assert len({e["t"] for e in active}) == 1  # one step

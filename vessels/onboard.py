@@ -199,9 +199,9 @@ def board_handlebar_deg(bf, bi, k):
 
 # -- the table --------------------------------------------------------------------------------
 class Boards:
-    """Every board of a run, one column each, with its sensor-noise generator."""
-
-    EVENT_CAPACITY = 1024
+    """Every board of a run, one column each, with its sensor-noise generator. Its events
+    (a failsafe firing at a step, clearing at a setNav) are at most two per board between two
+    take_events calls: the buffer holds that."""
 
     def __init__(self, roles: list[int], rngs: list[np.random.Generator],
                  sensors: SensorSettings, failsafe_timeout_s: float = 1.5,
@@ -222,7 +222,7 @@ class Boards:
         f[GPS_PERIOD] = 1.0 / sensors.gps_rate_hz
         f[GPS_SIGMA], f[SPEED_SIGMA] = sensors.gps_sigma_m, sensors.gps_speed_sigma_mps
         f[COURSE_MIN_SPEED], f[IMU_SIGMA] = sensors.course_min_speed_mps, sensors.imu_sigma_deg
-        self.events = np.zeros((self.EVENT_CAPACITY, 4))
+        self.events = np.zeros((2 * n + 16, 4))
         self.event_count = np.zeros(1, dtype=np.int64)
         self.refill()
 
@@ -239,8 +239,8 @@ class Boards:
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         """(t, type, board, fields) of the events since the last call."""
         n = int(self.event_count[0])
-        if n > self.EVENT_CAPACITY:
-            raise RuntimeError(f"{n} board events in one exchange: raise EVENT_CAPACITY")
+        if n > self.events.shape[0]:
+            raise RuntimeError(f"{n} board events in one exchange: more than two a board")
         out = []
         for t, kind, k, value in self.events[:n].tolist():
             fields = ({"state": "active", "silence_s": round(value, 3)}

@@ -31,7 +31,7 @@ MAX_PAYLOAD = MAX_REPLY  # bytes a queued datagram can hold; longer ones are cut
 
 # The queue's tables, in the order of SimNetwork.tables.
 (Q_TIME, Q_INT, Q_PAYLOAD, Q_HEAP, Q_FREE, Q_COUNT, NODE_LINK, LINK_COUNT, LINK_RADIO,
- LOG, LINK_ENDS, POSE, VELOCITY) = range(13)
+ LOG, LINK_ENDS, POSE, VELOCITY, Q_HEAP_KEY) = range(14)
 SENT_T, DELIVER_T = range(2)  # Q_TIME columns
 SEQ, SRC, DST, LENGTH = range(4)  # Q_INT columns
 HEAP_SIZE, FREE_TOP, NEXT_SEQ, LOG_SIZE, TRUNCATED, SEND_FAILED = range(6)  # Q_COUNT entries
@@ -69,20 +69,20 @@ class LinkCounters:
 
 
 # -- compiled ---------------------------------------------------------------------------------
-# The compiled functions index the tables through their tuple (net[Q_INT][slot, SRC]) and
-# never bind an array to a name: numba counts references to named arrays on every call, and
-# those atomic counts cost more than the work here.
-@njit(cache=True, inline="always")
-def _earlier(qt, qi, a, b):
-    return qt[a, DELIVER_T] < qt[b, DELIVER_T] or (
-        qt[a, DELIVER_T] == qt[b, DELIVER_T] and qi[a, SEQ] < qi[b, SEQ])
+# The heap keeps each entry's key (delivery time, send number) beside its slot: the sifts
+# compare scalars, not rows of other tables through a helper (numba counts references to the
+# arrays a helper is handed, atomically, at every call).
+@njit(cache=True)
+def _before(t_a, seq_a, t_b, seq_b):
+    return t_a < t_b or (t_a == t_b and seq_a < seq_b)
 
 
 @njit(cache=True, inline="always")
 def _enqueue(net, deliver_t, sent_t, src, dst, buf, n):
     """Queue a datagram for delivery at deliver_t; False when the queue is full."""
-    qt, qi, qp, heap, free, count = (net[Q_TIME], net[Q_INT], net[Q_PAYLOAD], net[Q_HEAP],
-                                     net[Q_FREE], net[Q_COUNT])
+    qt, qi, qp, heap, key, free, count = (net[Q_TIME], net[Q_INT], net[Q_PAYLOAD],
+                                          net[Q_HEAP], net[Q_HEAP_KEY], net[Q_FREE],
+                                          net[Q_COUNT])
     if count[FREE_TOP] == 0:
         count[SEND_FAILED] += 1
         return False
@@ -92,18 +92,19 @@ def _enqueue(net, deliver_t, sent_t, src, dst, buf, n):
     if n > qp.shape[1]:
         count[TRUNCATED] += 1
         n = qp.shape[1]
-    qi[slot, SEQ], qi[slot, SRC], qi[slot, DST], qi[slot, LENGTH] = count[NEXT_SEQ], src, dst, n
+    seq = count[NEXT_SEQ]
+    qi[slot, SEQ], qi[slot, SRC], qi[slot, DST], qi[slot, LENGTH] = seq, src, dst, n
     count[NEXT_SEQ] += 1
     qp[slot, :n] = buf[:n]
     j = count[HEAP_SIZE]
     count[HEAP_SIZE] += 1
-    heap[j] = slot
-    while j > 0:  # sift up
+    while j > 0:  # sift up: parents later than the new entry move down
         parent = (j - 1) // 2
-        if not _earlier(qt, qi, heap[j], heap[parent]):
+        if not _before(deliver_t, seq, key[parent, 0], key[parent, 1]):
             break
-        heap[j], heap[parent] = heap[parent], heap[j]
+        heap[j], key[j, 0], key[j, 1] = heap[parent], key[parent, 0], key[parent, 1]
         j = parent
+    heap[j], key[j, 0], key[j, 1] = slot, deliver_t, seq
     return True
 
 
@@ -144,25 +145,27 @@ def net_send(net, radio, t, src, dst, buf, n):
 def net_pop(net, t):
     """The slot of the earliest datagram delivered by t, out of the queue, or -1. The caller
     reads it (Q_INT, Q_PAYLOAD) and then returns the slot with net_release."""
-    qt, qi, heap, count = net[Q_TIME], net[Q_INT], net[Q_HEAP], net[Q_COUNT]
+    heap, key, count = net[Q_HEAP], net[Q_HEAP_KEY], net[Q_COUNT]
     size = count[HEAP_SIZE]
-    if size == 0 or qt[heap[0], DELIVER_T] > t:
+    if size == 0 or key[0, 0] > t:
         return -1
     top = heap[0]
     size -= 1
     count[HEAP_SIZE] = size
-    heap[0] = heap[size]
+    last, last_t, last_seq = heap[size], key[size, 0], key[size, 1]
     j = 0
-    while True:  # sift down
-        a, b, best = 2 * j + 1, 2 * j + 2, j
-        if a < size and _earlier(qt, qi, heap[a], heap[best]):
-            best = a
-        if b < size and _earlier(qt, qi, heap[b], heap[best]):
-            best = b
-        if best == j:
+    while True:  # sift down: the last entry sinks from the root to its place
+        child = 2 * j + 1
+        if child >= size:
             break
-        heap[j], heap[best] = heap[best], heap[j]
-        j = best
+        if child + 1 < size and _before(key[child + 1, 0], key[child + 1, 1], key[child, 0],
+                                        key[child, 1]):
+            child += 1
+        if not _before(key[child, 0], key[child, 1], last_t, last_seq):
+            break
+        heap[j], key[j, 0], key[j, 1] = heap[child], key[child, 0], key[child, 1]
+        j = child
+    heap[j], key[j, 0], key[j, 1] = last, last_t, last_seq
     return top
 
 
@@ -191,7 +194,7 @@ class SimNetwork:
             np.array([n.wifi_link for n in nodes], dtype=np.int64),
             np.zeros((3, links), dtype=np.int64), np.full((2, links), np.nan),
             np.zeros((0, LOG_FIELDS)), np.asarray(link_ends, dtype=np.int64).reshape(2, links),
-            pose, velocity]
+            pose, velocity, np.zeros((0, 2))]
         self.reserve(capacity, capacity)
 
     @property
@@ -210,6 +213,7 @@ class SimNetwork:
             t[Q_PAYLOAD] = np.concatenate([t[Q_PAYLOAD],
                                            np.zeros((new - old, MAX_PAYLOAD), dtype=np.uint8)])
             t[Q_HEAP] = np.concatenate([t[Q_HEAP], np.zeros(new - old, dtype=np.int64)])
+            t[Q_HEAP_KEY] = np.concatenate([t[Q_HEAP_KEY], np.zeros((new - old, 2))])
             free = np.concatenate([t[Q_FREE][:count[FREE_TOP]],
                                    np.arange(old, new, dtype=np.int64),
                                    np.zeros(old - count[FREE_TOP], dtype=np.int64)])

@@ -335,9 +335,8 @@ class RadioLinks:
         for k in np.flatnonzero(self.ring[DRAW_LEFT] <= BLOCK).tolist():
             g = self.gens[k]
             start = int(self.ring[DRAW_HEAD, k] + self.ring[DRAW_LEFT, k]) % RING
-            self.normals[k, start:start + BLOCK] = g.standard_normal(
-                (BLOCK, self.normals.shape[2]))
-            self.uniforms[k, start:start + BLOCK] = g.random((BLOCK, self.uniforms.shape[2]))
+            g.standard_normal(out=self.normals[k, start:start + BLOCK])  # contiguous rows
+            g.random(out=self.uniforms[k, start:start + BLOCK])
             self.ring[DRAW_LEFT, k] += BLOCK
 
     def transmit(self, links, t: float, distance_m, relative_speed_mps, payload_bytes,

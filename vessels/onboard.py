@@ -232,8 +232,7 @@ class Boards:
         position (head + left) moves a whole block at a time: a block never wraps."""
         for k in np.flatnonzero(self.i[NOISE_LEFT] <= NOISE_BLOCK).tolist():
             start = int(self.i[NOISE_HEAD, k] + self.i[NOISE_LEFT, k]) % NOISE_RING
-            self.noise[k, start:start + NOISE_BLOCK] = self.rngs[k].standard_normal(
-                (NOISE_BLOCK, 4))
+            self.rngs[k].standard_normal(out=self.noise[k, start:start + NOISE_BLOCK])
             self.i[NOISE_LEFT, k] += NOISE_BLOCK
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:

@@ -194,12 +194,12 @@ class NetworkedLoop:
                                   for i in boarded], dtype=np.int64)
         self.firmware: list[FirmwareBoard] = []
         python = o.firmware == "python"
-        types = [world.types[i] for i in boarded]
+        modelled = boarded if python else []  # the boards in the compiled table
+        types = [world.types[i] for i in modelled]
         self.boards = Boards(
-            [ROLE_EB if vessels[i].type == "egoboat" else ROLE_RR for i in boarded]
-            if python else [], board_rngs if python else [], sensors, o.failsafe_timeout_s,
-            [t.handlebar_max_deg for t in types] if python else [],
-            [t.handlebar_rate_deg_s for t in types] if python else [])
+            [ROLE_EB if vessels[i].type == "egoboat" else ROLE_RR for i in modelled],
+            board_rngs[:len(modelled)], sensors, o.failsafe_timeout_s,
+            [t.handlebar_max_deg for t in types], [t.handlebar_rate_deg_s for t in types])
         try:
             if not python:
                 for i, rng in zip(boarded, board_rngs, strict=True):

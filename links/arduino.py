@@ -265,30 +265,20 @@ def parse_data_reply(buf, n):
     """A getData answer buf[:n] back into integers (the controller's side):
     (0 or -1 - reason, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg (-1: none),
     status bits (-1: none))."""
+    slashes = 0
     for k in range(n):
         if buf[k] >= 128:
             return -1 - NOT_ASCII, 0, 0, 0, 0, -1, -1
-    # the ends of up to six '/'-separated fields; fields counts them (7: too many)
-    e0 = e1 = e2 = e3 = e4 = e5 = n
-    fields, at = 0, 0
-    while fields < 7 and at <= n:
-        end = _field_end(buf, at, n)
-        if fields == 0:
-            e0 = end
-        elif fields == 1:
-            e1 = end
-        elif fields == 2:
-            e2 = end
-        elif fields == 3:
-            e3 = end
-        elif fields == 4:
-            e4 = end
-        elif fields == 5:
-            e5 = end
-        fields += 1
-        at = end + 1
+        slashes += buf[k] == SLASH
+    fields = slashes + 1
     if fields != 4 and fields != 6:
         return -1 - MALFORMED, 0, 0, 0, 0, -1, -1
+    # where each '/'-separated field ends (the last at n)
+    e0 = _field_end(buf, 0, n)
+    e1 = _field_end(buf, e0 + 1, n)
+    e2 = _field_end(buf, e1 + 1, n)
+    e3 = _field_end(buf, e2 + 1, n)
+    e4 = _field_end(buf, e3 + 1, n) if fields == 6 else n
     ok1, lon = _number(buf, 0, e0, True, 3, 7)
     ok2, lat = _number(buf, e0 + 1, e1, True, 3, 7)
     ok3, speed = _number(buf, e1 + 1, e2, False, 3, 2)
@@ -298,7 +288,7 @@ def parse_data_reply(buf, n):
     imu, status = -1, -1
     if fields == 6:
         ok5, imu = _number(buf, e3 + 1, e4, False, 3, 0)
-        start, end = e4 + 1, e5
+        start, end = e4 + 1, n
         status = 0
         ok6 = end > start
         if end - start == 1 and buf[start] == MINUS:

@@ -252,12 +252,6 @@ class SimNetwork:
         c = self._tables[LINK_COUNT]
         return [LinkCounters(int(a), int(b), int(x)) for a, b, x in c.T.tolist()]
 
-    def last_radio(self, link: int) -> tuple[float, float]:
-        """RSSI and SNR (dB) of the link's last datagram (nan before one, or without a
-        model)."""
-        r = self._tables[LINK_RADIO]
-        return float(r[LAST_RSSI, link]), float(r[LAST_SNR, link])
-
     def take_log(self) -> np.ndarray:
         """The Wi-Fi records (LOG_* columns) since the last call."""
         count = self._tables[Q_COUNT]

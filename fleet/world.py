@@ -35,6 +35,9 @@ _ARB_FIELDS = (pb.ArbiterFields.BODY_A_ID | pb.ArbiterFields.BODY_B_ID
                | pb.ArbiterFields.IS_FIRST_CONTACT | pb.ArbiterFields.NORMAL)
 SPEED_LIMIT_FACTOR = 3.0  # a speed beyond this many times the type's top speed is a blow-up
 CONTACT_MARGIN_M = 0.5  # hulls closer than this (bounding circles) may touch within a step
+# The gap between hulls is measured up to this far; it shrinks by at most twice the fleet's
+# top speed a step, so the contact test runs again only when that could have closed it.
+CLEARANCE_HORIZON_M = 20.0
 
 
 class BlowUp(RuntimeError):
@@ -82,18 +85,19 @@ def _cell_key(cx, cy, mask):
 
 
 @njit(cache=True)
-def _may_touch(eta, world_vel, reach, dt):
-    """Whether any two hulls' bounding circles, grown by a step's travel, can meet within
-    the step. A uniform grid of cells as wide as the widest grown circle, bucketed by a hash
-    of the cell (a counting sort): each vessel is tested against its own cell and the four
-    that follow it, linear in the fleet whatever its formation."""
+def _clearance(eta, world_vel, reach, dt, horizon):
+    """The smallest gap (m) between two hulls' bounding circles grown by the step's travel and
+    CONTACT_MARGIN_M, capped at horizon; <= 0: two hulls may touch within the step. A
+    uniform grid of cells as wide as the widest pair of grown circles plus the horizon,
+    bucketed by a hash of the cell (a counting sort): each vessel is tested against its own
+    cell and the four that follow it, linear in the fleet whatever its formation."""
     n = eta.shape[0]
     grown = np.empty(n)
     widest = 0.0
     for i in range(n):
         grown[i] = reach[i] + math.hypot(world_vel[i, 0], world_vel[i, 1]) * dt
         widest = max(widest, grown[i])
-    cell = 2.0 * widest + CONTACT_MARGIN_M
+    cell = 2.0 * widest + CONTACT_MARGIN_M + horizon
     size = 1
     while size < 2 * n:
         size *= 2
@@ -111,6 +115,7 @@ def _may_touch(eta, world_vel, reach, dt):
         k = _cell_key(cx[i], cy[i], mask)
         bucket[fill[k]] = i
         fill[k] += 1
+    gap = horizon
     for i in range(n):
         for dx, dy in ((0, 0), (1, -1), (1, 0), (1, 1), (0, 1)):
             ox, oy = cx[i] + dx, cy[i] + dy
@@ -119,10 +124,20 @@ def _may_touch(eta, world_vel, reach, dt):
                 j = bucket[b]
                 if cx[j] != ox or cy[j] != oy or (dx == 0 and dy == 0 and j <= i):
                     continue
-                if math.hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1]) \
-                        <= grown[i] + grown[j] + CONTACT_MARGIN_M:
-                    return True
-    return False
+                gap = min(gap, math.hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1])
+                          - grown[i] - grown[j] - CONTACT_MARGIN_M)
+                if gap <= 0.0:
+                    return gap
+    return gap
+
+
+@njit(cache=True)
+def _fastest(world_vel):
+    """The largest speed (m/s) in world_vel."""
+    top = 0.0
+    for i in range(world_vel.shape[0]):
+        top = max(top, world_vel[i, 0] ** 2 + world_vel[i, 1] ** 2)
+    return math.sqrt(top)
 
 
 @njit(cache=True)
@@ -219,6 +234,7 @@ class World:
                                for t in types])  # m, bounding circle about the CG
         self._pymunk_current = True  # pymunk's bodies hold the world's state
         self._touching = False  # pymunk had arbiters after its last step
+        self._clearance_m = 0.0  # no two hulls closer than this (grown circles); 0: test
         self._build_space()
 
     @property
@@ -288,7 +304,7 @@ class World:
                  self.autopilot.state, self.external_motor, self.current[0], self.current[1],
                  dt, self._vel_rows, self.row_of, self._vel_col, self._angvel_col,
                  self.world_vel)
-        if self._touching or _may_touch(self.eta, self.world_vel, self.reach, dt):
+        if self._may_touch(dt):
             contacts, bad = self._pymunk_step(dt)
         else:
             contacts, bad = [], _drift(self.eta, self.nu, self.world_vel, dt, self.speed_limit)
@@ -301,6 +317,19 @@ class World:
                          f"{self.speed_limit[bad]:.3g}" if math.isfinite(speed)
                          else "state is not finite")
         return contacts
+
+    def _may_touch(self, dt: float) -> bool:
+        """Whether two hulls may touch within this step. The last measured gap less the
+        most this and the earlier steps' travel can have closed it (two vessels at the
+        fleet's top speed, head on); measured again when that is not positive."""
+        if self._touching:
+            self._clearance_m = 0.0  # measured again once pymunk lets go
+            return True
+        self._clearance_m -= 2.0 * _fastest(self.world_vel) * dt
+        if self._clearance_m <= 0.0:
+            self._clearance_m = _clearance(self.eta, self.world_vel, self.reach, dt,
+                                           CLEARANCE_HORIZON_M)
+        return self._clearance_m <= 0.0
 
     def _pymunk_step(self, dt: float) -> tuple[list[Contact], int]:
         """pymunk integrates the poses and resolves the contacts; (new contacts, the first

@@ -57,13 +57,13 @@ BOAT_INTS = 16
 # Per tracked leader: its row and node, an ego boat or not, connected yet.
 L_ROW, L_NODE, L_EB, L_CONNECTED = range(4)
 # Scalars.
-NEXT_POLL_T, NEXT_STEER_T, PERIOD, REPLY_WAIT, ORIGIN_LAT, ORIGIN_LON, SELF_NODE = range(7)
+NEXT_POLL_T, NEXT_STEER_T, PERIOD, REPLY_WAIT, SELF_NODE = range(5)
 # Events: rows (t, kind, boat, value).
 EV_ACKED, EV_STARTED = range(2)
 # The tables, in the order of Controller.tables.
 (C_BF, C_BI, C_QUEUE, C_LEADERS, C_SCALARS, C_ETA, C_NU, C_ESTIMATE_T, C_BOAT_OF_ROW,
  C_NODE_BOAT, C_NODE_LEADER, C_NOMOTO, C_EVENTS, C_EVENT_COUNT, C_SCRATCH,
- C_NONE_EXTERNAL) = range(16)
+ C_NONE_EXTERNAL, C_PLANE) = range(17)
 
 
 # -- compiled ---------------------------------------------------------------------------------
@@ -105,8 +105,8 @@ def _estimate(ctl, t, row, j, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg):
     """A fix replaces position, heading and speed; a controlled boat's yaw rate stays the
     Nomoto prediction (differencing 2-degree IMU noise at 3 Hz gives ~9 deg/s of noise)."""
     _predict(ctl, t, row, j)
-    cs, eta, nu = ctl[C_SCALARS], ctl[C_ETA], ctl[C_NU]
-    x, y = geodetic_to_ned(cs[ORIGIN_LAT], cs[ORIGIN_LON], lat_e7 / 1e7, lon_e7 / 1e7)
+    eta, nu = ctl[C_ETA], ctl[C_NU]
+    x, y = geodetic_to_ned(ctl[C_PLANE], lat_e7 / 1e7, lon_e7 / 1e7)
     heading = math.radians(imu_deg if imu_deg >= 0 else heading_deg)
     if j >= 0:  # the prediction's heading error corrects its yaw rate (alpha-beta)
         bf = ctl[C_BF]
@@ -339,8 +339,7 @@ class Controller:
                                 dtype=np.int64).reshape(4, -1)
         for lead, (_, x, _) in enumerate(leaders):
             node_leader[x] = lead
-        self.scalars = np.array([0.0, np.inf, 1.0 / rate_hz, reply_wait_s, origin.lat,
-                                 origin.lon, node])
+        self.scalars = np.array([0.0, np.inf, 1.0 / rate_hz, reply_wait_s, node])
         nomotos = np.zeros((10, n))
         for j, b in enumerate(boats):
             nomotos[:, j] = nomoto_params(b.vtype)
@@ -348,7 +347,8 @@ class Controller:
         self._tables = [self.bf, self.bi, self.queue, self.leaders, self.scalars, self.eta,
                         self.nu, np.zeros(rows), boat_of_row, node_boat, node_leader, nomotos,
                         np.zeros((0, 4)), self.event_count,
-                        np.zeros(A.MAX_REPLY, dtype=np.uint8), self.autopilot.none_external]
+                        np.zeros(A.MAX_REPLY, dtype=np.uint8), self.autopilot.none_external,
+                        origin.plane]
         self.reserve_events(4 * n + 16)
         self.controlled = [Controlled(self, j, b) for j, b in enumerate(boats)]
 

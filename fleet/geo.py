@@ -6,6 +6,7 @@ positions into fixes, inside its compiled exchange; `Origin` is their Python fac
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -27,24 +28,29 @@ def _ecef(lat_rad, lon_rad, h):
 
 
 @njit(cache=True)
-def geodetic_to_ned(lat0_deg, lon0_deg, lat_deg, lon_deg):
-    """North and east (m) of a point on the ellipsoid from the origin's tangent plane."""
+def tangent_plane(lat0_deg, lon0_deg):
+    """What both conversions need of the origin, computed once: its Earth-centred position
+    and the sines and cosines of its longitude and latitude (a tuple of seven floats)."""
     la0, lo0 = math.radians(lat0_deg), math.radians(lon0_deg)
     x0, y0, z0 = _ecef(la0, lo0, 0.0)
+    return x0, y0, z0, math.sin(lo0), math.cos(lo0), math.sin(la0), math.cos(la0)
+
+
+@njit(cache=True)
+def geodetic_to_ned(plane, lat_deg, lon_deg):
+    """North and east (m) of a point on the ellipsoid from the origin's tangent plane."""
+    x0, y0, z0, sl, cl, sp, cp = plane
     x, y, z = _ecef(math.radians(lat_deg), math.radians(lon_deg), 0.0)
     dx, dy, dz = x - x0, y - y0, z - z0
-    sl, cl, sp, cp = math.sin(lo0), math.cos(lo0), math.sin(la0), math.cos(la0)
     east = -sl * dx + cl * dy
     north = -sp * cl * dx - sp * sl * dy + cp * dz
     return north, east
 
 
 @njit(cache=True)
-def ned_to_geodetic(lat0_deg, lon0_deg, north, east):
+def ned_to_geodetic(plane, north, east):
     """Latitude and longitude (degrees) of a point of the origin's tangent plane (down 0)."""
-    la0, lo0 = math.radians(lat0_deg), math.radians(lon0_deg)
-    x0, y0, z0 = _ecef(la0, lo0, 0.0)
-    sl, cl, sp, cp = math.sin(lo0), math.cos(lo0), math.sin(la0), math.cos(la0)
+    x0, y0, z0, sl, cl, sp, cp = plane
     x = x0 - sl * east - sp * cl * north
     y = y0 + cl * east - sp * sl * north
     z = z0 + cp * north
@@ -58,9 +64,9 @@ def ned_to_geodetic(lat0_deg, lon0_deg, north, east):
 
 
 @njit(cache=True)
-def _to_geodetic(lat0, lon0, x, y, lat, lon):
+def _to_geodetic(plane, x, y, lat, lon):
     for k in range(x.size):
-        lat[k], lon[k] = ned_to_geodetic(lat0, lon0, x[k], y[k])
+        lat[k], lon[k] = ned_to_geodetic(plane, x[k], y[k])
 
 
 @dataclass(frozen=True)
@@ -68,8 +74,13 @@ class Origin:
     lat: float  # degrees
     lon: float  # degrees
 
+    @functools.cached_property
+    def plane(self) -> tuple[float, ...]:
+        """tangent_plane of this origin, for the compiled conversions."""
+        return tangent_plane(float(self.lat), float(self.lon))
+
     def to_ned(self, lat: float, lon: float) -> tuple[float, float]:
-        return geodetic_to_ned(self.lat, self.lon, float(lat), float(lon))
+        return geodetic_to_ned(self.plane, float(lat), float(lon))
 
     def to_geodetic(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """lat, lon in degrees of NED points on the sea surface (z = 0 at the origin)."""
@@ -77,5 +88,5 @@ class Origin:
         x = np.ascontiguousarray(x, dtype=np.float64).ravel()
         y = np.ascontiguousarray(y, dtype=np.float64).ravel()
         lat, lon = np.empty_like(x), np.empty_like(x)
-        _to_geodetic(self.lat, self.lon, x, y, lat, lon)
+        _to_geodetic(self.plane, x, y, lat, lon)
         return lat.reshape(shape), lon.reshape(shape)

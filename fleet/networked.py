@@ -134,7 +134,7 @@ def deliver(t, net, radio, bt, ctl, out_slot, outs, due_t):
 
 
 @njit(cache=True)
-def step_boards(t, bt, vessels, eta, world_vel, lat0, lon0, due_t, out_slot, outs):
+def step_boards(t, bt, vessels, eta, world_vel, plane, due_t, out_slot, outs):
     """Every board with a fix or a timer due by t, on its vessel's true pose; failsafe
     events recorded in board order."""
     bf, bi, noise, events, count, _ = bt
@@ -144,7 +144,7 @@ def step_boards(t, bt, vessels, eta, world_vel, lat0, lon0, due_t, out_slot, out
         if due_t[k] > t + 1e-9:
             continue
         i = vessels[k]
-        lat, lon = ned_to_geodetic(lat0, lon0, eta[i, 0], eta[i, 1])
+        lat, lon = ned_to_geodetic(plane, eta[i, 0], eta[i, 1])
         cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
         sog = math.hypot(world_vel[i, 0], world_vel[i, 1])
         fired[k] = board_step(bf, bi, noise, k, t, lat, lon, sog, cog, eta[i, 2])
@@ -333,8 +333,8 @@ class NetworkedLoop:
         if self.firmware:
             self._step_firmware(t)
         else:
-            step_boards(t, bt, self.board_vessels, w.eta, w.world_vel, self.origin.lat,
-                        self.origin.lon, self.due_t, self.out_slot, self._outs)
+            step_boards(t, bt, self.board_vessels, w.eta, w.world_vel, self.origin.plane,
+                        self.due_t, self.out_slot, self._outs)
         controller_tick(ctl, self.controller.autopilot_tables, tables, radio, t)
         net.check()
         # What the controller asks of each networked boat is its desired speed in the tracks.

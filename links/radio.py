@@ -15,8 +15,9 @@ selectable per link for comparison: a range disc with i.i.d. drops (MOOS-IvP uFl
 and fixed loss and latency.
 
 Randomness: one numpy Generator per link (spawned by the caller from the run's SeedSequence),
-drawn in fixed-size blocks, and every datagram takes the same number of draws from its own
-link: a link's decisions do not depend on what other links do.
+split in two (normals, uniforms), each drawn in blocks; a datagram takes the draws of the
+802.11 attempts it makes, from its own link only: a link's decisions do not depend on what
+other links do.
 
 One datagram is decided by the compiled `transmit_one` over the links' tables (the networked
 loop decides a step's datagrams in compiled code); `RadioLinks.transmit` is its Python face
@@ -159,28 +160,24 @@ def coherence_time_s(speed_mps, frequency_hz=2.437e9):
     return _elementwise(coherence_s, speed_mps, frequency_hz)
 
 
-# Draws per datagram: normals for the shadowing and the complex fading of each attempt;
-# uniforms for the blockage, the host jitter (two) and each attempt's success and backoff.
-def _n_normals(attempts: int) -> int:
-    return 1 + 2 * attempts
+# Draws: a datagram takes a normal (shadowing) and three uniforms (blockage, host jitter x2),
+# and each 802.11 attempt made two normals (its complex fading) and two uniforms (success,
+# backoff). Normals and uniforms come from two generators of the link's own, each into a ring
+# of draws kept a block ahead: a link's decisions depend on its own traffic only.
+DATAGRAMS_AHEAD = 32  # a link's datagrams in one step never exhaust its rings
+BASE_NORMALS, BASE_UNIFORMS = 1, 3
+NORMALS_PER_ATTEMPT = UNIFORMS_PER_ATTEMPT = 2
 
-
-def _n_uniforms(attempts: int) -> int:
-    return 3 + 2 * attempts
-
-
-BLOCK = 64  # datagrams' worth of draws fetched from a link's generator at a time
-RING = 2 * BLOCK  # a link's draws ahead: a step's datagrams never exhaust them
 
 # Per-link parameter fields, float.
 (KIND, FREQ, H_A, H_B, WAVE, BUDGET, NOISE_DBM, SHADOW_SIGMA, SHADOW_TAU, LOS_AMP,
  SCATTER_AMP, BLOCK_PI, BLOCK_MEAN, BLOCK_LOSS, SNR50, PER_WIDTH, ATTEMPTS, HOST_MS,
  JITTER_MS, RANGE_M, DROP, FIXED_LATENCY_S) = range(22)
 PARAM_FIELDS = 22
-# Per-link channel state and the draw ring.
+# Per-link channel state, and where each ring of draws is read (head) and how many are left.
 LAST_T, SHADOW_DB, BLOCKED, FADING_RE, FADING_IM = range(5)
 STATE_FIELDS = 5
-DRAW_HEAD, DRAW_LEFT = range(2)
+NORMAL_HEAD, NORMAL_LEFT, UNIFORM_HEAD, UNIFORM_LEFT = range(4)
 R_P, R_S, R_RING, R_NORMALS, R_UNIFORMS, R_OUTAGES = range(6)  # RadioLinks.tables
 WIFI, DISC, FIXED = 0, 1, 2
 
@@ -195,33 +192,34 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
     The tables are read through their tuple (radio[R_P][FIELD, k]) into scalars: numba
     counts references to every array bound to a name, which would cost more than the model.
     """
-    if radio[R_RING][DRAW_LEFT, k] <= 0:
+    attempts = 1 if broadcast else int(radio[R_P][ATTEMPTS, k])
+    if radio[R_RING][NORMAL_LEFT, k] < BASE_NORMALS + NORMALS_PER_ATTEMPT * attempts or \
+            radio[R_RING][UNIFORM_LEFT, k] < BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * attempts:
         return -1, 0.0, 0, np.nan, np.nan
-    row = radio[R_RING][DRAW_HEAD, k]
-    radio[R_RING][DRAW_HEAD, k] = (row + 1) % RING
-    radio[R_RING][DRAW_LEFT, k] -= 1
+    n0, u0 = radio[R_RING][NORMAL_HEAD, k], radio[R_RING][UNIFORM_HEAD, k]
+    n_ring, u_ring = radio[R_NORMALS].shape[1], radio[R_UNIFORMS].shape[1]
     size = payload_bytes + MPDU_OVERHEAD_BYTES
     kind = int(radio[R_P][KIND, k])
-    u0 = radio[R_UNIFORMS][k, row, 0]
+    u_block = radio[R_UNIFORMS][k, u0]
     delivered, latency, used = False, radio[R_P][FIXED_LATENCY_S, k], 1
     rssi = snr0 = np.nan
     if kind == DISC:
-        delivered = d <= radio[R_P][RANGE_M, k] and u0 >= radio[R_P][DROP, k]
+        delivered = d <= radio[R_P][RANGE_M, k] and u_block >= radio[R_P][DROP, k]
     elif kind == FIXED:
-        delivered = u0 >= radio[R_P][DROP, k]
+        delivered = u_block >= radio[R_P][DROP, k]
     else:
         gap = t - radio[R_S][LAST_T, k]  # inf for a link's first datagram
         # Slow shadowing, AR(1) in dB with correlation time shadow_tau.
         a = math.exp(-gap / radio[R_P][SHADOW_TAU, k])
         shadow = a * radio[R_S][SHADOW_DB, k] + math.sqrt(1 - a * a) \
-            * radio[R_P][SHADOW_SIGMA, k] * radio[R_NORMALS][k, row, 0]
+            * radio[R_P][SHADOW_SIGMA, k] * radio[R_NORMALS][k, n0]
         radio[R_S][SHADOW_DB, k] = shadow
         # Blockage: a two-state Markov chain in continuous time (Gilbert-Elliott).
         pi = radio[R_P][BLOCK_PI, k]
         rate = (1.0 / radio[R_P][BLOCK_MEAN, k]) / max(1.0 - pi, 1e-12)
         decay = math.exp(-rate * gap)
         p_bad = pi + (1 - pi) * decay if radio[R_S][BLOCKED, k] else pi * (1 - decay)
-        blocked = u0 < p_bad
+        blocked = u_block < p_bad
         radio[R_S][BLOCKED, k] = blocked
         freq = radio[R_P][FREQ, k]
         path_loss = two_ray_db(d, radio[R_P][H_A, k], radio[R_P][H_B, k], freq,
@@ -231,7 +229,6 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
         # Fast fading: the scattered part is complex Gaussian, AR(1) with the coherence time.
         coherence = coherence_s(v, freq)
         frame = frame_us(size)
-        attempts = 1 if broadcast else int(radio[R_P][ATTEMPTS, k])
         los, scatter = radio[R_P][LOS_AMP, k], radio[R_P][SCATTER_AMP, k]
         noise = radio[R_P][NOISE_DBM, k]
         snr50, width = radio[R_P][SNR50, k], radio[R_P][PER_WIDTH, k]
@@ -240,8 +237,10 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
         dcf_us = 0.0
         used = 0
         for n in range(attempts):
-            w = complex(radio[R_NORMALS][k, row, 1 + 2 * n],
-                        radio[R_NORMALS][k, row, 2 + 2 * n]) / math.sqrt(2.0)
+            na = n0 + BASE_NORMALS + NORMALS_PER_ATTEMPT * n
+            ua = u0 + BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * n
+            w = complex(radio[R_NORMALS][k, na % n_ring],
+                        radio[R_NORMALS][k, (na + 1) % n_ring]) / math.sqrt(2.0)
             g = rho * g + math.sqrt(1 - rho * rho) * w
             power = abs(los + scatter * g) ** 2
             snr = mean_rx + 10 * math.log10(max(power, 1e-12)) - noise
@@ -249,19 +248,28 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
                 snr0 = snr
             per = per_of_attempt(snr, snr50, width, size)
             cw = min(CW_MAX, (CW_MIN + 1) * 2 ** n - 1)
-            backoff = math.floor(radio[R_UNIFORMS][k, row, 4 + 2 * n] * (cw + 1)) * SLOT_US
+            backoff = math.floor(radio[R_UNIFORMS][k, (ua + 1) % u_ring] * (cw + 1)) * SLOT_US
             dcf_us += DIFS_US + backoff + frame + SIFS_US + ACK_US
             used += 1
-            if radio[R_UNIFORMS][k, row, 3 + 2 * n] >= per:
+            if radio[R_UNIFORMS][k, ua % u_ring] >= per:
                 delivered = True
                 break
             rho = math.exp(-(DIFS_US + frame + SIFS_US + ACK_US) * 1e-6 / coherence)
         radio[R_S][FADING_RE, k], radio[R_S][FADING_IM, k] = g.real, g.imag
         # Host time: fixed part plus Gamma(k=2) jitter, as the sum of two exponentials.
         jitter_ms = -0.5 * radio[R_P][JITTER_MS, k] * (
-            math.log1p(-radio[R_UNIFORMS][k, row, 1]) + math.log1p(-radio[R_UNIFORMS][k, row, 2]))
+            math.log1p(-radio[R_UNIFORMS][k, (u0 + 1) % u_ring])
+            + math.log1p(-radio[R_UNIFORMS][k, (u0 + 2) % u_ring]))
         latency = (radio[R_P][HOST_MS, k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
         rssi = snr0 + noise
+    # The draws this datagram took: its own, and those of the attempts the Wi-Fi model made.
+    tried = used if kind == WIFI else 0
+    taken_n = BASE_NORMALS + NORMALS_PER_ATTEMPT * tried
+    taken_u = BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * tried
+    radio[R_RING][NORMAL_HEAD, k] = (n0 + taken_n) % n_ring
+    radio[R_RING][NORMAL_LEFT, k] -= taken_n
+    radio[R_RING][UNIFORM_HEAD, k] = (u0 + taken_u) % u_ring
+    radio[R_RING][UNIFORM_LEFT, k] -= taken_u
     for j in range(radio[R_OUTAGES].shape[1]):
         if radio[R_OUTAGES][k, j, 0] <= t <= radio[R_OUTAGES][k, j, 1]:
             delivered = False
@@ -313,10 +321,14 @@ class RadioLinks:
                 self.outages[k, :len(x.outages_s)] = x.outages_s
         self.s = np.zeros((STATE_FIELDS, self.n))
         self.s[LAST_T] = -np.inf
-        self.gens = generators
-        self.normals = np.zeros((self.n, RING, _n_normals(a)))
-        self.uniforms = np.zeros((self.n, RING, _n_uniforms(a)))
-        self.ring = np.zeros((2, self.n), dtype=np.int64)
+        # Each link's generator gives two: one for its normals, one for its uniforms.
+        self.gens = [g.spawn(2) for g in generators]
+        # Each ring is two blocks; a block is DATAGRAMS_AHEAD datagrams of `a` attempts.
+        self.normal_block = DATAGRAMS_AHEAD * (BASE_NORMALS + NORMALS_PER_ATTEMPT * a)
+        self.uniform_block = DATAGRAMS_AHEAD * (BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * a)
+        self.normals = np.zeros((self.n, 2 * self.normal_block))
+        self.uniforms = np.zeros((self.n, 2 * self.uniform_block))
+        self.ring = np.zeros((4, self.n), dtype=np.int64)
         self.refill()
 
     @property
@@ -329,15 +341,17 @@ class RadioLinks:
         return self.s[BLOCKED].astype(bool)
 
     def refill(self) -> None:
-        """Draw a block ahead for every link with a block or less left (in the same order,
-        normals then uniforms, whenever it happens: the stream does not depend on when). The
-        write position (head + left) moves a whole block at a time: a block never wraps."""
-        for k in np.flatnonzero(self.ring[DRAW_LEFT] <= BLOCK).tolist():
-            g = self.gens[k]
-            start = int(self.ring[DRAW_HEAD, k] + self.ring[DRAW_LEFT, k]) % RING
-            g.standard_normal(out=self.normals[k, start:start + BLOCK])  # contiguous rows
-            g.random(out=self.uniforms[k, start:start + BLOCK])
-            self.ring[DRAW_LEFT, k] += BLOCK
+        """Draw a block ahead into every ring with a block or less left. A ring's write
+        position (head + left) moves a whole block at a time: a block never wraps."""
+        for rows, head, left, block, which, draw in (
+                (self.normals, NORMAL_HEAD, NORMAL_LEFT, self.normal_block, 0,
+                 np.random.Generator.standard_normal),
+                (self.uniforms, UNIFORM_HEAD, UNIFORM_LEFT, self.uniform_block, 1,
+                 np.random.Generator.random)):
+            for k in np.flatnonzero(self.ring[left] <= block).tolist():
+                start = int(self.ring[head, k] + self.ring[left, k]) % rows.shape[1]
+                draw(self.gens[k][which], out=rows[k, start:start + block])
+                self.ring[left, k] += block
 
     def transmit(self, links, t: float, distance_m, relative_speed_mps, payload_bytes,
                  broadcast=None) -> Delivery:

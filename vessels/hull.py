@@ -206,7 +206,7 @@ def hull_table(models: list[Model3DOF]) -> np.ndarray:
     return t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def nu_dot(h, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n):
     """Body-frame acceleration (u_dot, v_dot, r_dot) of vessel i of hull table h.
 

@@ -68,7 +68,7 @@ def jet_forces(thrust, nozzle, jet_arm):
     return thrust * math.cos(nozzle), -thrust * s, jet_arm * thrust * s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def propulsion_step(p, s, i, dt, throttle_pct, handlebar_target, motor_cmd=np.nan):
     """Advance vessel i's engine and handlebar motor by dt; returns its jet forces (X, Y, N).
     motor_cmd, when not NaN, is the motor direction a board drives (the real firmware chases

@@ -150,7 +150,7 @@ class Autopilot:
                             self.none_external if external is None else external)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _event(events, n, kind, vessel, waypoint):
     events[T.EVENT_KIND, n] = kind
     events[T.EVENT_VESSEL, n] = vessel
@@ -158,7 +158,7 @@ def _event(events, n, kind, vessel, waypoint):
     return n + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _follow_the_vessel(i, psi, u, r, s):
     """A vessel steered from outside: its references and LOS angle follow the vessel and its
     integrators rest, so handing the steering back to the autopilot is bumpless."""

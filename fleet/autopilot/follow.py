@@ -38,7 +38,7 @@ from fleet.autopilot.tables import (
 from fleet.autopilot.waypoints import advance, append
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def station(i, lead, eta, p):
     """Follower i's station point from its leader's pose."""
     bearing = eta[lead, 2] + p[FOLLOW_ANGLE, i]
@@ -46,7 +46,7 @@ def station(i, lead, eta, p):
     return eta[lead, 0] + d * math.cos(bearing), eta[lead, 1] + d * math.sin(bearing)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def carrot(i, lead, eta, nu, p):
     """The point a caught-up follower steers to: LOOKAHEAD ahead of its station, shortened
     in proportion while the leader is slower than the follower's v_min (a leader lying
@@ -58,7 +58,7 @@ def carrot(i, lead, eta, nu, p):
     return sx + ahead * math.cos(psi), sy + ahead * math.sin(psi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def follow_speed(i, lead, eta, nu, p):
     """Desired speed of follower i: the leader's speed plus the gap gain times the gap."""
     sx, sy = station(i, lead, eta, p)

@@ -16,7 +16,7 @@ def coefficients(omega: float, zeta: float) -> tuple[float, float, float]:
     return (2 * zeta + 1) * omega, (2 * zeta + 1) * omega**2, omega**3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ref3_step(s, base, i, r, a1, a2, a3, dt):
     """Advance the states s[base:base+3, i] toward input r (Eq. 3.20); returns x_d.
 

@@ -74,7 +74,7 @@ def append(i, px, py, p, s, si, points, leg_speed):
     return si[COUNT, i] - si[ACTIVE, i] > cap
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def advance(i, s, si, points):
     """Make the next waypoint active; the one passed or missed starts the new leg."""
     cap = points.shape[1]
@@ -87,7 +87,7 @@ def advance(i, s, si, points):
     s[DIST_AT_START, i] = math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def switch(i, x, y, sog, dt, p, s, si, points):
     """Test vessel i's active waypoint; returns an event kind (REACHED_*, MISSED_TIMEOUT) and
     advances the queue, or returns NO_SWITCH."""
@@ -118,7 +118,7 @@ def switch(i, x, y, sog, dt, p, s, si, points):
     return kind
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cross_track(i, x, y, s, si, points):
     """Distance of vessel i from the line of its current leg (0 without a target)."""
     cap = points.shape[1]

@@ -94,7 +94,7 @@ def _digits(buf, start, count):
     return value
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def parse_command(buf, n):
     """One received datagram buf[:n]: (op code, steering deg, throttle %), or
     (-1 - reason, 0, 0)."""
@@ -173,7 +173,7 @@ def write_reply(op, out):
     return 4 + _TEXT_LEN[op]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def write_set_nav(steering_deg, throttle_pct, out):
     """The setNav datagram for a steering angle and throttle, rounded (half to even) and
     clamped to range, into out; its length."""
@@ -201,7 +201,7 @@ def _put_fixed7(out, at, value_e7):
     return _put_uint(out, at + 1, value_e7 % LAT_LON_SCALE, 7)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def write_data(lon_e7, lat_e7, speed_cms, heading_deg, imu_deg, status, out):
     """Longitude/Latitude/Speed/HeadingAngle[/HeadingAngleIMU/Status] into out; its length.
     imu_deg < 0: an ego boat's line (four fields); status: STATUS_* bits."""
@@ -260,7 +260,7 @@ def _number(buf, start, end, signed, max_whole, decimals):
     return True, -value if negative else value
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def parse_data_reply(buf, n):
     """A getData answer buf[:n] back into integers (the controller's side):
     (0 or -1 - reason, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg (-1: none),

@@ -182,7 +182,7 @@ R_P, R_S, R_RING, R_NORMALS, R_UNIFORMS, R_OUTAGES = range(6)  # RadioLinks.tabl
 WIFI, DISC, FIXED = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
     """Decide the fate of one UDP datagram sent at t on link k, d m apart at relative speed v:
     (delivered, one-way latency s, attempts, RSSI dBm, SNR dB). radio: RadioLinks.tables.

@@ -35,7 +35,7 @@ def nomoto_params(vt: VesselType) -> np.ndarray:
                      *vt.surge_damping, vt.nozzle_ratio, vt.jet_arm], dtype=np.float64)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def nomoto(q, u0):
     """(K [1/s per rad of handlebar], T [s]) of the linearised sway-yaw model at surge speed u0,
     q from nomoto_params.

@@ -7,10 +7,10 @@ A Rescuerunner's router is the ego boat it follows (up a convoy), else links.rou
 Vessels the controller polls as leaders get a board too (sensors and replies only).
 Per world step: actuators from the boards -> world.step() -> datagrams due are handled at
 their delivery times (boards answer, the controller listens) -> boards with a fix or a timer
-due step -> the controller's tick; every datagram is decided by the radio when it is sent.
-The exchange runs in compiled code over the tables of the boards, the network, the radio and
-the controller: three calls a step, whatever the fleet. Firmware boards (processes) are the
-exception: their datagrams come back to Python, one by one.
+due step -> the boards' outputs -> the controller's tick; every datagram is decided by the
+radio when it is sent. The exchange runs in compiled code over the tables of the boards, the
+network, the radio and the controller: four calls a step, whatever the fleet. Firmware
+boards (processes) are the exception: their datagrams come back to Python, one by one.
 """
 
 from __future__ import annotations
@@ -91,22 +91,22 @@ def node_name(v: VesselConfig) -> str:
 
 
 # -- compiled ---------------------------------------------------------------------------------
-@njit(cache=True, inline="always")
-def _board_outputs(bf, bi, k, out_slot, outs):
-    """Networked board k's outputs onto the world's actuators (they change only when it
-    handles or steps)."""
-    slot = out_slot[k]
-    if slot < 0:
-        return
-    handlebar, throttle, engine = outs
-    target = board_handlebar_deg(bf, bi, k)
-    handlebar[slot] = 0.0 if math.isnan(target) else math.radians(target)
-    throttle[slot] = board_throttle_pct(bi, k)
-    engine[slot] = 1.0 if bi[ENGINE, k] == ENGINE_RUNNING else 0.0
+@njit(cache=True)
+def board_outputs(bf, bi, out_slot, handlebar, throttle, engine):
+    """Every networked board's outputs, for the world's actuators: once an exchange (the
+    world reads them only before its next step)."""
+    for k in range(out_slot.size):
+        slot = out_slot[k]
+        if slot < 0:
+            continue
+        target = board_handlebar_deg(bf, bi, k)
+        handlebar[slot] = 0.0 if math.isnan(target) else math.radians(target)
+        throttle[slot] = board_throttle_pct(bi, k)
+        engine[slot] = 1.0 if bi[ENGINE, k] == ENGINE_RUNNING else 0.0
 
 
 @njit(cache=True)
-def deliver(t, net, radio, bt, ctl, out_slot, outs, due_t):
+def deliver(t, net, radio, bt, ctl, due_t):
     """Handle every datagram due by t at its delivery time, answers sent then (a request and
     its answer can both arrive within one world step: the field's 6 ms round trip). Returns
     the queue slot of a datagram for a board that is not in the table (a firmware process),
@@ -125,7 +125,6 @@ def deliver(t, net, radio, bt, ctl, out_slot, outs, due_t):
         elif k < bi.shape[1]:
             m = board_handle(bf, bi, k, at, qp[slot], n, reply, events, count)
             due_t[k] = board_next_due(bf, bi, k)
-            _board_outputs(bf, bi, k, out_slot, outs)
             if m >= 0:
                 net_send(net, radio, at, dst, src, reply, m)
         else:
@@ -134,7 +133,7 @@ def deliver(t, net, radio, bt, ctl, out_slot, outs, due_t):
 
 
 @njit(cache=True)
-def step_boards(t, bt, vessels, eta, world_vel, plane, due_t, out_slot, outs):
+def step_boards(t, bt, vessels, eta, world_vel, plane, due_t):
     """Every board with a fix or a timer due by t, on its vessel's true pose; failsafe
     events recorded in board order."""
     bf, bi, noise, events, count, _ = bt
@@ -149,7 +148,6 @@ def step_boards(t, bt, vessels, eta, world_vel, plane, due_t, out_slot, outs):
         sog = math.hypot(world_vel[i, 0], world_vel[i, 1])
         fired[k] = board_step(bf, bi, noise, k, t, lat, lon, sog, cog, eta[i, 2])
         due_t[k] = board_next_due(bf, bi, k)
-        _board_outputs(bf, bi, k, out_slot, outs)
     for k in range(n):
         if not math.isnan(fired[k]):
             board_event(events, count, t, FAILSAFE_ACTIVE, k, fired[k])
@@ -261,8 +259,7 @@ class NetworkedLoop:
         # Per link and 10 m range bin: datagrams sent and lost, for loss_pct_by_range.
         self.range_sent = np.zeros((len(wifi), 32), dtype=np.int64)
         self.range_lost = np.zeros_like(self.range_sent)
-        for k in range(len(boarded)):
-            self._read_outputs(k)
+        self._read_outputs()
 
     @staticmethod
     def _firmware(o, kind: str, world: World, i: int, rng, sensors: SensorSettings):
@@ -291,29 +288,25 @@ class NetworkedLoop:
         w.external_motor[i] = self.out_motor
 
     @property
-    def _outs(self) -> tuple:
-        return self.out_handlebar, self.out_throttle, self.out_engine
-
-    @property
     def _board_tables(self) -> tuple:
         b = self.boards
         return b.f, b.i, b.noise, b.events, b.event_count, self._reply
 
-    def _read_outputs(self, k: int) -> None:
-        """Board k's outputs: the model's (compiled), or a firmware process's."""
+    def _read_outputs(self) -> None:
+        """The boards' outputs: the model's (compiled), or the firmware processes'."""
         if not self.firmware:
-            b = self.boards
-            _board_outputs(b.f, b.i, k, self.out_slot, self._outs)
+            board_outputs(self.boards.f, self.boards.i, self.out_slot, self.out_handlebar,
+                          self.out_throttle, self.out_engine)
             return
-        slot = self.out_slot[k]
-        if slot < 0:
-            return
-        b = self.firmware[k]
-        target = b.handlebar_target_deg
-        self.out_handlebar[slot] = math.radians(target) if target is not None else 0.0
-        self.out_throttle[slot] = b.throttle_pct
-        self.out_engine[slot] = float(b.engine_on)
-        self.out_motor[slot] = b.motor_dir
+        for k, b in enumerate(self.firmware):
+            slot = self.out_slot[k]
+            if slot < 0:
+                continue
+            target = b.handlebar_target_deg
+            self.out_handlebar[slot] = math.radians(target) if target is not None else 0.0
+            self.out_throttle[slot] = b.throttle_pct
+            self.out_engine[slot] = float(b.engine_on)
+            self.out_motor[slot] = b.motor_dir
 
     def exchange(self, t: float, link_log=None) -> None:
         """Deliveries, sensors and timers, the controller (after world.step()). The step's
@@ -327,14 +320,14 @@ class NetworkedLoop:
         self.boards.refill()
         tables, radio, ctl, bt = net.tables, self.radio.tables, self.controller.tables, \
             self._board_tables
-        while (slot := deliver(t, tables, radio, bt, ctl, self.out_slot, self._outs,
-                               self.due_t)) >= 0:
+        while (slot := deliver(t, tables, radio, bt, ctl, self.due_t)) >= 0:
             self._firmware_delivery(slot)
         if self.firmware:
             self._step_firmware(t)
         else:
             step_boards(t, bt, self.board_vessels, w.eta, w.world_vel, self.origin.plane,
-                        self.due_t, self.out_slot, self._outs)
+                        self.due_t)
+        self._read_outputs()
         controller_tick(ctl, self.controller.autopilot_tables, tables, radio, t)
         net.check()
         # What the controller asks of each networked boat is its desired speed in the tracks.
@@ -352,7 +345,6 @@ class NetworkedLoop:
         reply = b.handle(at, tables[N.Q_PAYLOAD][slot, :n].tobytes())
         net_release(tables, slot)
         self.due_t[k] = b.next_due_t()
-        self._read_outputs(k)
         if reply is not None:
             net_send(tables, self.radio.tables, at, dst, src,
                      np.frombuffer(reply, dtype=np.uint8), len(reply))
@@ -369,7 +361,6 @@ class NetworkedLoop:
             b.step(t, float(lat[j]), float(lon[j]), float(sog[j]), float(cog[j]),
                    float(w.eta[i, 2]))
             self.due_t[k] = b.next_due_t()
-            self._read_outputs(k)
             self.events += [(et, kind, i, f) for et, kind, f in b.events]
             b.events.clear()
 

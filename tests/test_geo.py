@@ -31,3 +31,29 @@ def test_round_trip_differs_only_by_the_drop_of_the_tangent_plane():
     assert np.abs(back - np.c_[x, y]).max() < 0.4
     near = np.hypot(x, y) < 2000
     assert np.abs(back[near] - np.c_[x, y][near]).max() < 1e-3
+
+
+def _converged_latitude(x, y, z):
+    """The geodetic latitude of an Earth-centred point by fixed-point iteration to the last
+    bit (the reference for the closed form fleet.geo uses)."""
+    p = math.hypot(x, y)
+    lat = math.atan2(z, p * (1 - WGS84_E2))
+    for _ in range(20):
+        n = WGS84_A / math.sqrt(1 - WGS84_E2 * math.sin(lat) ** 2)
+        h = p / math.cos(lat) - n
+        lat = math.atan2(z, p * (1 - WGS84_E2 * n / (n + h)))
+    return math.degrees(lat)
+
+
+@pytest.mark.parametrize("lat0", [0.0, 45.0, 57.7, -80.0])
+def test_latitude_is_the_converged_one_to_a_micrometre_50_km_out(lat0):
+    o = Origin(lat0, 11.9)
+    g = np.linspace(-5e4, 5e4, 21)
+    x, y = (a.ravel() for a in np.meshgrid(g, g))
+    lat, _ = o.to_geodetic(x, y)
+    x0, y0, z0, sl, cl, sp, cp = o.plane
+    for k in range(x.size):  # the same point of the tangent plane, Earth-centred
+        ex = x0 - sl * y[k] - sp * cl * x[k]
+        ey = y0 + cl * y[k] - sp * sl * x[k]
+        ez = z0 + cp * x[k]
+        assert abs(lat[k] - _converged_latitude(ex, ey, ez)) * 111_000 < 1e-6

@@ -76,21 +76,33 @@ def _event(ctl, t, kind, j, value):
     count[0] = n + 1  # past the buffer: the caller sees the overflow
 
 
+# What the estimates need, as a tuple of its own (eta, nu, estimate time, boat floats, Nomoto
+# parameters): numba counts a reference to every array of a tuple handed to a helper, at
+# every call, so the per-datagram helpers take this one and not the controller's seventeen.
+TRACK_ETA, TRACK_NU, TRACK_T, TRACK_BF, TRACK_NOMOTO = range(5)
+
+
 @njit(cache=True, inline="always")
-def _predict(ctl, t, row, j):
+def controller_track(ctl):
+    """The estimates' tables of the controller's (for controller_receive; once a kernel call)."""
+    return ctl[C_ETA], ctl[C_NU], ctl[C_ESTIMATE_T], ctl[C_BF], ctl[C_NOMOTO]
+
+
+@njit(cache=True, inline="always")
+def _predict(track, t, row, j):
     """Move row's estimate to time t: position along its heading at its speed; for a
     controlled boat j the heading and yaw rate by the first-order Nomoto model under the
     handlebar last commanded, r -> K delta with time constant T (Eq. 3.26). Without it an
     answer lost during a turn leaves the heading 10-20 degrees stale and the loop
     overshoots; a leader's heading (j < 0) is held."""
-    eta, nu, est = ctl[C_ETA], ctl[C_NU], ctl[C_ESTIMATE_T]
+    eta, nu, est = track[TRACK_ETA], track[TRACK_NU], track[TRACK_T]
     age = t - est[row]
     if age <= 0.0:
         return
     psi0 = eta[row, 2]
     if j >= 0:
-        k, tau = nomoto(ctl[C_NOMOTO][:, j], max(nu[row, 0], 1.0))
-        r_ss, r0 = k * ctl[C_BF][HANDLEBAR_RAD, j], nu[row, 2]
+        k, tau = nomoto(track[TRACK_NOMOTO][:, j], max(nu[row, 0], 1.0))
+        r_ss, r0 = k * track[TRACK_BF][HANDLEBAR_RAD, j], nu[row, 2]
         decay = math.exp(-age / tau)
         eta[row, 2] += r_ss * age + (r0 - r_ss) * tau * (1.0 - decay)
         nu[row, 2] = r_ss + (r0 - r_ss) * decay
@@ -101,15 +113,15 @@ def _predict(ctl, t, row, j):
 
 
 @njit(cache=True, inline="always")
-def _estimate(ctl, t, row, j, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg):
+def _estimate(track, plane, t, row, j, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg):
     """A fix replaces position, heading and speed; a controlled boat's yaw rate stays the
     Nomoto prediction (differencing 2-degree IMU noise at 3 Hz gives ~9 deg/s of noise)."""
-    _predict(ctl, t, row, j)
-    eta, nu = ctl[C_ETA], ctl[C_NU]
-    x, y = geodetic_to_ned(ctl[C_PLANE], lat_e7 / 1e7, lon_e7 / 1e7)
+    _predict(track, t, row, j)
+    eta, nu = track[TRACK_ETA], track[TRACK_NU]
+    x, y = geodetic_to_ned(plane, lat_e7 / 1e7, lon_e7 / 1e7)
     heading = math.radians(imu_deg if imu_deg >= 0 else heading_deg)
     if j >= 0:  # the prediction's heading error corrects its yaw rate (alpha-beta)
-        bf = ctl[C_BF]
+        bf = track[TRACK_BF]
         miss = (heading - eta[row, 2] + math.pi) % (2 * math.pi) - math.pi
         since = t - bf[LAST_FIX_T, j]
         if 0.0 < since < 2.0:
@@ -130,8 +142,9 @@ def _same(buf, n, want, m):
 
 
 @njit(cache=True, inline="always")
-def controller_receive(ctl, t, src, buf, n):
-    """An answer from node src at t: a command's ACK, a connect, or data."""
+def controller_receive(ctl, track, t, src, buf, n):
+    """An answer from node src at t: a command's ACK, a connect, or data. track:
+    controller_track(ctl)."""
     j = ctl[C_NODE_BOAT][src]
     bf, bi, scratch = ctl[C_BF], ctl[C_BI], ctl[C_SCRATCH]
     if j >= 0:
@@ -153,7 +166,7 @@ def controller_receive(ctl, t, src, buf, n):
             bf[RTT_SUM, j] += t - bf[POLL_SENT_T, j]
             bi[RTT_COUNT, j] += 1
             bf[POLL_SENT_T, j] = np.nan
-        _estimate(ctl, t, bi[ROW, j], j, lon, lat, speed, heading, imu)
+        _estimate(track, ctl[C_PLANE], t, bi[ROW, j], j, lon, lat, speed, heading, imu)
         bi[HAS_DATA, j] = 1
         bi[D_LON, j], bi[D_LAT, j], bi[D_SPEED, j] = lon, lat, speed
         bi[D_HEADING, j], bi[D_IMU, j], bi[D_STATUS, j] = heading, imu, status
@@ -170,7 +183,8 @@ def controller_receive(ctl, t, src, buf, n):
             return
     code, lon, lat, speed, heading, imu, status = A.parse_data_reply(buf, n)
     if code == 0:
-        _estimate(ctl, t, leaders[L_ROW, lead], -1, lon, lat, speed, heading, imu)
+        _estimate(track, ctl[C_PLANE], t, leaders[L_ROW, lead], -1, lon, lat, speed, heading,
+                  imu)
 
 
 @njit(cache=True, inline="always")
@@ -214,9 +228,9 @@ def controller_tick(ctl, ap, net, radio, t):
 @njit(cache=True)
 def _steer(ctl, ap, net, radio, t):
     cs, bf, bi, eta, nu = ctl[C_SCALARS], ctl[C_BF], ctl[C_BI], ctl[C_ETA], ctl[C_NU]
-    boat_of_row = ctl[C_BOAT_OF_ROW]
+    boat_of_row, track = ctl[C_BOAT_OF_ROW], controller_track(ctl)
     for row in range(eta.shape[0]):  # dead reckoning to now
-        _predict(ctl, t, row, boat_of_row[row])
+        _predict(track, t, row, boat_of_row[row])
     p, s, si, points, leg_speed, events = ap
     drop_breadcrumbs(t, p, s, si, points, leg_speed, eta, events, 0)
     substeps = math.ceil(cs[PERIOD] / MAX_SUBSTEP_S)

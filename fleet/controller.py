@@ -34,6 +34,7 @@ from fleet.geo import Origin, geodetic_to_ned
 from links import arduino as A
 from links.arduino import BoatData, Op, status_text
 from links.bridge import STEER_AUTO, STEER_IDLE, STEER_OFF, STEER_STICKS
+from links.compiled import leaf
 from links.mavlink import ACCEPTED, FAILED, Outcome
 from links.network import net_send
 from vessels.catalog import VesselType
@@ -141,7 +142,7 @@ def _same(buf, n, want, m):
     return True
 
 
-@njit(cache=True, inline="always")
+@leaf
 def controller_receive(ctl, track, t, src, buf, n):
     """An answer from node src at t: a command's ACK, a connect, or data. track:
     controller_track(ctl)."""

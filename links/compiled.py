@@ -9,6 +9,12 @@ Threads: the per-vessel kernels (autopilot, physics, metrics) share the vessels 
 threads; starting a parallel region costs about 10 us, more than a small fleet's whole step,
 so a fleet below PARALLEL_MIN_VESSELS steps on one thread. A sweep runs its runs in parallel
 and caps every run at one thread (`cap_threads`).
+
+Leaves: numba counts a reference, atomically, to every array a compiled function is handed or
+binds, at every call; for a helper run per datagram or per board that costs more than its work
+(an enqueue: 103 ns, 48 without). `leaf` compiles such a helper without the runtime's
+reference counting: it must neither allocate nor keep an array (numba refuses to compile one
+that does), and its callers hold the arrays it is handed.
 """
 
 from __future__ import annotations
@@ -22,6 +28,11 @@ import numba
 PACKAGES = ("vessels", "fleet", "links")
 PARALLEL_MIN_VESSELS = 256
 _thread_cap: int | None = None
+
+
+def leaf(fn):
+    """Compile fn (cached) without reference counting; see the module's docstring."""
+    return numba.njit(cache=True, _nrt=False)(fn)
 
 
 def configure_cache() -> None:

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from links.arduino import MAX_REPLY
+from links.compiled import leaf
 from links.radio import RadioLinks, transmit_one
 
 WIRED_LATENCY_S = 0.0002  # Ethernet hop and the router's switching
@@ -95,7 +96,8 @@ def _enqueue(net, deliver_t, sent_t, src, dst, buf, n):
     seq = count[NEXT_SEQ]
     qi[slot, SEQ], qi[slot, SRC], qi[slot, DST], qi[slot, LENGTH] = seq, src, dst, n
     count[NEXT_SEQ] += 1
-    qp[slot, :n] = buf[:n]
+    for b in range(n):  # byte by byte: a slice assignment may copy its source
+        qp[slot, b] = buf[b]
     j = count[HEAP_SIZE]
     count[HEAP_SIZE] += 1
     while j > 0:  # sift up: parents later than the new entry move down
@@ -108,7 +110,7 @@ def _enqueue(net, deliver_t, sent_t, src, dst, buf, n):
     return True
 
 
-@njit(cache=True, inline="always")
+@leaf
 def net_send(net, radio, t, src, dst, buf, n):
     """Send buf[:n] from node src to node dst at t: the Wi-Fi hop (if any) decided and
     recorded, the datagram queued with its delivery time. False (and counted in SEND_FAILED)
@@ -141,7 +143,7 @@ def net_send(net, radio, t, src, dst, buf, n):
     return _enqueue(net, t + 2 * WIRED_LATENCY_S + latency, t, src, dst, buf, n)
 
 
-@njit(cache=True, inline="always")
+@leaf
 def net_pop(net, t):
     """The slot of the earliest datagram delivered by t, out of the queue, or -1. The caller
     reads it (Q_INT, Q_PAYLOAD) and then returns the slot with net_release."""
@@ -169,7 +171,7 @@ def net_pop(net, t):
     return top
 
 
-@njit(cache=True, inline="always")
+@leaf
 def net_release(net, slot):
     count = net[Q_COUNT]
     net[Q_FREE][count[FREE_TOP]] = slot

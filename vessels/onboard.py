@@ -23,6 +23,7 @@ from numba import njit
 
 from links import arduino as A
 from links.arduino import LAT_LON_SCALE, REASONS, BoatData, status_text
+from links.compiled import leaf
 
 CRANK_S = 4.0  # RR_start(): the starter runs for four seconds
 M_PER_DEG_LAT = 111_320.0
@@ -82,7 +83,7 @@ def board_status(bi, k):
     return s
 
 
-@njit(cache=True, inline="always")
+@leaf
 def board_handle(bf, bi, k, t, buf, n, reply, events, count):
     """Board k takes datagram buf[:n] at t; the length of its answer in reply, or -1."""
     op, steering, throttle = A.parse_command(buf, n)
@@ -128,7 +129,7 @@ def board_handle(bf, bi, k, t, buf, n, reply, events, count):
     return A.write_reply(op, reply)
 
 
-@njit(cache=True, inline="always")
+@leaf
 def board_step(bf, bi, noise, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
     """Board k's timers, its failsafe and its GPS / IMU at t (the true pose given). Returns
     the silence (s) when the failsafe fires now, else NaN: the caller records the event (so

@@ -79,7 +79,7 @@ def _event(ctl, t, kind, j, value):
 
 # What the estimates need, as a tuple of its own (eta, nu, estimate time, boat floats, Nomoto
 # parameters): numba counts a reference to every array of a tuple handed to a helper, at
-# every call, so the per-datagram helpers take this one and not the controller's seventeen.
+# every call, so the prediction of every row at each steering takes five, not seventeen.
 TRACK_ETA, TRACK_NU, TRACK_T, TRACK_BF, TRACK_NOMOTO = range(5)
 
 

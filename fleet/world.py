@@ -4,7 +4,9 @@ One step, for every vessel at once (design.md, "How data flows"):
     autopilot (ideal loop, true state) -> propulsion (throttle pot, engine lag, handlebar motor)
     -> jet forces -> hull nu_dot (Fossen 3-DOF, current) -> integrate nu
     -> pymunk: set world-frame velocities in one batch call, space.step integrates the pose and
-       resolves hull contacts, read pose and velocity back in one batch call -> body frame.
+       resolves hull contacts, read pose and velocity back in one batch call -> body frame
+       (only when two hulls may touch within the step; otherwise the world takes the same
+       pose step itself, World._may_touch).
 The per-vessel arithmetic runs in compiled loops (numba) over the arrays: a Python-level
 step costs a handful of calls whatever the fleet size.
 Frames: local NED, x north, y east, psi clockwise from north. pymunk's (x, y, angle) are used as

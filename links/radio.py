@@ -1,6 +1,6 @@
 """2.4 GHz Wi-Fi between small boats: which datagrams arrive, and when.
 
-The model of notes/link-model.md, evaluated for every datagram sent in a step at once:
+The model of notes/link-model.md, evaluated for each datagram when it is sent:
     two-ray path loss over sea water (antenna heights, vertical polarisation, roughness)
     -> link budget (power, gains, a lumped excess loss) + slow shadowing (AR(1) in dB)
        + a Gilbert-Elliott blockage state (bursts of a few dB more loss)

@@ -95,6 +95,16 @@ def test_link_decisions_are_deterministic_and_independent_of_other_links():
     assert not (a[:, 0] == a[:, 1]).all()  # but links are not copies of each other
 
 
+def test_a_link_takes_its_draws_in_stream_order_across_refills():
+    """The fixed model decides on a datagram's first uniform; its datagrams take three each
+    (blockage, host jitter twice), so datagram i is decided by the link's uniform 3 i, through
+    many refills and wraps of the link's ring."""
+    r = links(LinkParams(model="fixed", drop_pct=50), seed=7)
+    got = np.array([r.transmit([0], k * 0.3, 50.0, 0.0, 36).delivered[0] for k in range(2000)])
+    uniforms = link_generators(np.random.SeedSequence(7), 1)[0].spawn(2)[1].random(6000)
+    assert (got == (uniforms[::3] >= 0.5)).all()
+
+
 def test_disc_and_fixed_models():
     disc = LinkParams(model="disc", range_m=100, drop_pct=10, latency_ms=3)
     assert loss_at(150, params=disc) == 1.0

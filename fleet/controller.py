@@ -84,8 +84,8 @@ TRACK_ETA, TRACK_NU, TRACK_T, TRACK_BF, TRACK_NOMOTO = range(5)
 
 
 @njit(cache=True, inline="always")
-def controller_track(ctl):
-    """The estimates' tables of the controller's (for controller_receive; once a kernel call)."""
+def _track(ctl):
+    """The estimates' tables of the controller's, once a kernel call."""
     return ctl[C_ETA], ctl[C_NU], ctl[C_ESTIMATE_T], ctl[C_BF], ctl[C_NOMOTO]
 
 
@@ -143,10 +143,9 @@ def _same(buf, n, want, m):
 
 
 @leaf
-def controller_receive(ctl, track, t, src, buf, n):
-    """An answer from node src at t: a command's ACK, a connect, or data. track:
-    controller_track(ctl)."""
-    j = ctl[C_NODE_BOAT][src]
+def controller_receive(ctl, t, src, buf, n):
+    """An answer from node src at t: a command's ACK, a connect, or data."""
+    j, track = ctl[C_NODE_BOAT][src], _track(ctl)
     bf, bi, scratch = ctl[C_BF], ctl[C_BI], ctl[C_SCRATCH]
     if j >= 0:
         if bi[Q_LEN, j]:
@@ -229,7 +228,7 @@ def controller_tick(ctl, ap, net, radio, t):
 @njit(cache=True)
 def _steer(ctl, ap, net, radio, t):
     cs, bf, bi, eta, nu = ctl[C_SCALARS], ctl[C_BF], ctl[C_BI], ctl[C_ETA], ctl[C_NU]
-    boat_of_row, track = ctl[C_BOAT_OF_ROW], controller_track(ctl)
+    boat_of_row, track = ctl[C_BOAT_OF_ROW], _track(ctl)
     for row in range(eta.shape[0]):  # dead reckoning to now
         _predict(track, t, row, boat_of_row[row])
     p, s, si, points, leg_speed, events = ap

@@ -22,13 +22,7 @@ import numpy as np
 from numba import njit
 
 from fleet.autopilot import tables as T
-from fleet.controller import (
-    BoatSpec,
-    Controller,
-    controller_receive,
-    controller_tick,
-    controller_track,
-)
+from fleet.controller import BoatSpec, Controller, controller_receive, controller_tick
 from fleet.firmware import FirmwareBoard
 from fleet.geo import ned_to_geodetic
 from fleet.scenario import Scenario, VesselConfig, start_ned
@@ -119,7 +113,6 @@ def deliver(t, net, radio, bt, ctl, due_t):
     for the caller to handle and release, or -1 when all due are handled."""
     qt, qi, qp = net[N.Q_TIME], net[N.Q_INT], net[N.Q_PAYLOAD]
     bf, bi, _, events, count, reply = bt
-    track = controller_track(ctl)
     while True:
         slot = net_pop(net, t)
         if slot < 0:
@@ -128,7 +121,7 @@ def deliver(t, net, radio, bt, ctl, due_t):
         at = qt[slot, N.DELIVER_T]
         k = dst - 1
         if dst == 0:
-            controller_receive(ctl, track, at, src, qp[slot], n)
+            controller_receive(ctl, at, src, qp[slot], n)
         elif k < bi.shape[1]:
             m = board_handle(bf, bi, k, at, qp[slot], n, reply, events, count)
             due_t[k] = board_next_due(bf, bi, k)

@@ -22,114 +22,121 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from fleet.autopilot import tables as T
 from fleet.autopilot.autopilot import Autopilot, VesselPlan, control_step
 from fleet.autopilot.follow import drop_breadcrumbs
-from fleet.autopilot.tuning import nomoto, nomoto_params
-from fleet.geo import Origin, geodetic_to_ned
+from fleet.autopilot.tuning import nomoto_params
+from fleet.estimation import EstimateField, Estimates, estimates, predict, take_fix
+from fleet.geo import Origin
 from links import arduino as A
 from links.arduino import BoatData, Op, status_text
-from links.bridge import STEER_AUTO, STEER_IDLE, STEER_OFF, STEER_STICKS
+from links.commands import (
+    ACCEPTED,
+    FAILED,
+    STEER_AUTO,
+    STEER_IDLE,
+    STEER_OFF,
+    STEER_STICKS,
+    Outcome,
+)
 from links.compiled import leaf
-from links.mavlink import ACCEPTED, FAILED, Outcome
 from links.network import net_send
+from links.table import Fields
 from vessels.catalog import VesselType
+from vessels.waterjet import Actuation
 
 AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_RELAY_AUT)
 MANUAL_STARTUP = (Op.RR_CONNECT,)
 MAX_SUBSTEP_S = 0.05  # the controller's autopilot advances a period in steps of at most this
-YAW_RATE_GAIN = 0.3  # beta of the alpha-beta heading estimate
 QUEUE_CAPACITY = 32  # state-changing commands waiting for their ACK, per boat
 STEER_KINDS = (STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF)
 AUTO, STICKS, IDLE, OFF = range(len(STEER_KINDS))
 
-# Per controlled boat, float fields: the last answer's time, the pending poll's send time
-# (NaN: none), round trips summed, the last setNav's handlebar, the last fix's time, sticks.
-(DATA_T, POLL_SENT_T, RTT_SUM, HANDLEBAR_RAD, LAST_FIX_T, STICK_DEG, STICK_PCT) = range(7)
-BOAT_FLOATS = 7
-# Integer fields: its autopilot row and node, the mode, the command queue, the last answer.
-(ROW, NODE, MANUAL, STARTED, STEER, SEND_NEXT, RTT_COUNT, Q_HEAD, Q_LEN, HAS_DATA, D_LON,
- D_LAT, D_SPEED, D_HEADING, D_IMU, D_STATUS) = range(16)
-BOAT_INTS = 16
-# Per tracked leader: its row and node, an ego boat or not, connected yet.
-L_ROW, L_NODE, L_EB, L_CONNECTED = range(4)
-# Scalars.
-NEXT_POLL_T, NEXT_STEER_T, PERIOD, REPLY_WAIT, SELF_NODE = range(5)
+class BoatFloat(Fields):
+    """Per controlled boat: timers and the last commands (one column per boat)."""
+
+    DATA_T = "s", "when its last answer came (-inf: none yet)"
+    POLL_SENT_T = "s", "when the pending RR_getData went out (NaN: none pending)"
+    RTT_SUM = "s", "round trips of answered polls, summed"
+    STICK_DEG = "deg", "a remote driver's handlebar"
+    STICK_PCT = "%", "a remote driver's throttle"
+
+
+class BoatInt(Fields):
+    """Per controlled boat: its rows, the steering, the command queue and the last answer."""
+
+    ROW = "-", "its row in the controller's autopilot"
+    NODE = "-", "its board's network node"
+    MANUAL = "0/1", "the rider drives (the Manual mode)"
+    STARTED = "0/1", "its startup commands are through"
+    STEER = "-", "what each period sends: AUTO, STICKS, IDLE or OFF"
+    SEND_NEXT = "0/1", "send the next queued command now (an ACK came)"
+    RTT_COUNT = "-", "answered polls"
+    Q_HEAD = "-", "the command queue's head"
+    Q_LEN = "-", "commands waiting for their ACK"
+    HAS_DATA = "0/1", "an answer has come"
+    D_LON = "1e-7 deg", "the last answer's longitude"
+    D_LAT = "1e-7 deg", "the last answer's latitude"
+    D_SPEED = "cm/s", "the last answer's speed"
+    D_HEADING = "deg", "the last answer's GPS course"
+    D_IMU = "deg", "the last answer's IMU heading"
+    D_STATUS = "-", "the last answer's status flags (links.arduino.STATUS_*)"
+
+
+class Leader(Fields):
+    """Per tracked leader (polled, not steered)."""
+
+    ROW = "-", "its row in the controller's autopilot"
+    NODE = "-", "its board's network node"
+    EB = "0/1", "an ego boat (EB_getData), else a Rescuerunner"
+    CONNECTED = "0/1", "it has answered its connect"
+
+
+class CtlScalar(Fields):
+    """The controller's own timers and settings."""
+
+    NEXT_POLL_T = "s", "when the next period's polls go out"
+    NEXT_STEER_T = "s", "when the period's setNavs go out (inf: sent)"
+    PERIOD = "s", "the control period"
+    REPLY_WAIT = "s", "how long answers are awaited before steering"
+    SELF_NODE = "-", "the controller's own network node"
+
+
 # Events: rows (t, kind, boat, value).
 EV_ACKED, EV_STARTED = range(2)
-# The tables, in the order of Controller.tables.
-(C_BF, C_BI, C_QUEUE, C_LEADERS, C_SCALARS, C_ETA, C_NU, C_ESTIMATE_T, C_BOAT_OF_ROW,
- C_NODE_BOAT, C_NODE_LEADER, C_NOMOTO, C_EVENTS, C_EVENT_COUNT, C_SCRATCH,
- C_NONE_EXTERNAL, C_PLANE) = range(17)
+
+
+class CtlTables(NamedTuple):
+    """What the compiled controller functions take (Controller.tables)."""
+
+    bf: np.ndarray  # BoatFloat
+    bi: np.ndarray  # BoatInt
+    queue: np.ndarray  # (boats, QUEUE_CAPACITY): command codes waiting for their ACK
+    leaders: np.ndarray  # Leader
+    scalars: np.ndarray  # CtlScalar
+    estimates: Estimates  # fleet.estimation: what is known of each row
+    node_boat: np.ndarray  # per network node: its controlled boat, -1: none
+    node_leader: np.ndarray  # per network node: its tracked leader, -1: none
+    events: np.ndarray  # (rows, 4): t, kind, boat, value
+    event_count: np.ndarray  # (1,)
+    scratch: np.ndarray  # uint8: a datagram being written
+    command: np.ndarray  # Actuation: what the controller's autopilot asks of each row
+    none_external: np.ndarray  # bool per row, all False: the controller steers every row
+    plane: np.ndarray  # the origin's tangent plane (fleet.geo)
 
 
 # -- compiled ---------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
 def _event(ctl, t, kind, j, value):
-    ev, count = ctl[C_EVENTS], ctl[C_EVENT_COUNT]
+    ev, count = ctl.events, ctl.event_count
     n = count[0]
     if n < ev.shape[0]:
         ev[n, 0], ev[n, 1], ev[n, 2], ev[n, 3] = t, kind, j, value
     count[0] = n + 1  # past the buffer: the caller sees the overflow
-
-
-# What the estimates need, as a tuple of its own (eta, nu, estimate time, boat floats, Nomoto
-# parameters): numba counts a reference to every array of a tuple handed to a helper, at
-# every call, so the prediction of every row at each steering takes five, not seventeen.
-TRACK_ETA, TRACK_NU, TRACK_T, TRACK_BF, TRACK_NOMOTO = range(5)
-
-
-@njit(cache=True, inline="always")
-def _track(ctl):
-    """The estimates' tables of the controller's, once a kernel call."""
-    return ctl[C_ETA], ctl[C_NU], ctl[C_ESTIMATE_T], ctl[C_BF], ctl[C_NOMOTO]
-
-
-@njit(cache=True, inline="always")
-def _predict(track, t, row, j):
-    """Move row's estimate to time t: position along its heading at its speed; for a
-    controlled boat j the heading and yaw rate by the first-order Nomoto model under the
-    handlebar last commanded, r -> K delta with time constant T (Eq. 3.26). Without it an
-    answer lost during a turn leaves the heading 10-20 degrees stale and the loop
-    overshoots; a leader's heading (j < 0) is held."""
-    eta, nu, est = track[TRACK_ETA], track[TRACK_NU], track[TRACK_T]
-    age = t - est[row]
-    if age <= 0.0:
-        return
-    psi0 = eta[row, 2]
-    if j >= 0:
-        k, tau = nomoto(track[TRACK_NOMOTO][:, j], max(nu[row, 0], 1.0))
-        r_ss, r0 = k * track[TRACK_BF][HANDLEBAR_RAD, j], nu[row, 2]
-        decay = math.exp(-age / tau)
-        eta[row, 2] += r_ss * age + (r0 - r_ss) * tau * (1.0 - decay)
-        nu[row, 2] = r_ss + (r0 - r_ss) * decay
-    mid = 0.5 * (psi0 + eta[row, 2])
-    eta[row, 0] += nu[row, 0] * math.cos(mid) * age
-    eta[row, 1] += nu[row, 0] * math.sin(mid) * age
-    est[row] = t
-
-
-@njit(cache=True, inline="always")
-def _estimate(track, plane, t, row, j, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg):
-    """A fix replaces position, heading and speed; a controlled boat's yaw rate stays the
-    Nomoto prediction (differencing 2-degree IMU noise at 3 Hz gives ~9 deg/s of noise)."""
-    _predict(track, t, row, j)
-    eta, nu = track[TRACK_ETA], track[TRACK_NU]
-    x, y = geodetic_to_ned(plane, lat_e7 / 1e7, lon_e7 / 1e7)
-    heading = math.radians(imu_deg if imu_deg >= 0 else heading_deg)
-    if j >= 0:  # the prediction's heading error corrects its yaw rate (alpha-beta)
-        bf = track[TRACK_BF]
-        miss = (heading - eta[row, 2] + math.pi) % (2 * math.pi) - math.pi
-        since = t - bf[LAST_FIX_T, j]
-        if 0.0 < since < 2.0:
-            nu[row, 2] += YAW_RATE_GAIN * miss / since
-        bf[LAST_FIX_T, j] = t
-    eta[row, 0], eta[row, 1], eta[row, 2] = x, y, heading
-    nu[row, 0] = speed_cms / 100.0
 
 
 @njit(cache=True, inline="always")
@@ -145,52 +152,53 @@ def _same(buf, n, want, m):
 @leaf
 def controller_receive(ctl, t, src, buf, n):
     """An answer from node src at t: a command's ACK, a connect, or data."""
-    j, track = ctl[C_NODE_BOAT][src], _track(ctl)
-    bf, bi, scratch = ctl[C_BF], ctl[C_BI], ctl[C_SCRATCH]
+    j = ctl.node_boat[src]
+    bf, bi, scratch = ctl.bf, ctl.bi, ctl.scratch
     if j >= 0:
-        if bi[Q_LEN, j]:
-            m = A.write_reply(ctl[C_QUEUE][j, bi[Q_HEAD, j]], scratch)
+        if bi[BoatInt.Q_LEN, j]:
+            m = A.write_reply(ctl.queue[j, bi[BoatInt.Q_HEAD, j]], scratch)
             if _same(buf, n, scratch, m):
-                bi[Q_HEAD, j] = (bi[Q_HEAD, j] + 1) % ctl[C_QUEUE].shape[1]
-                bi[Q_LEN, j] -= 1
-                bi[SEND_NEXT, j] = bi[Q_LEN, j] > 0
+                bi[BoatInt.Q_HEAD, j] = (bi[BoatInt.Q_HEAD, j] + 1) % ctl.queue.shape[1]
+                bi[BoatInt.Q_LEN, j] -= 1
+                bi[BoatInt.SEND_NEXT, j] = bi[BoatInt.Q_LEN, j] > 0
                 _event(ctl, t, EV_ACKED, j, 0.0)
-                if bi[Q_LEN, j] == 0 and not bi[STARTED, j]:
-                    bi[STARTED, j] = 1
-                    _event(ctl, t, EV_STARTED, j, bi[MANUAL, j])
+                if bi[BoatInt.Q_LEN, j] == 0 and not bi[BoatInt.STARTED, j]:
+                    bi[BoatInt.STARTED, j] = 1
+                    _event(ctl, t, EV_STARTED, j, bi[BoatInt.MANUAL, j])
                 return
         code, lon, lat, speed, heading, imu, status = A.parse_data_reply(buf, n)
         if code < 0:
             return
-        if not math.isnan(bf[POLL_SENT_T, j]):
-            bf[RTT_SUM, j] += t - bf[POLL_SENT_T, j]
-            bi[RTT_COUNT, j] += 1
-            bf[POLL_SENT_T, j] = np.nan
-        _estimate(track, ctl[C_PLANE], t, bi[ROW, j], j, lon, lat, speed, heading, imu)
-        bi[HAS_DATA, j] = 1
-        bi[D_LON, j], bi[D_LAT, j], bi[D_SPEED, j] = lon, lat, speed
-        bi[D_HEADING, j], bi[D_IMU, j], bi[D_STATUS, j] = heading, imu, status
-        bf[DATA_T, j] = t
+        if not math.isnan(bf[BoatFloat.POLL_SENT_T, j]):
+            bf[BoatFloat.RTT_SUM, j] += t - bf[BoatFloat.POLL_SENT_T, j]
+            bi[BoatInt.RTT_COUNT, j] += 1
+            bf[BoatFloat.POLL_SENT_T, j] = np.nan
+        take_fix(ctl.estimates, ctl.plane, t, bi[BoatInt.ROW, j], lon, lat, speed, heading, imu)
+        bi[BoatInt.HAS_DATA, j] = 1
+        bi[BoatInt.D_LON, j], bi[BoatInt.D_LAT, j], bi[BoatInt.D_SPEED, j] = lon, lat, speed
+        bi[BoatInt.D_HEADING, j], bi[BoatInt.D_IMU, j] = heading, imu
+        bi[BoatInt.D_STATUS, j] = status
+        bf[BoatFloat.DATA_T, j] = t
         return
-    lead = ctl[C_NODE_LEADER][src]
+    lead = ctl.node_leader[src]
     if lead < 0:
         return
-    leaders = ctl[C_LEADERS]
+    leaders = ctl.leaders
     for op in (A.EB_CONNECT, A.RR_CONNECT):
         m = A.write_reply(op, scratch)
         if _same(buf, n, scratch, m):
-            leaders[L_CONNECTED, lead] = 1
+            leaders[Leader.CONNECTED, lead] = 1
             return
     code, lon, lat, speed, heading, imu, status = A.parse_data_reply(buf, n)
     if code == 0:
-        _estimate(track, ctl[C_PLANE], t, leaders[L_ROW, lead], -1, lon, lat, speed, heading,
-                  imu)
+        take_fix(ctl.estimates, ctl.plane, t, leaders[Leader.ROW, lead], lon, lat, speed,
+                 heading, imu)
 
 
 @njit(cache=True, inline="always")
 def _send_command(ctl, net, radio, t, node, op):
-    scratch = ctl[C_SCRATCH]
-    net_send(net, radio, t, int(ctl[C_SCALARS][SELF_NODE]), node, scratch,
+    scratch = ctl.scratch
+    net_send(net, radio, t, int(ctl.scalars[CtlScalar.SELF_NODE]), node, scratch,
              A.write_command(op, scratch))
 
 
@@ -198,60 +206,61 @@ def _send_command(ctl, net, radio, t, node, op):
 def controller_tick(ctl, ap, net, radio, t):
     """Every world step: the period's polls (and commands still unacknowledged), the next
     command after an ACK, and setNav once the answers have had reply_wait to come."""
-    cs, bf, bi, queue, leaders = (ctl[C_SCALARS], ctl[C_BF], ctl[C_BI], ctl[C_QUEUE],
-                                  ctl[C_LEADERS])
-    if t + 1e-9 >= cs[NEXT_POLL_T]:
-        cs[NEXT_POLL_T] += cs[PERIOD]
+    cs, bf, bi, queue, leaders = ctl.scalars, ctl.bf, ctl.bi, ctl.queue, ctl.leaders
+    if t + 1e-9 >= cs[CtlScalar.NEXT_POLL_T]:
+        cs[CtlScalar.NEXT_POLL_T] += cs[CtlScalar.PERIOD]
         for lead in range(leaders.shape[1]):
-            eb = leaders[L_EB, lead]
-            if leaders[L_CONNECTED, lead]:
+            eb = leaders[Leader.EB, lead]
+            if leaders[Leader.CONNECTED, lead]:
                 op = A.EB_GET_DATA if eb else A.RR_GET_DATA
             else:
                 op = A.EB_CONNECT if eb else A.RR_CONNECT
-            _send_command(ctl, net, radio, t, leaders[L_NODE, lead], op)
+            _send_command(ctl, net, radio, t, leaders[Leader.NODE, lead], op)
         for j in range(bi.shape[1]):
-            if bi[Q_LEN, j]:  # resend until acknowledged
-                _send_command(ctl, net, radio, t, bi[NODE, j], queue[j, bi[Q_HEAD, j]])
+            if bi[BoatInt.Q_LEN, j]:  # resend until acknowledged
+                _send_command(ctl, net, radio, t, bi[BoatInt.NODE, j],
+                              queue[j, bi[BoatInt.Q_HEAD, j]])
             else:
-                bf[POLL_SENT_T, j] = t
-                _send_command(ctl, net, radio, t, bi[NODE, j], A.RR_GET_DATA)
-        cs[NEXT_STEER_T] = t + cs[REPLY_WAIT]
+                bf[BoatFloat.POLL_SENT_T, j] = t
+                _send_command(ctl, net, radio, t, bi[BoatInt.NODE, j], A.RR_GET_DATA)
+        cs[CtlScalar.NEXT_STEER_T] = t + cs[CtlScalar.REPLY_WAIT]
     for j in range(bi.shape[1]):
-        if bi[SEND_NEXT, j] and bi[Q_LEN, j]:
-            _send_command(ctl, net, radio, t, bi[NODE, j], queue[j, bi[Q_HEAD, j]])
-        bi[SEND_NEXT, j] = 0
-    if t + 1e-9 >= cs[NEXT_STEER_T]:
-        cs[NEXT_STEER_T] = np.inf
+        if bi[BoatInt.SEND_NEXT, j] and bi[BoatInt.Q_LEN, j]:
+            _send_command(ctl, net, radio, t, bi[BoatInt.NODE, j],
+                          queue[j, bi[BoatInt.Q_HEAD, j]])
+        bi[BoatInt.SEND_NEXT, j] = 0
+    if t + 1e-9 >= cs[CtlScalar.NEXT_STEER_T]:
+        cs[CtlScalar.NEXT_STEER_T] = np.inf
         _steer(ctl, ap, net, radio, t)
 
 
 @njit(cache=True)
 def _steer(ctl, ap, net, radio, t):
-    cs, bf, bi, eta, nu = ctl[C_SCALARS], ctl[C_BF], ctl[C_BI], ctl[C_ETA], ctl[C_NU]
-    boat_of_row, track = ctl[C_BOAT_OF_ROW], _track(ctl)
-    for row in range(eta.shape[0]):  # dead reckoning to now
-        _predict(track, t, row, boat_of_row[row])
-    p, s, si, points, leg_speed, events = ap
-    drop_breadcrumbs(t, p, s, si, points, leg_speed, eta, events, 0)
-    substeps = math.ceil(cs[PERIOD] / MAX_SUBSTEP_S)
+    cs, bf, bi, est = ctl.scalars, ctl.bf, ctl.bi, ctl.estimates
+    for row in range(est.eta.shape[0]):  # dead reckoning to now
+        predict(est, t, row)
+    drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, est.eta,
+                     ap.events, 0)
+    period = cs[CtlScalar.PERIOD]
+    substeps = math.ceil(period / MAX_SUBSTEP_S)
     for _ in range(substeps):
-        control_step(p, s, si, points, leg_speed, eta, nu, cs[PERIOD] / substeps, events,
-                     ctl[C_NONE_EXTERNAL])
-    scratch = ctl[C_SCRATCH]
+        control_step(ap, est.eta, est.nu, period / substeps, ctl.command, ctl.none_external, 0)
+    scratch = ctl.scratch
     for j in range(bi.shape[1]):
-        if not bi[STARTED, j] or bi[STEER, j] == OFF:
+        if not bi[BoatInt.STARTED, j] or bi[BoatInt.STEER, j] == OFF:
             continue
-        if bi[STEER, j] == AUTO:
-            steering_deg = math.degrees(s[T.HANDLEBAR_CMD, bi[ROW, j]])
-            throttle_pct = s[T.THROTTLE_CMD, bi[ROW, j]]
-        elif bi[STEER, j] == STICKS:
-            steering_deg, throttle_pct = bf[STICK_DEG, j], bf[STICK_PCT, j]
+        row = bi[BoatInt.ROW, j]
+        if bi[BoatInt.STEER, j] == AUTO:
+            steering_deg = math.degrees(ctl.command[Actuation.HELM_RAD, row])
+            throttle_pct = ctl.command[Actuation.THROTTLE_PCT, row]
+        elif bi[BoatInt.STEER, j] == STICKS:
+            steering_deg, throttle_pct = bf[BoatFloat.STICK_DEG, j], bf[BoatFloat.STICK_PCT, j]
         else:
             steering_deg = throttle_pct = 0.0
         n = A.write_set_nav(steering_deg, throttle_pct, scratch)
         _, sent_deg, _ = A.parse_command(scratch, n)
-        bf[HANDLEBAR_RAD, j] = math.radians(sent_deg)
-        net_send(net, radio, t, int(cs[SELF_NODE]), bi[NODE, j], scratch, n)
+        est.f[EstimateField.HANDLEBAR_RAD, row] = math.radians(sent_deg)
+        net_send(net, radio, t, int(cs[CtlScalar.SELF_NODE]), bi[BoatInt.NODE, j], scratch, n)
 
 
 # -- the Python side --------------------------------------------------------------------------
@@ -273,51 +282,56 @@ class Controlled:
         self.ctl, self.j, self.row, self.node, self.manual = (controller, j, spec.row,
                                                                spec.name, spec.manual)
 
-    def _i(self, field: int) -> int:
+    def _i(self, field: BoatInt) -> int:
         return int(self.ctl.bi[field, self.j])
 
     @property
     def steer(self) -> str:
-        return STEER_KINDS[self._i(STEER)]
+        return STEER_KINDS[self._i(BoatInt.STEER)]
 
     @steer.setter
     def steer(self, kind: str) -> None:
-        self.ctl.bi[STEER, self.j] = STEER_KINDS.index(kind)
+        self.ctl.bi[BoatInt.STEER, self.j] = STEER_KINDS.index(kind)
 
     @property
     def sticks(self) -> tuple[float, float]:
         """Handlebar deg and throttle % sent while steering is STEER_STICKS."""
-        return float(self.ctl.bf[STICK_DEG, self.j]), float(self.ctl.bf[STICK_PCT, self.j])
+        bf = self.ctl.bf
+        return float(bf[BoatFloat.STICK_DEG, self.j]), float(bf[BoatFloat.STICK_PCT, self.j])
 
     @sticks.setter
     def sticks(self, value: tuple[float, float]) -> None:
-        self.ctl.bf[STICK_DEG, self.j], self.ctl.bf[STICK_PCT, self.j] = value
+        self.ctl.bf[BoatFloat.STICK_DEG, self.j], self.ctl.bf[BoatFloat.STICK_PCT, self.j] = \
+            value
 
     @property
     def started(self) -> bool:
         """The startup sequence is through."""
-        return bool(self._i(STARTED))
+        return bool(self._i(BoatInt.STARTED))
 
     @property
     def data(self) -> BoatData | None:
         """The last RR_getData answer (data_t: when it came)."""
-        if not self._i(HAS_DATA):
+        if not self._i(BoatInt.HAS_DATA):
             return None
-        return BoatData(self._i(D_LON), self._i(D_LAT), self._i(D_SPEED), self._i(D_HEADING),
-                        self._i(D_IMU), status_text(self._i(D_STATUS)))
+        return BoatData(self._i(BoatInt.D_LON), self._i(BoatInt.D_LAT),
+                        self._i(BoatInt.D_SPEED), self._i(BoatInt.D_HEADING),
+                        self._i(BoatInt.D_IMU), status_text(self._i(BoatInt.D_STATUS)))
 
     @property
     def data_t(self) -> float:
-        return float(self.ctl.bf[DATA_T, self.j]) if self._i(HAS_DATA) else -math.inf
+        if not self._i(BoatInt.HAS_DATA):
+            return -math.inf
+        return float(self.ctl.bf[BoatFloat.DATA_T, self.j])
 
     @property
     def rtt_count(self) -> int:
-        return self._i(RTT_COUNT)
+        return self._i(BoatInt.RTT_COUNT)
 
     @property
     def rtt_sum_s(self) -> float:
         """RR_getData to its answer, summed over rtt_count polls."""
-        return float(self.ctl.bf[RTT_SUM, self.j])
+        return float(self.ctl.bf[BoatFloat.RTT_SUM, self.j])
 
 
 class Controller:
@@ -329,77 +343,71 @@ class Controller:
         whose plans hold); leaders: (row, node, is an ego boat) of each tracked leader;
         start_eta: the rows' poses at t = 0, the controller's first estimate."""
         n, rows = len(boats), len(plans)
-        self.eta = np.array(start_eta, dtype=np.float64)
-        self.nu = np.zeros_like(self.eta)
+        nomotos, steered = np.zeros((10, rows)), np.zeros(rows)
+        for b in boats:
+            nomotos[:, b.row], steered[b.row] = nomoto_params(b.vtype), 1.0
+        est = estimates(start_eta, nomotos, steered)
+        self.eta, self.nu = est.eta, est.nu
         self.autopilot = Autopilot(plans, self.eta, self.nu, mission_capacity)
-        self.bf = np.zeros((BOAT_FLOATS, n))
-        self.bf[POLL_SENT_T] = np.nan
-        self.bf[DATA_T] = self.bf[LAST_FIX_T] = -np.inf
-        self.bi = np.zeros((BOAT_INTS, n), dtype=np.int64)
+        self.bf = BoatFloat.zeros(n)
+        self.bf[BoatFloat.POLL_SENT_T] = np.nan
+        self.bf[BoatFloat.DATA_T] = -np.inf
+        self.bi = BoatInt.zeros(n, dtype=np.int64)
         self.queue = np.zeros((n, QUEUE_CAPACITY), dtype=np.int64)
         self.outcomes: list[deque[Outcome | None]] = [deque() for _ in boats]
         nodes = 1 + max([node] + [b.node for b in boats] + [x[1] for x in leaders])
         node_boat = np.full(nodes, -1, dtype=np.int64)
         node_leader = np.full(nodes, -1, dtype=np.int64)
-        boat_of_row = np.full(rows, -1, dtype=np.int64)
         for j, b in enumerate(boats):
-            self.bi[ROW, j], self.bi[NODE, j], self.bi[MANUAL, j] = b.row, b.node, b.manual
-            self.bi[STEER, j] = OFF if b.manual else AUTO
-            node_boat[b.node], boat_of_row[b.row] = j, j
+            self.bi[BoatInt.ROW, j], self.bi[BoatInt.NODE, j] = b.row, b.node
+            self.bi[BoatInt.MANUAL, j] = b.manual
+            self.bi[BoatInt.STEER, j] = OFF if b.manual else AUTO
+            node_boat[b.node] = j
             for op in MANUAL_STARTUP if b.manual else AUTO_STARTUP:
                 self._push(j, op, None)
-        self.leaders = np.array([[r for r, _, _ in leaders], [x for _, x, _ in leaders],
-                                 [int(eb) for _, _, eb in leaders], [0] * len(leaders)],
-                                dtype=np.int64).reshape(4, -1)
-        for lead, (_, x, _) in enumerate(leaders):
+        lead_table = Leader.zeros(len(leaders), dtype=np.int64)
+        for lead, (row, x, eb) in enumerate(leaders):
+            lead_table[:, lead] = row, x, eb, 0
             node_leader[x] = lead
-        self.scalars = np.array([0.0, np.inf, 1.0 / rate_hz, reply_wait_s, node])
-        nomotos = np.zeros((10, n))
-        for j, b in enumerate(boats):
-            nomotos[:, j] = nomoto_params(b.vtype)
+        scalars = np.zeros(len(CtlScalar))
+        scalars[CtlScalar.NEXT_STEER_T] = np.inf
+        scalars[CtlScalar.PERIOD], scalars[CtlScalar.REPLY_WAIT] = 1.0 / rate_hz, reply_wait_s
+        scalars[CtlScalar.SELF_NODE] = node
         self.event_count = np.zeros(1, dtype=np.int64)
-        self._tables = [self.bf, self.bi, self.queue, self.leaders, self.scalars, self.eta,
-                        self.nu, np.zeros(rows), boat_of_row, node_boat, node_leader, nomotos,
-                        np.zeros((0, 4)), self.event_count,
-                        np.zeros(A.MAX_REPLY, dtype=np.uint8), self.autopilot.none_external,
-                        origin.plane]
+        self.tables = CtlTables(
+            bf=self.bf, bi=self.bi, queue=self.queue, leaders=lead_table, scalars=scalars,
+            estimates=est, node_boat=node_boat,
+            node_leader=node_leader, events=np.zeros((0, 4)), event_count=self.event_count,
+            scratch=np.zeros(A.MAX_REPLY, dtype=np.uint8),
+            command=Actuation.zeros(rows), none_external=self.autopilot.none_external,
+            plane=origin.plane)
         self.reserve_events(4 * n + 16)
         self.controlled = [Controlled(self, j, b) for j, b in enumerate(boats)]
 
     @property
-    def tables(self) -> tuple:
-        """What the compiled functions take (C_* order)."""
-        return tuple(self._tables)
-
-    @property
     def events(self) -> np.ndarray:
-        return self._tables[C_EVENTS]
+        return self.tables.events
 
     def reserve_events(self, n: int) -> None:
         """Room for n events before the next take_events (one per answer delivered, and a
-        boat's start)."""
+        boat's start); take `tables` again after a call."""
         if self.events.shape[0] < n:
-            self._tables[C_EVENTS] = np.zeros((n, 4))
-
-    @property
-    def autopilot_tables(self) -> tuple:
-        ap = self.autopilot
-        return ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, ap.events
+            self.tables = self.tables._replace(events=np.zeros((n, 4)))
 
     def _push(self, j: int, op: Op, outcome: Outcome | None) -> bool:
-        head, size = self.bi[Q_HEAD, j], self.bi[Q_LEN, j]
+        head, size = self.bi[BoatInt.Q_HEAD, j], self.bi[BoatInt.Q_LEN, j]
         if size == QUEUE_CAPACITY:
             return False
         self.queue[j, (head + size) % QUEUE_CAPACITY] = A.CODE[op]
-        self.bi[Q_LEN, j] += 1
+        self.bi[BoatInt.Q_LEN, j] += 1
         self.outcomes[j].append(outcome)
         return True
 
     def command(self, c: Controlled, op: Op, outcome: Outcome) -> None:
         """Queue a state-changing command for boat c; outcome.result is set on its ACK (FAILED
         at once when the boat has QUEUE_CAPACITY commands waiting)."""
-        if self.bi[Q_LEN, c.j] == 0:
-            self.bi[SEND_NEXT, c.j] = 1
+        if self.bi[BoatInt.Q_LEN, c.j] == 0:
+            self.bi[BoatInt.SEND_NEXT, c.j] = 1
         if not self._push(c.j, op, outcome):
             outcome.result = FAILED
 

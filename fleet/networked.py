@@ -1,52 +1,38 @@
 """The thesis's real architecture inside the world: boards, radio, network and controller.
 
-For every networked Rescuerunner: its board (vessels.onboard) drives its actuators; the
-controller host on the router's vessel (fleet.controller) talks to the boards over
-links.network, whose Wi-Fi hop between each boat and its router is decided by links.radio.
-A Rescuerunner's router is the ego boat it follows (up a convoy), else links.router.
-Vessels the controller polls as leaders get a board too (sensors and replies only).
-Per world step: actuators from the boards -> world.step() -> datagrams due are handled at
-their delivery times (boards answer, the controller listens) -> boards with a fix or a timer
-due step -> the boards' outputs -> the controller's tick; every datagram is decided by the
-radio when it is sent. The exchange runs in compiled code over the tables of the boards, the
-network, the radio and the controller: four calls a step, whatever the fleet. Firmware
-boards (processes) are the exception: their datagrams come back to Python, one by one.
+For every networked Rescuerunner: its board (fleet.boards: the Python model or the firmware)
+drives its actuators; the controller host on the router's vessel (fleet.controller) talks to
+the boards over links.network, whose Wi-Fi hop between each boat and its router is decided by
+links.radio when a datagram is sent. A Rescuerunner's router is the ego boat it follows (up a
+convoy), else links.router. Vessels the controller polls as leaders get a board too (sensors
+and replies only).
+
+Built from the scenario in three parts: the topology (who is boarded, polled, routed where;
+the network's nodes and ports), the boards, the controller. Per world step (fleet.loop): the
+boards' outputs into the actuator command (`actuate`) before the plant steps; after it,
+`exchange`: datagrams due are handled at their delivery times (boards answer, the controller
+listens), boards with a fix or a timer due step, and the controller ticks. With the model's
+boards this is four compiled calls a step, whatever the fleet.
 """
 
 from __future__ import annotations
 
-import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from fleet.autopilot import tables as T
-from fleet.controller import BoatSpec, Controller, controller_receive, controller_tick
-from fleet.firmware import FirmwareBoard
-from fleet.geo import ned_to_geodetic
-from fleet.scenario import Scenario, VesselConfig, start_ned
+from fleet.autopilot.autopilot import VesselPlan
+from fleet.autopilot.tables import ApState
+from fleet.boards import BoardSet, FirmwareBoards, ModelBoards, pulse_counter
+from fleet.controller import BoatSpec, Controller, controller_tick
+from fleet.geo import Origin
+from fleet.scenario import Links, Scenario, VesselConfig, start_ned
 from fleet.world import World
-from links import network as N
-from links.arduino import MAX_REPLY
-from links.network import Node, SimNetwork, net_pop, net_release, net_send
+from links.board_config import EB_UDP_PORT, RR_UDP_PORT
+from links.network import LogField, NetCount, Node, SimNetwork
 from links.radio import RadioLinks, link_generators
-from vessels.onboard import (
-    ENGINE,
-    ENGINE_RUNNING,
-    FAILSAFE_ACTIVE,
-    ROLE_EB,
-    ROLE_RR,
-    Boards,
-    SensorSettings,
-    board_event,
-    board_handle,
-    board_handlebar_deg,
-    board_next_due,
-    board_step,
-    board_throttle_pct,
-)
-from vessels.waterjet import ENGINE_ON, PULSE_COUNT
+from vessels.onboard import ROLE_EB, ROLE_RR, SensorSettings
 
 CONTROLLER = "ctl"  # node 0; board k is node 1 + k
 
@@ -90,67 +76,88 @@ def node_name(v: VesselConfig) -> str:
     return ("eb:" if v.type == "egoboat" else "rr:") + v.id
 
 
-# -- compiled ---------------------------------------------------------------------------------
-@njit(cache=True)
-def board_outputs(bf, bi, out_slot, handlebar, throttle, engine):
-    """Every networked board's outputs, for the world's actuators: once an exchange (the
-    world reads them only before its next step)."""
-    for k in range(out_slot.size):
-        slot = out_slot[k]
-        if slot < 0:
-            continue
-        target = board_handlebar_deg(bf, bi, k)
-        handlebar[slot] = 0.0 if math.isnan(target) else math.radians(target)
-        throttle[slot] = board_throttle_pct(bi, k)
-        engine[slot] = 1.0 if bi[ENGINE, k] == ENGINE_RUNNING else 0.0
+@dataclass(frozen=True)
+class Topology:
+    """Who is on the network: the networked vessels, the leaders the controller polls, a
+    board on each (board k is vessel boarded[k], node 1 + k), each Wi-Fi link's vessel and
+    router, and the network's nodes."""
+
+    networked: list[int]
+    polled: list[int]
+    boarded: list[int]
+    wifi: list[int]  # vessel at each Wi-Fi link's far end
+    routers: list[int]  # the router's vessel of each Wi-Fi link
+    nodes: list[Node]
+
+    @classmethod
+    def of(cls, vessels: list[VesselConfig], links: Links,
+           poll_every_egoboat: bool) -> Topology:
+        index = {v.id: i for i, v in enumerate(vessels)}
+        networked = [i for i, v in enumerate(vessels) if v.control_loop == "networked"]
+        polled = {index[vessels[i].follow.leader] for i in networked
+                  if vessels[i].follow is not None}
+        if poll_every_egoboat:
+            polled |= {i for i, v in enumerate(vessels) if v.type == "egoboat"}
+        boarded = networked + sorted(polled - set(networked))
+        routers = {i: router_of(i, vessels, index, links.router) for i in boarded}
+        wifi = [i for i in boarded if routers[i] != i]
+        link_of = {i: k for k, i in enumerate(wifi)}
+        nodes = [Node(CONTROLLER, "192.168.0.10", 0)] + [
+            Node(node_name(vessels[i]), f"192.168.{k // 100}.{101 + k % 100}",
+                 RR_UDP_PORT if vessels[i].type == "rescuerunner" else EB_UDP_PORT,
+                 link_of.get(i, -1))
+            for k, i in enumerate(boarded)]
+        return cls(networked, boarded[len(networked):], boarded, wifi,
+                   [routers[i] for i in wifi], nodes)
 
 
-@njit(cache=True)
-def deliver(t, net, radio, bt, ctl, due_t):
-    """Handle every datagram due by t at its delivery time, answers sent then (a request and
-    its answer can both arrive within one world step: the field's 6 ms round trip). Returns
-    the queue slot of a datagram for a board that is not in the table (a firmware process),
-    for the caller to handle and release, or -1 when all due are handled."""
-    qt, qi, qp = net[N.Q_TIME], net[N.Q_INT], net[N.Q_PAYLOAD]
-    bf, bi, _, events, count, reply = bt
-    while True:
-        slot = net_pop(net, t)
-        if slot < 0:
-            return -1
-        src, dst, n = qi[slot, N.SRC], qi[slot, N.DST], qi[slot, N.LENGTH]
-        at = qt[slot, N.DELIVER_T]
-        k = dst - 1
-        if dst == 0:
-            controller_receive(ctl, at, src, qp[slot], n)
-        elif k < bi.shape[1]:
-            m = board_handle(bf, bi, k, at, qp[slot], n, reply, events, count)
-            due_t[k] = board_next_due(bf, bi, k)
-            if m >= 0:
-                net_send(net, radio, at, dst, src, reply, m)
+def build_boards(sc: Scenario, vessels: list[VesselConfig], world: World, top: Topology,
+                 rngs: list[np.random.Generator], origin: Origin, radio: RadioLinks) -> BoardSet:
+    """The boards of the boarded vessels: the Python model's, or the firmware's processes."""
+    o = sc.links.onboard
+    sensors = SensorSettings(gps_rate_hz=o.gps_rate_hz, gps_sigma_m=o.gps_sigma_m,
+                             gps_speed_sigma_mps=o.gps_speed_sigma_mps,
+                             imu_sigma_deg=o.imu_sigma_deg)
+    board_vessels = np.array(top.boarded, dtype=np.int64)
+    outputs = np.array([i if i in top.networked else -1 for i in top.boarded], dtype=np.int64)
+    egoboat = [vessels[i].type == "egoboat" for i in top.boarded]
+    if o.firmware == "python":
+        types = [world.types[i] for i in top.boarded]
+        return ModelBoards([ROLE_EB if eb else ROLE_RR for eb in egoboat], board_vessels,
+                           outputs, rngs, sensors, o.failsafe_timeout_s,
+                           [t.handlebar_max_deg for t in types],
+                           [t.handlebar_rate_deg_s for t in types], origin, radio)
+    return FirmwareBoards(o.firmware, ["eb" if eb else "rr" for eb in egoboat], board_vessels,
+                          outputs, rngs, sensors, o.failsafe_timeout_s,
+                          pulse_counter(world.prop.state), origin, radio)
+
+
+def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, top: Topology,
+                     plan_of, origin: Origin, mission_capacity: int) -> Controller:
+    """The controller host: it tracks the networked vessels and their leaders, in rows of
+    its own (the networked ones first)."""
+    index = {v.id: i for i, v in enumerate(vessels)}
+    rows = top.networked + top.polled
+    row_of = {i: r for r, i in enumerate(rows)}
+    plans: list[VesselPlan] = []
+    boats = []
+    for i in rows:
+        v = vessels[i]
+        if i in top.networked:
+            lead = index[v.follow.leader] if v.follow is not None else -1
+            plans.append(plan_of(sampled(v, sc.links.controller.rate_hz), row_of.get(lead, -1)))
+            manual = v.controller is not None and v.controller.mode == "manual"
+            boats.append(BoatSpec(row_of[i], 1 + top.boarded.index(i), node_name(v),
+                                  world.types[i], manual))
         else:
-            return slot
-        net_release(net, slot)
-
-
-@njit(cache=True)
-def step_boards(t, bt, vessels, eta, world_vel, plane, due_t):
-    """Every board with a fix or a timer due by t, on its vessel's true pose; failsafe
-    events recorded in board order."""
-    bf, bi, noise, events, count, _ = bt
-    n = bi.shape[1]
-    fired = np.full(n, np.nan)
-    for k in range(n):
-        if due_t[k] > t + 1e-9:
-            continue
-        i = vessels[k]
-        lat, lon = ned_to_geodetic(plane, eta[i, 0], eta[i, 1])
-        cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
-        sog = math.hypot(world_vel[i, 0], world_vel[i, 1])
-        fired[k] = board_step(bf, bi, noise, k, t, lat, lon, sog, cog, eta[i, 2])
-        due_t[k] = board_next_due(bf, bi, k)
-    for k in range(n):
-        if not math.isnan(fired[k]):
-            board_event(events, count, t, FAILSAFE_ACTIVE, k, fired[k])
+            plans.append(plan_of(VesselConfig(id=v.id, type=v.type), -1))  # hold
+    leaders = [(row_of[i], 1 + top.boarded.index(i), vessels[i].type == "egoboat")
+               for i in top.polled]
+    start = np.array([(*start_ned(vessels[i].start, origin),
+                       math.radians(vessels[i].start.heading_deg)) for i in rows])
+    c = sc.links.controller
+    return Controller(0, boats, plans, leaders, start.reshape(-1, 3), origin, c.rate_hz,
+                      c.reply_wait_s, mission_capacity)
 
 
 class NetworkedLoop:
@@ -160,209 +167,74 @@ class NetworkedLoop:
         poll_every_egoboat: the controller tracks every ego boat, not only the leaders of
         its followers (a GCS may send a boat to follow any of them)."""
         self.world = world
-        index = {v.id: i for i, v in enumerate(vessels)}
         self.origin = sc.origin_frame()
-        links = sc.links
-        networked = [i for i, v in enumerate(vessels) if v.control_loop == "networked"]
-        polled = {index[vessels[i].follow.leader] for i in networked
-                  if vessels[i].follow is not None}
-        if poll_every_egoboat:
-            polled |= {i for i, v in enumerate(vessels) if v.type == "egoboat"}
-        polled = sorted(polled - set(networked))
-        self.networked = np.array(networked, dtype=np.int64)
-        world.external = self.networked
-        self.out_handlebar = np.zeros(len(networked))  # rad, where each board drives the bar
-        self.out_throttle = np.zeros(len(networked))  # %, what reaches each engine
-        self.out_engine = np.zeros(len(networked))  # 1.0 when running
-        self.out_motor = np.full(len(networked), np.nan)  # a firmware's motor output
-
-        # Deterministic streams: boards first, then links, from the run's seed.
-        root = np.random.SeedSequence(sc.seed)
-        board_seq, link_seq = root.spawn(2)
-        boarded = networked + polled
-        board_rngs = [np.random.default_rng(s) for s in board_seq.spawn(len(boarded))]
-        o = links.onboard
-        sensors = SensorSettings(gps_rate_hz=o.gps_rate_hz, gps_sigma_m=o.gps_sigma_m,
-                                 gps_speed_sigma_mps=o.gps_speed_sigma_mps,
-                                 imu_sigma_deg=o.imu_sigma_deg)
-        # Board k (node 1 + k) is vessel boarded[k]: the Python model's in one table, or
-        # the firmware's, a process each.
-        self.board_vessels = np.array(boarded, dtype=np.int64)
-        self.out_slot = np.array([networked.index(i) if i in networked else -1
-                                  for i in boarded], dtype=np.int64)
-        self.firmware: list[FirmwareBoard] = []
-        python = o.firmware == "python"
-        modelled = boarded if python else []  # the boards in the compiled table
-        types = [world.types[i] for i in modelled]
-        self.boards = Boards(
-            [ROLE_EB if vessels[i].type == "egoboat" else ROLE_RR for i in modelled],
-            board_rngs[:len(modelled)], sensors, o.failsafe_timeout_s,
-            [t.handlebar_max_deg for t in types], [t.handlebar_rate_deg_s for t in types])
-        try:
-            if not python:
-                for i, rng in zip(boarded, board_rngs, strict=True):
-                    self.firmware.append(self._firmware(o, vessels[i].type, world, i, rng,
-                                                        sensors))
-        except BaseException:
-            self.close()
-            raise
-        self._reply = np.zeros(MAX_REPLY, dtype=np.uint8)
-        self.due_t = np.zeros(len(boarded))  # each board's next fix or timer
-        self.node_of = {i: node_name(vessels[i]) for i in boarded}
+        top = self.topology = Topology.of(vessels, sc.links, poll_every_egoboat)
+        self.networked = np.array(top.networked, dtype=np.int64)
+        self.board_vessels = np.array(top.boarded, dtype=np.int64)
+        self.link_vessel = np.array(top.wifi, dtype=np.int64)
+        self.link_names = [vessels[i].id for i in top.wifi]
+        self.link_of = {i: k for k, i in enumerate(top.wifi)}  # vessel -> its Wi-Fi link
+        self.node_of = {i: node_name(vessels[i]) for i in top.boarded}
         self.vessel_of_node = {n: i for i, n in self.node_of.items()}
 
-        # Wi-Fi links: one per boarded vessel that is not itself a router's boat, to its router.
-        routers = {i: router_of(i, vessels, index, links.router) for i in boarded}
-        wifi = [i for i in boarded if routers[i] != i]
-        self.link_vessel = np.array(wifi, dtype=np.int64)
-        link_index = {i: k for k, i in enumerate(wifi)}
-        params = [links.per_link.get(vessels[i].id, links.radio) for i in wifi]
-        self.radio = RadioLinks(params, link_generators(link_seq, len(wifi)))
-        nodes = [Node(CONTROLLER, "192.168.0.10", 0)] + [
-            Node(self.node_of[i], f"192.168.{k // 100}.{101 + k % 100}",
-                 2390 if vessels[i].type == "rescuerunner" else 2391, link_index.get(i, -1))
-            for k, i in enumerate(boarded)]
-        self.net = SimNetwork(nodes, self.radio, np.array([wifi, [routers[i] for i in wifi]]),
+        # Deterministic streams: boards first, then links, from the run's seed.
+        board_seq, link_seq = np.random.SeedSequence(sc.seed).spawn(2)
+        params = [sc.links.per_link.get(vessels[i].id, sc.links.radio) for i in top.wifi]
+        self.radio = RadioLinks(params, link_generators(link_seq, len(top.wifi)))
+        self.net = SimNetwork(top.nodes, self.radio, np.array([top.wifi, top.routers]),
                               world.eta, world.world_vel)
-        self.link_names = [vessels[i].id for i in wifi]
-
-        # The controller tracks the networked vessels and their leaders, in its own tables.
-        rows = networked + polled
-        row_of = {i: r for r, i in enumerate(rows)}
-        plans, boats = [], []
-        for i in rows:
-            v = vessels[i]
-            lead = index[v.follow.leader] if v.follow is not None else -1
-            if i in networked:
-                plans.append(plan_of(sampled(v, links.controller.rate_hz),
-                                     row_of.get(lead, -1)))
-                manual = v.controller is not None and v.controller.mode == "manual"
-                boats.append(BoatSpec(row_of[i], 1 + boarded.index(i), self.node_of[i],
-                                      world.types[i], manual))
-            else:
-                plans.append(plan_of(VesselConfig(id=v.id, type=v.type), -1))  # hold
-        leaders = [(row_of[i], 1 + boarded.index(i), vessels[i].type == "egoboat")
-                   for i in polled]
-        start = np.array([(*start_ned(vessels[i].start, self.origin),
-                           math.radians(vessels[i].start.heading_deg)) for i in rows])
-        c = links.controller
-        self.controller = Controller(0, boats, plans, leaders, start.reshape(-1, 3),
-                                     self.origin, c.rate_hz, c.reply_wait_s, mission_capacity)
+        self.boards = build_boards(sc, vessels, world, top,
+                                   [np.random.default_rng(s)
+                                    for s in board_seq.spawn(len(top.boarded))],
+                                   self.origin, self.radio)
+        self.controller = build_controller(sc, vessels, world, top, plan_of, self.origin,
+                                           mission_capacity)
+        rows = top.networked + top.polled
+        self.row_of = {i: r for r, i in enumerate(rows)}  # vessel -> controller row
+        self.controlled_rows = np.arange(len(top.networked), dtype=np.int64)
+        self.controlled_of = dict(zip(top.networked, self.controller.controlled, strict=True))
         # A step's sends at most: every poll or command, a command after an ACK and a setNav
         # per boat, and as many answers.
-        self.sends_per_step = 2 * (len(polled) + 3 * len(networked)) + 16
-        self.row_of = row_of  # vessel index -> controller row
-        self.controlled_rows = np.array([row_of[i] for i in networked], dtype=np.int64)
-        self.controlled_of = dict(zip(networked, self.controller.controlled, strict=True))
-        self.link_of = link_index  # vessel index -> its Wi-Fi link
+        self.sends_per_step = 2 * (len(top.polled) + 3 * len(top.networked)) + 16
         self.events: list[tuple[float, str, int, dict]] = []  # (t, type, vessel, fields)
         # Per link and 10 m range bin: datagrams sent and lost, for loss_pct_by_range.
-        self.range_sent = np.zeros((len(wifi), 32), dtype=np.int64)
+        self.range_sent = np.zeros((len(top.wifi), 32), dtype=np.int64)
         self.range_lost = np.zeros_like(self.range_sent)
-        self._read_outputs()
-
-    @staticmethod
-    def _firmware(o, kind: str, world: World, i: int, rng, sensors: SensorSettings):
-        role = "eb" if kind == "egoboat" else "rr"
-        pulses = functools.partial(lambda k: float(world.prop.state[PULSE_COUNT, k]), i)
-        return FirmwareBoard(o.firmware, role, rng, sensors, o.failsafe_timeout_s,
-                             pulses if role == "rr" else None)
 
     def close(self) -> None:
         """Stop the firmware processes, if any."""
-        for b in self.firmware:
-            b.close()
+        self.boards.close()
 
     @property
     def last_radio(self) -> np.ndarray:
         """Per link: RSSI and SNR (dB) of its last datagram (nan before one)."""
-        return self.net.tables[N.LINK_RADIO].T
-
-    # -- per step -----------------------------------------------------------------------------
-    def actuate(self) -> None:
-        """The boards' outputs onto the world's actuators (before world.step())."""
-        w, i = self.world, self.networked
-        w.external_handlebar[i] = self.out_handlebar
-        w.external_throttle[i] = self.out_throttle
-        w.prop.state[ENGINE_ON, i] = self.out_engine
-        w.external_motor[i] = self.out_motor
+        return self.net.tables.link_radio.T
 
     @property
-    def _board_tables(self) -> tuple:
-        b = self.boards
-        return b.f, b.i, b.noise, b.events, b.event_count, self._reply
+    def desired_speed(self) -> np.ndarray:
+        """What the controller asks of each networked vessel (m/s), in networked's order."""
+        return self.controller.autopilot.state[ApState.DESIRED_SPEED, self.controlled_rows]
 
-    def _read_outputs(self) -> None:
-        """The boards' outputs: the model's (compiled), or the firmware processes'."""
-        if not self.firmware:
-            board_outputs(self.boards.f, self.boards.i, self.out_slot, self.out_handlebar,
-                          self.out_throttle, self.out_engine)
-            return
-        for k, b in enumerate(self.firmware):
-            slot = self.out_slot[k]
-            if slot < 0:
-                continue
-            target = b.handlebar_target_deg
-            self.out_handlebar[slot] = math.radians(target) if target is not None else 0.0
-            self.out_throttle[slot] = b.throttle_pct
-            self.out_engine[slot] = float(b.engine_on)
-            self.out_motor[slot] = b.motor_dir
+    # -- per step -----------------------------------------------------------------------------
+    def actuate(self, command: np.ndarray) -> None:
+        """What the boards drive, into the networked vessels' columns of command."""
+        self.boards.actuate(command)
 
     def exchange(self, t: float, link_log=None) -> None:
-        """Deliveries, sensors and timers, the controller (after world.step()). The step's
+        """Deliveries, sensors and timers, the controller (after the plant's step). The step's
         radio decisions go to link_log (a fleet.record.LinkRecorder) and leave memory."""
         net, w = self.net, self.world
-        in_flight = int(net.tables[N.Q_COUNT][N.HEAP_SIZE])
+        in_flight = int(net.tables.count[NetCount.HEAP_SIZE])
         net.reserve(self.sends_per_step + in_flight, self.sends_per_step)
         # every answer that can reach the controller this step, and each boat's start
         self.controller.reserve_events(in_flight + self.sends_per_step + len(self.networked))
         self.radio.refill()
-        self.boards.refill()
-        tables, radio, ctl, bt = net.tables, self.radio.tables, self.controller.tables, \
-            self._board_tables
-        while (slot := deliver(t, tables, radio, bt, ctl, self.due_t)) >= 0:
-            self._firmware_delivery(slot)
-        if self.firmware:
-            self._step_firmware(t)
-        else:
-            step_boards(t, bt, self.board_vessels, w.eta, w.world_vel, self.origin.plane,
-                        self.due_t)
-        self._read_outputs()
-        controller_tick(ctl, self.controller.autopilot_tables, tables, radio, t)
+        self.boards.deliver(t, net, self.controller.tables)
+        self.boards.step(t, w.eta, w.world_vel)
+        controller_tick(self.controller.tables, self.controller.autopilot.tables, net.tables,
+                        self.radio.tables, t)
         net.check()
-        # What the controller asks of each networked boat is its desired speed in the tracks.
-        w.autopilot.state[T.DESIRED_SPEED, self.networked] = \
-            self.controller.autopilot.state[T.DESIRED_SPEED, self.controlled_rows]
         self._collect(link_log)
-
-    def _firmware_delivery(self, slot: int) -> None:
-        """A datagram for firmware board k: the process answers at its delivery time."""
-        tables = self.net.tables
-        src, dst, n = tables[N.Q_INT][slot, N.SRC:].tolist()
-        at = float(tables[N.Q_TIME][slot, N.DELIVER_T])
-        k = dst - 1
-        b = self.firmware[k]
-        reply = b.handle(at, tables[N.Q_PAYLOAD][slot, :n].tobytes())
-        net_release(tables, slot)
-        self.due_t[k] = b.next_due_t()
-        if reply is not None:
-            net_send(tables, self.radio.tables, at, dst, src,
-                     np.frombuffer(reply, dtype=np.uint8), len(reply))
-
-    def _step_firmware(self, t: float) -> None:
-        w = self.world
-        due = np.flatnonzero(self.due_t <= t + 1e-9)
-        idx = self.board_vessels[due]
-        lat, lon = self.origin.to_geodetic(w.eta[idx, 0], w.eta[idx, 1])
-        cog = np.arctan2(w.world_vel[idx, 1], w.world_vel[idx, 0])
-        sog = np.hypot(w.world_vel[idx, 0], w.world_vel[idx, 1])
-        for j, (k, i) in enumerate(zip(due.tolist(), idx.tolist(), strict=True)):
-            b = self.firmware[k]
-            b.step(t, float(lat[j]), float(lon[j]), float(sog[j]), float(cog[j]),
-                   float(w.eta[i, 2]))
-            self.due_t[k] = b.next_due_t()
-            self.events += [(et, kind, i, f) for et, kind, f in b.events]
-            b.events.clear()
 
     def _collect(self, link_log) -> None:
         """The step's events, and its Wi-Fi records into the range bins and link_log."""
@@ -373,17 +245,17 @@ class NetworkedLoop:
         log = self.net.take_log()
         if not log.size:
             return
-        links = log[:, N.LOG_LINK].astype(np.int64)
-        bins = (log[:, N.LOG_DISTANCE] // 10).astype(np.int64)
+        links = log[:, LogField.LINK].astype(np.int64)
+        bins = (log[:, LogField.DISTANCE] // 10).astype(np.int64)
         if bins.max() >= self.range_sent.shape[1]:
             extra = bins.max() + 1 - self.range_sent.shape[1]
             self.range_sent = np.pad(self.range_sent, ((0, 0), (0, extra)))
             self.range_lost = np.pad(self.range_lost, ((0, 0), (0, extra)))
-        lost = log[:, N.LOG_DELIVERED] == 0
+        lost = log[:, LogField.DELIVERED] == 0
         np.add.at(self.range_sent, (links, bins), 1)
         np.add.at(self.range_lost, (links[lost], bins[lost]), 1)
-        for t, k, d, attempts in log[lost][:, [N.LOG_T, N.LOG_LINK, N.LOG_DISTANCE,
-                                               N.LOG_ATTEMPTS]].tolist():
+        for t, k, d, attempts in log[lost][:, [LogField.T, LogField.LINK, LogField.DISTANCE,
+                                               LogField.ATTEMPTS]].tolist():
             self.events.append((t, "packet_lost", int(self.link_vessel[int(k)]),
                                 {"distance_m": round(d, 1), "attempts": int(attempts)}))
         if link_log is not None:
@@ -404,5 +276,6 @@ class NetworkedLoop:
                         if polled is not None and polled.rtt_count else None)
             out.append({"link": name, "packets_sent": c.sent, "packets_received": c.delivered,
                         "loss_pct": round(100.0 * c.lost / c.sent, 3) if c.sent else 0.0,
-                        "rtt_mean_ms": mean_rtt, "loss_pct_by_range": by_range})
+                        "rtt_mean_ms": mean_rtt, "loss_pct_by_range": by_range,
+                        "datagrams_truncated": c.truncated})
         return out

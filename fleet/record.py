@@ -17,10 +17,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from numba import njit, prange
 
-from fleet.autopilot.tables import ACTIVE, COUNT, LEADER
+from fleet.autopilot.tables import ApInt
 from fleet.autopilot.waypoints import cross_track
 from fleet.geo import Origin
-from links import network as N
+from links.network import LogField
+from links.table import Fields
 
 TRACK_FIELDS = ("x", "y", "psi", "u", "v", "r", "sog", "throttle", "steering",
                 "active_waypoint", "desired_speed")
@@ -121,16 +122,16 @@ class LinkRecorder:
         chunks, self.chunks, self.rows = self.chunks, [], 0
         if self._file is None or (not chunks and self._file.opened):
             return  # an empty run still gets a file with the schema
-        r = np.concatenate(chunks) if chunks else np.zeros((0, N.LOG_FIELDS))
+        r = np.concatenate(chunks) if chunks else np.zeros((0, len(LogField)))
         self._file.write(pa.table({
-            "t": pa.array(r[:, N.LOG_T], pa.float64()),
-            "link": pa.array(self.names[r[:, N.LOG_LINK].astype(np.int64)], pa.string()),
-            "distance_m": pa.array(r[:, N.LOG_DISTANCE], pa.float64()),
-            "rssi_dbm": pa.array(r[:, N.LOG_RSSI], pa.float64()),
-            "snr_db": pa.array(r[:, N.LOG_SNR], pa.float64()),
-            "delivered": pa.array(r[:, N.LOG_DELIVERED] != 0, pa.bool_()),
-            "latency_ms": pa.array(r[:, N.LOG_LATENCY] * 1000, pa.float64()),
-            "attempts": pa.array(r[:, N.LOG_ATTEMPTS].astype(np.int32), pa.int32())}))
+            "t": pa.array(r[:, LogField.T], pa.float64()),
+            "link": pa.array(self.names[r[:, LogField.LINK].astype(np.int64)], pa.string()),
+            "distance_m": pa.array(r[:, LogField.DISTANCE], pa.float64()),
+            "rssi_dbm": pa.array(r[:, LogField.RSSI], pa.float64()),
+            "snr_db": pa.array(r[:, LogField.SNR], pa.float64()),
+            "delivered": pa.array(r[:, LogField.DELIVERED] != 0, pa.bool_()),
+            "latency_ms": pa.array(r[:, LogField.LATENCY] * 1000, pa.float64()),
+            "attempts": pa.array(r[:, LogField.ATTEMPTS].astype(np.int32), pa.int32())}))
 
     def close(self) -> None:
         self._flush()
@@ -157,21 +158,29 @@ class EventLog:
             self._file = None
 
 
-SPEED_SUM, XTE_SUM, XTE_MAX, XTE_STEPS, FOLLOW_SUM = range(5)  # Metrics table fields
+class MetricSum(Fields):
+    """Per-vessel accumulators of the metrics, one column per vessel."""
+
+    SPEED_SUM = "m/s", "speed over ground, summed over steps"
+    XTE_SUM = "m", "cross-track error, summed over the steps on a leg"
+    XTE_MAX = "m", "largest cross-track error"
+    XTE_STEPS = "-", "steps on a leg"
+    FOLLOW_SUM = "m", "distance to the leader, summed over steps"
 
 
 @njit(cache=True, parallel=True)
 def _accumulate(m, eta, nu, ap_s, ap_i, points):
     for i in prange(eta.shape[0]):  # each vessel's sums on their own: shared among threads
-        m[SPEED_SUM, i] += math.hypot(nu[i, 0], nu[i, 1])
-        if ap_i[ACTIVE, i] < ap_i[COUNT, i]:
+        m[MetricSum.SPEED_SUM, i] += math.hypot(nu[i, 0], nu[i, 1])
+        if ap_i[ApInt.ACTIVE, i] < ap_i[ApInt.COUNT, i]:
             xte = cross_track(i, eta[i, 0], eta[i, 1], ap_s, ap_i, points)
-            m[XTE_SUM, i] += xte
-            m[XTE_MAX, i] = max(m[XTE_MAX, i], xte)
-            m[XTE_STEPS, i] += 1.0
-        lead = ap_i[LEADER, i]
+            m[MetricSum.XTE_SUM, i] += xte
+            m[MetricSum.XTE_MAX, i] = max(m[MetricSum.XTE_MAX, i], xte)
+            m[MetricSum.XTE_STEPS, i] += 1.0
+        lead = ap_i[ApInt.LEADER, i]
         if lead >= 0:
-            m[FOLLOW_SUM, i] += math.hypot(eta[i, 0] - eta[lead, 0], eta[i, 1] - eta[lead, 1])
+            m[MetricSum.FOLLOW_SUM, i] += math.hypot(eta[i, 0] - eta[lead, 0],
+                                                     eta[i, 1] - eta[lead, 1])
 
 
 class Metrics:
@@ -181,7 +190,7 @@ class Metrics:
         n = len(ids)
         self.ids = ids
         self.steps = 0
-        self.table = np.zeros((5, n))
+        self.table = MetricSum.zeros(n)
         self.reached = np.zeros(n, dtype=np.int64)
         self.missed = np.zeros(n, dtype=np.int64)
         self.contacts = np.zeros(n, dtype=np.int64)
@@ -200,12 +209,13 @@ class Metrics:
                 "waypoints_total": int(waypoints_total[i]),
                 "waypoints_reached": int(self.reached[i]),
                 "waypoints_missed": int(self.missed[i]),
-                "max_cross_track_m": float(m[XTE_MAX, i]),
-                "mean_cross_track_m": float(m[XTE_SUM, i] / max(m[XTE_STEPS, i], 1.0)),
-                "mean_speed_mps": float(m[SPEED_SUM, i] / steps),
+                "max_cross_track_m": float(m[MetricSum.XTE_MAX, i]),
+                "mean_cross_track_m": float(m[MetricSum.XTE_SUM, i] / max(m[MetricSum.XTE_STEPS,
+                                                                            i], 1.0)),
+                "mean_speed_mps": float(m[MetricSum.SPEED_SUM, i] / steps),
                 "contacts": int(self.contacts[i]),
             }
             if i in is_follower:
-                entry["mean_follow_distance_m"] = float(m[FOLLOW_SUM, i] / steps)
+                entry["mean_follow_distance_m"] = float(m[MetricSum.FOLLOW_SUM, i] / steps)
             out[vid] = entry
         return out

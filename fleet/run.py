@@ -13,19 +13,20 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from fleet.autopilot import tables as T
-from fleet.autopilot.autopilot import VesselPlan
-from fleet.autopilot.follow import drop_breadcrumbs
+from fleet.autopilot.autopilot import Autopilot, VesselPlan
+from fleet.autopilot.tables import MODE_NAMES, ApEvent, ApState
 from fleet.firmware import FirmwareError
 from fleet.geo import Origin
+from fleet.loop import Loop, StepOutcome
 from fleet.record import EventLog, LinkRecorder, Metrics, TrackRecorder
 from fleet.scenario import Scenario, VesselConfig, current_ned, dump_scenario, route_ned, start_ned
-from fleet.world import BlowUp, Contact, World
+from fleet.world import BlowUp, World
 from vessels.catalog import CATALOG
+from vessels.waterjet import Actuation
 
-REACHED_RULES = {T.REACHED_RADIUS: "radius", T.REACHED_SLIP: "slip_radius",
-                 T.REACHED_CAPTURE_LINE: "capture_line"}
-MISSED_RULES = {T.MISSED_TIMEOUT: "timeout", T.MISSED_QUEUE_FULL: "queue_full"}
+REACHED_RULES = {ApEvent.REACHED_RADIUS: "radius", ApEvent.REACHED_SLIP: "slip_radius",
+                 ApEvent.REACHED_CAPTURE_LINE: "capture_line"}
+MISSED_RULES = {ApEvent.MISSED_TIMEOUT: "timeout", ApEvent.MISSED_QUEUE_FULL: "queue_full"}
 
 
 def vessel_plan(v: VesselConfig, origin: Origin, leader_index: int) -> VesselPlan:
@@ -46,7 +47,8 @@ MISSION_CAPACITY = 256  # waypoints a served vessel's mission may hold
 
 
 def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None,
-                mission_capacity: int = 1) -> World:
+                mission_capacity: int = 1) -> tuple[World, Autopilot, np.ndarray]:
+    """The world of the scenario's vessels, their autopilot and which engines run at t = 0."""
     vessels = vessels if vessels is not None else sc.all_vessels()
     origin = sc.origin_frame()
     index = {v.id: i for i, v in enumerate(vessels)}
@@ -57,8 +59,8 @@ def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None,
              for v in vessels]
     engine_on = np.array([v.start.engine_running if v.start.engine_running is not None
                           else v.control_loop != "networked" for v in vessels], dtype=float)
-    return World(types, start, plans, sc.dt, current_ned(sc.environment), engine_on,
-                 mission_capacity)
+    world = World(types, start, sc.dt, current_ned(sc.environment), engine_on)
+    return world, Autopilot(plans, world.eta, world.nu, mission_capacity), engine_on
 
 
 @dataclass
@@ -80,7 +82,7 @@ class Run:
         self.ids = [v.id for v in self.vessels]
         self.out_dir = out_dir
         capacity = MISSION_CAPACITY if serving else 1
-        self.world = build_world(sc, self.vessels, capacity)
+        self.world, self.autopilot, engine_on = build_world(sc, self.vessels, capacity)
         self.networked = None  # built first: firmware that will not start leaves no folder
         if any(v.control_loop == "networked" for v in self.vessels):
             from fleet.networked import NetworkedLoop
@@ -97,15 +99,18 @@ class Run:
         self.events = EventLog(out_dir / "events.jsonl" if out_dir else None)
         self.metrics = Metrics(self.ids)
         self.sample_every = max(1, round(sc.outputs.track_interval_s / sc.dt))
+        self.link_log = None
         if self.networked is not None:
             self.link_log = LinkRecorder(out_dir / "links.parquet" if out_dir else None,
                                          self.networked.link_names)
+        self.loop = Loop(self.world, self.autopilot, engine_on, self.networked, self.link_log)
 
     # -- per step -----------------------------------------------------------------------------
-    def _log_events(self, t: float, count: int) -> None:
-        """Turn the compiled steps' event buffer into events.jsonl lines and counters."""
-        ap, m, log, ids = self.world.autopilot, self.metrics, self.events, self.ids
-        for kind, i, wp in ap.events[:, :count].T.tolist():
+    def _log_events(self, t: float, first: int, count: int) -> None:
+        """Turn events first..count of the autopilot's buffer into events.jsonl lines and
+        counters."""
+        ap, m, log, ids = self.autopilot, self.metrics, self.events, self.ids
+        for kind, i, wp in ap.events[:, first:count].T.tolist():
             if kind in REACHED_RULES:
                 log.emit(t, "waypoint_reached", ids[i], waypoint=wp, rule=REACHED_RULES[kind])
                 m.reached[i] += 1
@@ -113,36 +118,35 @@ class Run:
                 log.emit(t, "waypoint_missed", ids[i], waypoint=wp, rule=MISSED_RULES[kind])
                 m.missed[i] += 1
             else:
-                log.emit(t, "mode", ids[i], mode=T.MODE_NAMES[ap.mode[i]],
+                log.emit(t, "mode", ids[i], mode=MODE_NAMES[ap.mode[i]],
                          reason="route complete")
 
-    def _log_contacts(self, t: float, contacts: list[Contact]) -> None:
-        for c in contacts:
+    def _log_step(self, out: StepOutcome) -> None:
+        t = self.world.t
+        if out.dropped:  # the breadcrumbs of the step's start
+            self._log_events(out.t_start, 0, out.dropped)
+        if out.events > out.dropped:  # what the autopilot decided in the step
+            self._log_events(t, out.dropped, out.events)
+        for c in out.contacts:
             self.events.emit(t, "contact", self.ids[c.a], other=self.ids[c.b],
                              impact_speed_mps=c.impact_speed)
             self.metrics.contacts[[c.a, c.b]] += 1
-
-    def _breadcrumbs(self, t: float) -> None:
-        ap, w = self.world.autopilot, self.world
-        count = drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed,
-                                 w.eta, ap.events, 0)
-        if count:
-            self._log_events(t, count)
-
-    def _exchange(self, t: float) -> None:
-        net = self.networked
-        net.exchange(t, self.link_log)
-        for et, kind, i, fields in net.events:
-            self.events.emit(et, kind, self.ids[i], **fields)
-        net.events.clear()
+        if self.networked is not None:
+            for et, kind, i, fields in self.networked.events:
+                self.events.emit(et, kind, self.ids[i], **fields)
+            self.networked.events.clear()
 
     def _sample(self) -> None:
-        w, ap = self.world, self.world.autopilot
+        w, ap, cmd = self.world, self.autopilot, self.loop.command
+        desired = ap.state[ApState.DESIRED_SPEED]
+        if self.networked is not None:  # what the controller asks of each networked boat
+            desired = desired.copy()
+            desired[self.networked.networked] = self.networked.desired_speed
         self.tracks.sample(w.t, {
             "x": w.eta[:, 0], "y": w.eta[:, 1], "psi": w.eta[:, 2],
             "u": w.nu[:, 0], "v": w.nu[:, 1], "r": w.nu[:, 2], "sog": w.sog,
-            "throttle": w.throttle_cmd, "steering": np.degrees(w.prop.handlebar),
-            "active_waypoint": ap.active, "desired_speed": ap.state[T.DESIRED_SPEED],
+            "throttle": cmd[Actuation.THROTTLE_PCT], "steering": np.degrees(w.prop.handlebar),
+            "active_waypoint": ap.active, "desired_speed": desired,
         })
 
     # -- the loop -----------------------------------------------------------------------------
@@ -150,12 +154,11 @@ class Run:
                 between_steps: Callable[[float], None] | None = None) -> RunResult:
         """Run for duration seconds (math.inf: until interrupted); between_steps(t) is called
         after every step (fleet serve: the wall clock and the MAVLink traffic)."""
-        w, ap = self.world, self.world.autopilot
+        w, ap = self.world, self.autopilot
         n_steps = round(duration / self.sc.dt) if math.isfinite(duration) else None
         for i in range(w.n):
-            self.events.emit(0.0, "mode", self.ids[i], mode=T.MODE_NAMES[ap.mode[i]],
+            self.events.emit(0.0, "mode", self.ids[i], mode=MODE_NAMES[ap.mode[i]],
                              reason="start")
-        self._breadcrumbs(0.0)
         self._sample()
         status, error = "completed", None
         bar = tqdm(total=n_steps, disable=not progress, unit="step", mininterval=0.5,
@@ -168,16 +171,7 @@ class Run:
             k = 0
             while n_steps is None or k < n_steps:
                 k += 1
-                if self.networked is not None:
-                    self.networked.actuate()
-                contacts = w.step()
-                if w.n_events:
-                    self._log_events(w.t, w.n_events)
-                if contacts:
-                    self._log_contacts(w.t, contacts)
-                self._breadcrumbs(w.t)
-                if self.networked is not None:
-                    self._exchange(w.t)
+                self._log_step(self.loop.step())
                 self.metrics.update(w.eta, w.nu, ap)
                 if k % self.sample_every == 0:
                     self._sample()
@@ -210,6 +204,7 @@ class Run:
         }
         if self.networked is not None:
             metrics["links"] = self.networked.link_metrics()
+            metrics["datagrams_truncated"] = self.networked.net.truncated
         if self.out_dir is not None:
             (self.out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n",
                                                       encoding="utf-8")

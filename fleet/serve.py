@@ -22,7 +22,7 @@ import socket
 import time
 from pathlib import Path
 
-from fleet.autopilot import tables as T
+from fleet.autopilot.tables import ApMode
 from fleet.run import Run, RunResult
 from fleet.scenario import Scenario, mavlink_sysids, route_ned
 from fleet.vehicles import ControllerLink, DirectVehicle, Navigator, Row
@@ -31,8 +31,8 @@ from links.mavlink import Endpoint, Mode, passphrase_key
 
 TCP_BACKLOG = 4
 TCP_OUTBOX_MAX = 1 << 20  # a TCP client that cannot keep up with this much is dropped
-MODE_OF_AUTOPILOT = {T.HOLD: Mode.HOLD, T.ROUTE: Mode.AUTO, T.FOLLOW: Mode.FOLLOW,
-                     T.COURSE: Mode.GUIDED}
+MODE_OF_AUTOPILOT = {ApMode.HOLD: Mode.HOLD, ApMode.ROUTE: Mode.AUTO, ApMode.FOLLOW: Mode.FOLLOW,
+                     ApMode.COURSE: Mode.GUIDED}
 
 
 class Transports:
@@ -185,7 +185,7 @@ class Server:
             leader_sysid = self.sysids[[w.id for w in self.run.vessels].index(v.follow.leader)]
             a = math.radians(v.follow.angle_deg)
             follow = (v.follow.distance_m * math.cos(a), v.follow.distance_m * math.sin(a))
-        rows = [Row(world.autopilot, i, world.eta, index_of_sysid)]
+        rows = [Row(self.run.autopilot, i, world.eta, index_of_sysid)]
         net = self.run.networked
         bridged = net is not None and i in net.controlled_of
         if bridged:  # steered on what the controller received; the world's row judges
@@ -196,13 +196,13 @@ class Server:
         route = route_ned(v, origin)
         nav = Navigator(rows, origin, (h.reference_omega, h.reference_zeta), leader_sysid,
                         follow, route_len=0 if route is None else len(route))
-        mode = MODE_OF_AUTOPILOT[int(world.autopilot.mode[i])]
+        mode = MODE_OF_AUTOPILOT[int(self.run.autopilot.mode[i])]
         if bridged:
             link = ControllerLink(net.controller, net.controlled_of[i],
                                   lambda i=i: self._radio(i), world)
             vehicle = Bridge(link, nav, home, nav.params(), mode)
         else:
-            vehicle = DirectVehicle(world, i, nav, origin, home, nav.params(), mode)
+            vehicle = DirectVehicle(self.run.loop, i, nav, origin, home, nav.params(), mode)
         if route is not None:
             lat_r, lon_r = origin.to_geodetic(route[:, 0], route[:, 1])
             vehicle.mission = [(float(a), float(b)) for a, b in zip(lat_r, lon_r, strict=True)]

@@ -18,17 +18,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from fleet.autopilot import retask
-from fleet.autopilot import tables as T
 from fleet.autopilot.autopilot import Autopilot
 from fleet.autopilot.reference_model import coefficients
+from fleet.autopilot.tables import ApMode, ApParam
 from fleet.autopilot.waypoints import cross_track
 from fleet.controller import Controlled, Controller
 from fleet.geo import Origin
+from fleet.loop import Loop
 from fleet.world import World
 from links.arduino import BoatData, Op
-from links.mavlink import ACCEPTED, MANUAL_MODES, Mode, Outcome, Telemetry
+from links.commands import ACCEPTED, Outcome
+from links.mavlink import MANUAL_MODES, Mode, Telemetry
 from links.vehicle import NavigatedVehicle
-from vessels.waterjet import BAR_MAX, ENGINE_ON
+from vessels.waterjet import Actuation, JetParam
 
 
 @dataclass
@@ -110,20 +112,23 @@ class Navigator:
     def set_speed(self, speed_mps: float) -> None:
         """The speed profile's v_max; a route under way is resumed so its legs take it."""
         for r in self.rows:
-            r.ap.params[T.V_MAX, r.i] = speed_mps
-            r.ap.params[T.V_MIN, r.i] = min(r.ap.params[T.V_MIN, r.i], speed_mps)
+            r.ap.params[ApParam.V_MAX, r.i] = speed_mps
+            r.ap.params[ApParam.V_MIN, r.i] = min(r.ap.params[ApParam.V_MIN, r.i], speed_mps)
         r = self.rows[0]
-        if r.ap.mode[r.i] == T.ROUTE:
+        if r.ap.mode[r.i] == ApMode.ROUTE:
             active, count, cap = r.ap.active[r.i], r.ap.count[r.i], r.ap.points.shape[1]
             ahead = np.array([r.ap.points[r.i, k % cap] for k in range(active, count)])
             first = self.first_index + active if self.first_index >= 0 else -1
             self._steer_through_ned(ahead, [math.nan] * len(ahead), first)
 
     def set_param(self, name: str, value: float) -> bool:
-        fields = {"WP_RADIUS": (T.R_A,), "ATC_STR_RAT_P": (T.KP_H0, T.KP_H1),
-                  "ATC_STR_RAT_I": (T.KI_H0, T.KI_H1), "ATC_STR_RAT_D": (T.KD_H0, T.KD_H1),
-                  "ATC_SPEED_P": (T.KP_S0, T.KP_S1), "ATC_SPEED_I": (T.KI_S0, T.KI_S1),
-                  "THS_VMIN": (T.V_MIN,), "THS_SIGMA": (T.SIGMA,)}
+        fields = {"WP_RADIUS": (ApParam.R_A,),
+                  "ATC_STR_RAT_P": (ApParam.KP_H0, ApParam.KP_H1),
+                  "ATC_STR_RAT_I": (ApParam.KI_H0, ApParam.KI_H1),
+                  "ATC_STR_RAT_D": (ApParam.KD_H0, ApParam.KD_H1),
+                  "ATC_SPEED_P": (ApParam.KP_S0, ApParam.KP_S1),
+                  "ATC_SPEED_I": (ApParam.KI_S0, ApParam.KI_S1),
+                  "THS_VMIN": (ApParam.V_MIN,), "THS_SIGMA": (ApParam.SIGMA,)}
         if name in _STORED:
             return True
         if name == "WP_SPEED":
@@ -131,13 +136,13 @@ class Navigator:
             return True
         if name == "THS_MISSED_K":
             value = value or math.inf
-            fields = {name: (T.MISSED_K,)}
+            fields = {name: (ApParam.MISSED_K,)}
         if name in ("THS_REF_OMEGA", "THS_REF_ZETA"):
             omega, zeta = self.reference
             self.reference = (value, zeta) if name == "THS_REF_OMEGA" else (omega, value)
             a = coefficients(*self.reference)
             for r in self.rows:
-                r.ap.params[[T.HEAD_A1, T.HEAD_A2, T.HEAD_A3], r.i] = a
+                r.ap.params[[ApParam.HEAD_A1, ApParam.HEAD_A2, ApParam.HEAD_A3], r.i] = a
             return True
         if name not in fields:
             return False
@@ -149,16 +154,17 @@ class Navigator:
     def params(self) -> dict[str, float]:
         r = self.rows[0]
         p = r.ap.params[:, r.i]
-        missed = p[T.MISSED_K]
+        missed = p[ApParam.MISSED_K]
         return {
-            "SYSID_MYGCS": 255, "FRAME_CLASS": 2, "WP_RADIUS": p[T.R_A],
-            "WP_SPEED": p[T.V_MAX], "CRUISE_SPEED": p[T.V_MAX], "FS_ACTION": 2,
+            "SYSID_MYGCS": 255, "FRAME_CLASS": 2, "WP_RADIUS": p[ApParam.R_A],
+            "WP_SPEED": p[ApParam.V_MAX], "CRUISE_SPEED": p[ApParam.V_MAX], "FS_ACTION": 2,
             "FS_TIMEOUT": 5.0, "FS_GCS_ENABLE": 0, "FOLL_ENABLE": 1,
             "FOLL_SYSID": self.foll_sysid, "FOLL_DIST_MAX": 500.0,
             "FOLL_OFS_X": self.foll_ofs[0], "FOLL_OFS_Y": self.foll_ofs[1], "FOLL_OFS_TYPE": 1,
-            "ATC_STR_RAT_P": p[T.KP_H0], "ATC_STR_RAT_I": p[T.KI_H0],
-            "ATC_STR_RAT_D": p[T.KD_H0], "ATC_SPEED_P": p[T.KP_S0], "ATC_SPEED_I": p[T.KI_S0],
-            "THS_VMIN": p[T.V_MIN], "THS_SIGMA": p[T.SIGMA],
+            "ATC_STR_RAT_P": p[ApParam.KP_H0], "ATC_STR_RAT_I": p[ApParam.KI_H0],
+            "ATC_STR_RAT_D": p[ApParam.KD_H0], "ATC_SPEED_P": p[ApParam.KP_S0],
+            "ATC_SPEED_I": p[ApParam.KI_S0],
+            "THS_VMIN": p[ApParam.V_MIN], "THS_SIGMA": p[ApParam.SIGMA],
             "THS_MISSED_K": missed if math.isfinite(missed) else 0.0,
             "THS_REF_OMEGA": self.reference[0], "THS_REF_ZETA": self.reference[1],
         }
@@ -214,12 +220,13 @@ class ControllerLink:
 
 
 class DirectVehicle(NavigatedVehicle):
-    """links.mavlink.Vehicle for a vessel on the world's autopilot and true state."""
+    """links.mavlink.Vehicle for a vessel on the world's autopilot and true state; arming and
+    a GCS's sticks act on its column of the loop's actuator command."""
 
-    def __init__(self, world: World, i: int, nav: Navigator, origin: Origin,
+    def __init__(self, loop: Loop, i: int, nav: Navigator, origin: Origin,
                  home: tuple[float, float], params: dict[str, float], mode: Mode):
         super().__init__(nav, home, params, mode)
-        self.w, self.i, self.origin = world, i, origin
+        self.loop, self.w, self.i, self.origin = loop, loop.world, i, origin
 
     def telemetry(self) -> Telemetry:
         w, i = self.w, self.i
@@ -227,14 +234,16 @@ class DirectVehicle(NavigatedVehicle):
         t = Telemetry(lat_deg=float(lat[0]), lon_deg=float(lon[0]),
                       vn_mps=float(w.world_vel[i, 0]), ve_mps=float(w.world_vel[i, 1]),
                       heading_deg=math.degrees(w.eta[i, 2]) % 360.0,
-                      yaw_rate_rad_s=float(w.nu[i, 2]), throttle_pct=float(w.throttle_cmd[i]),
-                      steering=float(w.prop.handlebar[i] / w.prop.params[BAR_MAX, i]),
-                      armed=bool(w.prop.state[ENGINE_ON, i]), mode=self.mode, home=self.home)
+                      yaw_rate_rad_s=float(w.nu[i, 2]),
+                      throttle_pct=float(self.loop.command[Actuation.THROTTLE_PCT, i]),
+                      steering=float(w.prop.handlebar[i] / w.prop.params[JetParam.BAR_MAX, i]),
+                      armed=bool(self.loop.command[Actuation.ENGINE, i]), mode=self.mode,
+                      home=self.home)
         self.nav.fill(t)
         return t
 
     def arm(self, armed: bool) -> Outcome:
-        self.w.prop.state[ENGINE_ON, self.i] = float(armed)
+        self.loop.command[Actuation.ENGINE, self.i] = float(armed)
         return Outcome(ACCEPTED)
 
     def _enter(self, mode: Mode) -> Outcome:
@@ -243,11 +252,10 @@ class DirectVehicle(NavigatedVehicle):
 
     def _sticks(self, on: bool, steering: float = 0.0, throttle: float = 0.0) -> None:
         """Manual modes: the actuators from the sticks, past the autopilot."""
-        w, i = self.w, self.i
-        ext = set(w.external.tolist())
-        w.external = np.array(sorted(ext | {i} if on else ext - {i}), dtype=np.int64)
-        w.external_handlebar[i] = steering * w.prop.params[BAR_MAX, i]
-        w.external_throttle[i] = throttle * 100.0
+        i, command = self.i, self.loop.command
+        self.loop.steer_from_outside(i, on)
+        command[Actuation.HELM_RAD, i] = steering * self.w.prop.params[JetParam.BAR_MAX, i]
+        command[Actuation.THROTTLE_PCT, i] = throttle * 100.0
 
     def sticks(self, steering: float, throttle: float) -> None:
         if self.mode in MANUAL_MODES:

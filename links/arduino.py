@@ -87,7 +87,7 @@ def _digits(buf, start, count):
     """The integer of buf[start:start+count] if all are ASCII digits, else -1."""
     value = 0
     for k in range(start, start + count):
-        c = buf[k]
+        c = int(buf[k])  # not the buffer's uint8, which wraps when negated
         if c < ZERO or c > ZERO + 9:
             return -1
         value = value * 10 + (c - ZERO)

@@ -29,14 +29,11 @@ import math
 from typing import Protocol
 
 from links.arduino import STEERING_LIMIT_DEG, BoatData, Op
-from links.mavlink import ACCEPTED, Mode, Outcome, Telemetry
+from links.commands import ACCEPTED, STEER_AUTO, STEER_IDLE, STEER_OFF, STEER_STICKS, Outcome
+from links.mavlink import Mode, Telemetry
 from links.vehicle import NavigatedVehicle, Navigator
 
 STALE_S = 3.0  # data older than this: the position is reported invalid
-# What the controller sends a boat each period once its commands are through: setNav from
-# the autopilot, setNav from a remote driver's sticks, setNav idle and centred, or nothing
-# (the rider has the boat).
-STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF = "auto", "sticks", "idle", "off"
 RSSI_PER_DB = 1.9  # SiK-style RSSI byte, QGC's inverse: dBm = rssi / 1.9 - 127
 
 

@@ -10,11 +10,20 @@ threads; starting a parallel region costs about 10 us, more than a small fleet's
 so a fleet below PARALLEL_MIN_VESSELS steps on one thread. A sweep runs its runs in parallel
 and caps every run at one thread (`cap_threads`).
 
-Leaves: numba counts a reference, atomically, to every array a compiled function is handed or
-binds, at every call; for a helper run per datagram or per board that costs more than its work
-(an enqueue: 103 ns, 48 without). `leaf` compiles such a helper without the runtime's
-reference counting: it must neither allocate nor keep an array (numba refuses to compile one
-that does), and its callers hold the arrays it is handed.
+Reference counting, the one place this is explained: numba counts a reference, atomically,
+to every array a compiled function is handed or binds to a name, at every call, and to every
+array of a tuple handed on. For the per-vessel helpers of a loop that costs more than their
+work, so they are inlined into their loops (`inline="always"`) and read tables through their
+structure (`radio.p[LinkParam.FIELD, k]`) into scalars rather than binding the arrays. The
+helpers run per datagram or per board (an enqueue: 103 ns, 48 without) are `leaf`s, compiled
+without the runtime's reference counting: a leaf must neither allocate nor keep an array
+(numba refuses to compile one that does), and its callers hold the arrays it is handed.
+Leaves rely on numba's undocumented `_nrt=False` option; FLEET_NUMBA_NRT=1 in the environment
+compiles them as plain `njit` functions instead (the same results, slower: a test holds the
+two to identical outputs), which is the switch to use should a numba release drop it.
+
+Checks: NUMBA_BOUNDSCHECK=1 compiles every kernel with bounds checks, NUMBA_DISABLE_JIT=1 runs
+them as plain Python (the test command's two extra tiers); both key their own cache folder.
 """
 
 from __future__ import annotations
@@ -30,8 +39,13 @@ PARALLEL_MIN_VESSELS = 256
 _thread_cap: int | None = None
 
 
+LEAVES_COUNT_REFERENCES = os.environ.get("FLEET_NUMBA_NRT") == "1"
+
+
 def leaf(fn):
     """Compile fn (cached) without reference counting; see the module's docstring."""
+    if LEAVES_COUNT_REFERENCES:
+        return numba.njit(cache=True)(fn)
     return numba.njit(cache=True, _nrt=False)(fn)
 
 
@@ -42,6 +56,8 @@ def configure_cache() -> None:
         for path in sorted((root / package).rglob("*.py")):
             digest.update(path.relative_to(root).as_posix().encode())
             digest.update(path.read_bytes())
+    # Switches that change the compiled code: their kernels have a cache of their own.
+    digest.update(f"{LEAVES_COUNT_REFERENCES} {numba.config.BOUNDSCHECK}".encode())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     numba.config.CACHE_DIR = str(base / "fleet-numba" / digest.hexdigest()[:16])
 

@@ -27,6 +27,8 @@ from typing import BinaryIO, Protocol
 os.environ.setdefault("MAVLINK20", "1")  # before pymavlink: signing needs MAVLink 2
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from links.commands import ACCEPTED, DENIED, FAILED, UNSUPPORTED, Outcome
+
 M = mavlink
 COMPONENT = 1  # MAV_COMP_ID_AUTOPILOT1: GCSs make vehicles of compid 1 only
 RADIO_COMPONENT = 68  # MAV_COMP_ID_TELEMETRY_RADIO: RADIO_STATUS comes from here
@@ -87,17 +89,6 @@ class Telemetry:
     noise: int = 255
     rx_errors: int = 0
     fixed: int = 0
-
-
-class Outcome:
-    """A command's result: MAV_RESULT, or None while the boat has not confirmed it."""
-
-    def __init__(self, result: int | None = None):
-        self.result = result
-
-
-ACCEPTED, DENIED, UNSUPPORTED, FAILED = (M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_DENIED,
-                                         M.MAV_RESULT_UNSUPPORTED, M.MAV_RESULT_FAILED)
 
 
 class Vehicle(Protocol):

@@ -19,6 +19,7 @@ import math
 import selectors
 import socket
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -26,22 +27,84 @@ from numba import njit
 from links.arduino import MAX_REPLY
 from links.compiled import leaf
 from links.radio import RadioLinks, transmit_one
+from links.table import Fields
 
 WIRED_LATENCY_S = 0.0002  # Ethernet hop and the router's switching
 MAX_PAYLOAD = MAX_REPLY  # bytes a queued datagram can hold; longer ones are cut (counted)
 
-# The queue's tables, in the order of SimNetwork.tables.
-(Q_TIME, Q_INT, Q_PAYLOAD, Q_HEAP, Q_FREE, Q_COUNT, NODE_LINK, LINK_COUNT, LINK_RADIO,
- LOG, LINK_ENDS, POSE, VELOCITY, Q_HEAP_KEY) = range(14)
-SENT_T, DELIVER_T = range(2)  # Q_TIME columns
-SEQ, SRC, DST, LENGTH = range(4)  # Q_INT columns
-HEAP_SIZE, FREE_TOP, NEXT_SEQ, LOG_SIZE, TRUNCATED, SEND_FAILED = range(6)  # Q_COUNT entries
-SENT, DELIVERED, LOST = range(3)  # LINK_COUNT rows
-LAST_RSSI, LAST_SNR = range(2)  # LINK_RADIO rows
-# LOG columns: one row per Wi-Fi datagram.
-(LOG_T, LOG_LINK, LOG_DISTANCE, LOG_RSSI, LOG_SNR, LOG_DELIVERED, LOG_LATENCY,
- LOG_ATTEMPTS) = range(8)
-LOG_FIELDS = 8
+class QueueTime(Fields):
+    """Columns of a queued datagram's times (a row per queue slot)."""
+
+    SENT_T = "s", "when it was sent"
+    DELIVER_T = "s", "when it arrives"
+
+
+class QueueInt(Fields):
+    """Columns of a queued datagram's integers (a row per queue slot)."""
+
+    SEQ = "-", "send number: ties in delivery time go in send order"
+    SRC = "-", "sending node"
+    DST = "-", "receiving node"
+    LENGTH = "bytes", "payload length"
+
+
+class NetCount(Fields):
+    """The queue's counters (one column)."""
+
+    HEAP_SIZE = "-", "datagrams queued"
+    FREE_TOP = "-", "free slots"
+    NEXT_SEQ = "-", "the next send number"
+    LOG_SIZE = "-", "Wi-Fi records since the last take_log"
+    TRUNCATED = "datagrams", "queued cut to MAX_PAYLOAD (on a Wi-Fi link: counted there too)"
+    SEND_FAILED = "datagrams", "refused for full tables (a bug, see net_send)"
+
+
+class LinkCount(Fields):
+    """Datagrams per Wi-Fi link (one column per link)."""
+
+    SENT = "datagrams", "sent on the link"
+    DELIVERED = "datagrams", "delivered"
+    LOST = "datagrams", "lost"
+    TRUNCATED = "datagrams", "delivered cut to MAX_PAYLOAD"
+
+
+class LinkRadio(Fields):
+    """The last datagram's radio figures per link (NaN before one)."""
+
+    LAST_RSSI = "dBm", "received power"
+    LAST_SNR = "dB", "signal to noise"
+
+
+class LogField(Fields):
+    """Columns of the Wi-Fi record: one row per datagram on a Wi-Fi hop."""
+
+    T = "s", "when it was sent"
+    LINK = "-", "the link"
+    DISTANCE = "m", "between the link's ends"
+    RSSI = "dBm", "received power of the first attempt"
+    SNR = "dB", "SNR of the first attempt"
+    DELIVERED = "0/1", "it arrived"
+    LATENCY = "s", "one-way latency (where delivered)"
+    ATTEMPTS = "-", "802.11 attempts made"
+
+
+class NetTables(NamedTuple):
+    """What the compiled network functions take (SimNetwork.tables)."""
+
+    q_time: np.ndarray  # (slots, QueueTime)
+    q_int: np.ndarray  # (slots, QueueInt)
+    q_payload: np.ndarray  # (slots, MAX_PAYLOAD) uint8
+    heap: np.ndarray  # (slots,): queued slots, a binary heap on (delivery time, send number)
+    heap_key: np.ndarray  # (slots, 2): each heap entry's (delivery time, send number)
+    free: np.ndarray  # (slots,): a stack of free slots
+    count: np.ndarray  # NetCount
+    node_link: np.ndarray  # per node: its Wi-Fi link, -1: wired
+    link_count: np.ndarray  # LinkCount
+    link_radio: np.ndarray  # LinkRadio
+    log: np.ndarray  # (records, LogField)
+    link_ends: np.ndarray  # (2, links): the vessels at each link's ends
+    pose: np.ndarray  # (vessels, >= 2): north, east (the world's, updated in place)
+    velocity: np.ndarray  # (vessels, 2): NED m/s (the world's)
 
 
 @dataclass(frozen=True)
@@ -67,39 +130,44 @@ class LinkCounters:
     sent: int = 0
     delivered: int = 0
     lost: int = 0
+    truncated: int = 0
 
 
 # -- compiled ---------------------------------------------------------------------------------
 # The heap keeps each entry's key (delivery time, send number) beside its slot: the sifts
-# compare scalars, not rows of other tables through a helper (numba counts references to the
-# arrays a helper is handed, atomically, at every call).
+# compare scalars, not rows of other tables through a helper (links.compiled: reference
+# counting).
 @njit(cache=True)
 def _before(t_a, seq_a, t_b, seq_b):
     return t_a < t_b or (t_a == t_b and seq_a < seq_b)
 
 
 @njit(cache=True, inline="always")
-def _enqueue(net, deliver_t, sent_t, src, dst, buf, n):
-    """Queue a datagram for delivery at deliver_t; False when the queue is full."""
-    qt, qi, qp, heap, key, free, count = (net[Q_TIME], net[Q_INT], net[Q_PAYLOAD],
-                                          net[Q_HEAP], net[Q_HEAP_KEY], net[Q_FREE],
-                                          net[Q_COUNT])
-    if count[FREE_TOP] == 0:
-        count[SEND_FAILED] += 1
+def _enqueue(net, deliver_t, sent_t, src, dst, buf, n, link):
+    """Queue a datagram (over Wi-Fi link `link`, -1: wired) for delivery at deliver_t; False
+    when the queue is full."""
+    qt, qi, qp, heap, key, free, count = (net.q_time, net.q_int, net.q_payload,
+                                          net.heap, net.heap_key, net.free,
+                                          net.count)
+    if count[NetCount.FREE_TOP] == 0:
+        count[NetCount.SEND_FAILED] += 1
         return False
-    count[FREE_TOP] -= 1
-    slot = free[count[FREE_TOP]]
-    qt[slot, SENT_T], qt[slot, DELIVER_T] = sent_t, deliver_t
+    count[NetCount.FREE_TOP] -= 1
+    slot = free[count[NetCount.FREE_TOP]]
+    qt[slot, QueueTime.SENT_T], qt[slot, QueueTime.DELIVER_T] = sent_t, deliver_t
     if n > qp.shape[1]:
-        count[TRUNCATED] += 1
+        count[NetCount.TRUNCATED] += 1
+        if link >= 0:
+            net.link_count[LinkCount.TRUNCATED, link] += 1
         n = qp.shape[1]
-    seq = count[NEXT_SEQ]
-    qi[slot, SEQ], qi[slot, SRC], qi[slot, DST], qi[slot, LENGTH] = seq, src, dst, n
-    count[NEXT_SEQ] += 1
+    seq = count[NetCount.NEXT_SEQ]
+    qi[slot, QueueInt.SEQ], qi[slot, QueueInt.SRC] = seq, src
+    qi[slot, QueueInt.DST], qi[slot, QueueInt.LENGTH] = dst, n
+    count[NetCount.NEXT_SEQ] += 1
     for b in range(n):  # byte by byte: a slice assignment may copy its source
         qp[slot, b] = buf[b]
-    j = count[HEAP_SIZE]
-    count[HEAP_SIZE] += 1
+    j = count[NetCount.HEAP_SIZE]
+    count[NetCount.HEAP_SIZE] += 1
     while j > 0:  # sift up: parents later than the new entry move down
         parent = (j - 1) // 2
         if not _before(deliver_t, seq, key[parent, 0], key[parent, 1]):
@@ -116,44 +184,45 @@ def net_send(net, radio, t, src, dst, buf, n):
     recorded, the datagram queued with its delivery time. False (and counted in SEND_FAILED)
     when a table is full or the link's draws ran out: the caller reserves room for a step's
     traffic (SimNetwork.reserve, RadioLinks.refill), so this is a bug, not a loss."""
-    link = net[NODE_LINK][src]
+    link = net.node_link[src]
     if link < 0:
-        link = net[NODE_LINK][dst]
+        link = net.node_link[dst]
     if link < 0:
-        return _enqueue(net, t + WIRED_LATENCY_S, t, src, dst, buf, n)
-    a, b = net[LINK_ENDS][0, link], net[LINK_ENDS][1, link]
-    d = math.hypot(net[POSE][a, 0] - net[POSE][b, 0], net[POSE][a, 1] - net[POSE][b, 1])
-    v = math.hypot(net[VELOCITY][a, 0] - net[VELOCITY][b, 0],
-                   net[VELOCITY][a, 1] - net[VELOCITY][b, 1])
+        return _enqueue(net, t + WIRED_LATENCY_S, t, src, dst, buf, n, -1)
+    a, b = net.link_ends[0, link], net.link_ends[1, link]
+    d = math.hypot(net.pose[a, 0] - net.pose[b, 0], net.pose[a, 1] - net.pose[b, 1])
+    v = math.hypot(net.velocity[a, 0] - net.velocity[b, 0],
+                   net.velocity[a, 1] - net.velocity[b, 1])
     ok, latency, attempts, rssi, snr = transmit_one(radio, link, t, d, v, n, False)
-    row = net[Q_COUNT][LOG_SIZE]
-    if ok < 0 or row >= net[LOG].shape[0]:
-        net[Q_COUNT][SEND_FAILED] += 1
+    row = net.count[NetCount.LOG_SIZE]
+    if ok < 0 or row >= net.log.shape[0]:
+        net.count[NetCount.SEND_FAILED] += 1
         return False
-    net[LINK_COUNT][SENT, link] += 1
-    net[LINK_COUNT][DELIVERED if ok else LOST, link] += 1
-    net[LINK_RADIO][LAST_RSSI, link], net[LINK_RADIO][LAST_SNR, link] = rssi, snr
-    net[Q_COUNT][LOG_SIZE] += 1
-    net[LOG][row, LOG_T], net[LOG][row, LOG_LINK], net[LOG][row, LOG_DISTANCE] = t, link, d
-    net[LOG][row, LOG_RSSI], net[LOG][row, LOG_SNR], net[LOG][row, LOG_DELIVERED] = (
+    net.link_count[LinkCount.SENT, link] += 1
+    net.link_count[LinkCount.DELIVERED if ok else LinkCount.LOST, link] += 1
+    net.link_radio[LinkRadio.LAST_RSSI, link], net.link_radio[LinkRadio.LAST_SNR, link] = rssi, snr
+    net.count[NetCount.LOG_SIZE] += 1
+    net.log[row, LogField.T], net.log[row, LogField.LINK], net.log[row,
+                                                                   LogField.DISTANCE] = t, link, d
+    net.log[row, LogField.RSSI], net.log[row, LogField.SNR], net.log[row, LogField.DELIVERED] = (
         rssi, snr, ok)
-    net[LOG][row, LOG_LATENCY], net[LOG][row, LOG_ATTEMPTS] = latency, attempts
+    net.log[row, LogField.LATENCY], net.log[row, LogField.ATTEMPTS] = latency, attempts
     if not ok:
         return True
-    return _enqueue(net, t + 2 * WIRED_LATENCY_S + latency, t, src, dst, buf, n)
+    return _enqueue(net, t + 2 * WIRED_LATENCY_S + latency, t, src, dst, buf, n, link)
 
 
 @leaf
 def net_pop(net, t):
     """The slot of the earliest datagram delivered by t, out of the queue, or -1. The caller
-    reads it (Q_INT, Q_PAYLOAD) and then returns the slot with net_release."""
-    heap, key, count = net[Q_HEAP], net[Q_HEAP_KEY], net[Q_COUNT]
-    size = count[HEAP_SIZE]
+    reads it (q_int, q_payload) and then returns the slot with net_release."""
+    heap, key, count = net.heap, net.heap_key, net.count
+    size = count[NetCount.HEAP_SIZE]
     if size == 0 or key[0, 0] > t:
         return -1
     top = heap[0]
     size -= 1
-    count[HEAP_SIZE] = size
+    count[NetCount.HEAP_SIZE] = size
     last, last_t, last_seq = heap[size], key[size, 0], key[size, 1]
     j = 0
     while True:  # sift down: the last entry sinks from the root to its place
@@ -173,9 +242,9 @@ def net_pop(net, t):
 
 @leaf
 def net_release(net, slot):
-    count = net[Q_COUNT]
-    net[Q_FREE][count[FREE_TOP]] = slot
-    count[FREE_TOP] += 1
+    count = net.count
+    net.free[count[NetCount.FREE_TOP]] = slot
+    count[NetCount.FREE_TOP] += 1
 
 
 class SimNetwork:
@@ -189,42 +258,44 @@ class SimNetwork:
         self.index = {n.name: k for k, n in enumerate(nodes)}
         self.radio = radio or RadioLinks([], [])
         links = self.radio.n
-        self._tables = [
-            np.zeros((0, 2)), np.zeros((0, 4), dtype=np.int64),
-            np.zeros((0, MAX_PAYLOAD), dtype=np.uint8), np.zeros(0, dtype=np.int64),
-            np.zeros(0, dtype=np.int64), np.zeros(6, dtype=np.int64),
-            np.array([n.wifi_link for n in nodes], dtype=np.int64),
-            np.zeros((3, links), dtype=np.int64), np.full((2, links), np.nan),
-            np.zeros((0, LOG_FIELDS)), np.asarray(link_ends, dtype=np.int64).reshape(2, links),
-            pose, velocity, np.zeros((0, 2))]
+        self.tables = NetTables(
+            q_time=np.zeros((0, len(QueueTime))),
+            q_int=np.zeros((0, len(QueueInt)), dtype=np.int64),
+            q_payload=np.zeros((0, MAX_PAYLOAD), dtype=np.uint8),
+            heap=np.zeros(0, dtype=np.int64), heap_key=np.zeros((0, 2)),
+            free=np.zeros(0, dtype=np.int64), count=np.zeros(len(NetCount), dtype=np.int64),
+            node_link=np.array([n.wifi_link for n in nodes], dtype=np.int64),
+            link_count=LinkCount.zeros(links, dtype=np.int64),
+            link_radio=np.full((len(LinkRadio), links), np.nan),
+            log=np.zeros((0, len(LogField))),
+            link_ends=np.asarray(link_ends, dtype=np.int64).reshape(2, links),
+            pose=pose, velocity=velocity)
         self.reserve(capacity, capacity)
 
-    @property
-    def tables(self) -> tuple:
-        return tuple(self._tables)
-
     def reserve(self, in_flight: int, records: int) -> None:
-        """Room for in_flight more queued datagrams and `records` more Wi-Fi records."""
-        t = self._tables
-        count = t[Q_COUNT]
-        if count[FREE_TOP] < in_flight:
-            old = t[Q_TIME].shape[0]
-            new = max(2 * old, old + in_flight - count[FREE_TOP])
-            t[Q_TIME] = np.concatenate([t[Q_TIME], np.zeros((new - old, 2))])
-            t[Q_INT] = np.concatenate([t[Q_INT], np.zeros((new - old, 4), dtype=np.int64)])
-            t[Q_PAYLOAD] = np.concatenate([t[Q_PAYLOAD],
-                                           np.zeros((new - old, MAX_PAYLOAD), dtype=np.uint8)])
-            t[Q_HEAP] = np.concatenate([t[Q_HEAP], np.zeros(new - old, dtype=np.int64)])
-            t[Q_HEAP_KEY] = np.concatenate([t[Q_HEAP_KEY], np.zeros((new - old, 2))])
-            free = np.concatenate([t[Q_FREE][:count[FREE_TOP]],
-                                   np.arange(old, new, dtype=np.int64),
-                                   np.zeros(old - count[FREE_TOP], dtype=np.int64)])
-            t[Q_FREE] = free
-            count[FREE_TOP] += new - old
-        if t[LOG].shape[0] - count[LOG_SIZE] < records:
-            grown = np.zeros((max(2 * t[LOG].shape[0], count[LOG_SIZE] + records), LOG_FIELDS))
-            grown[:count[LOG_SIZE]] = t[LOG][:count[LOG_SIZE]]
-            t[LOG] = grown
+        """Room for in_flight more queued datagrams and `records` more Wi-Fi records (the
+        tables grow into new arrays: take `tables` again after a call)."""
+        t = self.tables
+        count = t.count
+        grown = {}
+        if count[NetCount.FREE_TOP] < in_flight:
+            old = t.q_time.shape[0]
+            new = max(2 * old, old + in_flight - count[NetCount.FREE_TOP])
+            for name in ("q_time", "q_int", "q_payload", "heap", "heap_key"):
+                a = getattr(t, name)
+                grown[name] = np.concatenate([a, np.zeros((new - old, *a.shape[1:]), a.dtype)])
+            grown["free"] = np.concatenate([t.free[:count[NetCount.FREE_TOP]],
+                                            np.arange(old, new, dtype=np.int64),
+                                            np.zeros(old - count[NetCount.FREE_TOP],
+                                                     dtype=np.int64)])
+            count[NetCount.FREE_TOP] += new - old
+        size = count[NetCount.LOG_SIZE]
+        if t.log.shape[0] - size < records:
+            log = np.zeros((max(2 * t.log.shape[0], size + records), len(LogField)))
+            log[:size] = t.log[:size]
+            grown["log"] = log
+        if grown:
+            self.tables = t._replace(**grown)
 
     def send(self, t: float, src: str, dst: str, payload: bytes) -> None:
         """Decide a datagram sent at t and queue it."""
@@ -241,35 +312,35 @@ class SimNetwork:
         out = []
         tables = self.tables
         while (slot := net_pop(tables, t)) >= 0:
-            seq, src, dst, n = tables[Q_INT][slot].tolist()
-            out.append(Datagram(float(tables[Q_TIME][slot, DELIVER_T]), seq,
+            seq, src, dst, n = tables.q_int[slot].tolist()
+            out.append(Datagram(float(tables.q_time[slot, QueueTime.DELIVER_T]), seq,
                                 self.node_names[src], self.node_names[dst],
-                                tables[Q_PAYLOAD][slot, :n].tobytes(),
-                                float(tables[Q_TIME][slot, SENT_T])))
+                                tables.q_payload[slot, :n].tobytes(),
+                                float(tables.q_time[slot, QueueTime.SENT_T])))
             net_release(tables, slot)
         return out
 
     @property
     def counters(self) -> list[LinkCounters]:
-        c = self._tables[LINK_COUNT]
-        return [LinkCounters(int(a), int(b), int(x)) for a, b, x in c.T.tolist()]
+        c = self.tables.link_count
+        return [LinkCounters(*row) for row in c.T.tolist()]
 
     def take_log(self) -> np.ndarray:
-        """The Wi-Fi records (LOG_* columns) since the last call."""
-        count = self._tables[Q_COUNT]
-        out = self._tables[LOG][:count[LOG_SIZE]].copy()
-        count[LOG_SIZE] = 0
+        """The Wi-Fi records (LogField columns) since the last call."""
+        count = self.tables.count
+        out = self.tables.log[:count[NetCount.LOG_SIZE]].copy()
+        count[NetCount.LOG_SIZE] = 0
         return out
 
     def check(self) -> None:
         """Raise if a send found its tables full since the start."""
-        if self._tables[Q_COUNT][SEND_FAILED]:
+        if self.tables.count[NetCount.SEND_FAILED]:
             raise RuntimeError("network tables full: reserve() was not called for a step")
 
     @property
     def truncated(self) -> int:
         """Datagrams longer than MAX_PAYLOAD, queued cut."""
-        return int(self._tables[Q_COUNT][TRUNCATED])
+        return int(self.tables.count[NetCount.TRUNCATED])
 
 
 class UdpNetwork:

@@ -28,11 +28,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
+
+from links.table import Fields
 
 C_LIGHT = 299_792_458.0
 SEA_PERMITTIVITY = complex(70.0, -29.5)  # sea water at 2.4 GHz, sigma ~ 4 S/m
@@ -169,16 +171,63 @@ BASE_NORMALS, BASE_UNIFORMS = 1, 3
 NORMALS_PER_ATTEMPT = UNIFORMS_PER_ATTEMPT = 2
 
 
-# Per-link parameter fields, float.
-(KIND, FREQ, H_A, H_B, WAVE, BUDGET, NOISE_DBM, SHADOW_SIGMA, SHADOW_TAU, LOS_AMP,
- SCATTER_AMP, BLOCK_PI, BLOCK_MEAN, BLOCK_LOSS, SNR50, PER_WIDTH, ATTEMPTS, HOST_MS,
- JITTER_MS, RANGE_M, DROP, FIXED_LATENCY_S) = range(22)
-PARAM_FIELDS = 22
-# Per-link channel state, and where each ring of draws is read (head) and how many are left.
-LAST_T, SHADOW_DB, BLOCKED, FADING_RE, FADING_IM = range(5)
-STATE_FIELDS = 5
-NORMAL_HEAD, NORMAL_LEFT, UNIFORM_HEAD, UNIFORM_LEFT = range(4)
-R_P, R_S, R_RING, R_NORMALS, R_UNIFORMS, R_OUTAGES = range(6)  # RadioLinks.tables
+class LinkParam(Fields):
+    """A link's radio, derived from its LinkParams, one column per link."""
+
+    KIND = "-", "WIFI, DISC or FIXED"
+    FREQ = "Hz", "carrier frequency"
+    H_A = "m", "antenna height at one end"
+    H_B = "m", "antenna height at the other end"
+    WAVE = "m", "sea surface roughness, std dev"
+    BUDGET = "dBm", "tx power + gains - excess loss"
+    NOISE_DBM = "dBm", "noise floor: thermal + bandwidth + noise figure"
+    SHADOW_SIGMA = "dB", "shadowing std dev"
+    SHADOW_TAU = "s", "shadowing correlation time"
+    LOS_AMP = "-", "Rician line-of-sight amplitude, sqrt(K / (K + 1))"
+    SCATTER_AMP = "-", "Rician scattered amplitude, sqrt(1 / (K + 1))"
+    BLOCK_PI = "-", "fraction of time blocked (Gilbert-Elliott)"
+    BLOCK_MEAN = "s", "mean blockage duration"
+    BLOCK_LOSS = "dB", "extra loss while blocked"
+    SNR50 = "dB", "SNR of 50 % packet error (logistic fit)"
+    PER_WIDTH = "dB", "width of the logistic packet-error fit"
+    ATTEMPTS = "-", "unicast 802.11 attempts in all"
+    HOST_MS = "ms", "one-way host time, fixed part"
+    JITTER_MS = "ms", "one-way host jitter, Gamma(k=2) mean"
+    RANGE_M = "m", "disc model: range"
+    DROP = "-", "disc and fixed models: drop probability"
+    FIXED_LATENCY_S = "s", "disc and fixed models: one-way latency"
+
+
+class LinkState(Fields):
+    """A link's channel between datagrams, one column per link."""
+
+    LAST_T = "s", "when the link last carried a datagram (-inf: never)"
+    SHADOW_DB = "dB", "slow shadowing, AR(1)"
+    BLOCKED = "0/1", "the blockage state"
+    FADING_RE = "-", "fast fading, real part of the scattered component"
+    FADING_IM = "-", "fast fading, imaginary part"
+
+
+class Ring(Fields):
+    """Where each link's rings of draws are read, and how many draws are left."""
+
+    NORMAL_HEAD = "-", "next normal to read"
+    NORMAL_LEFT = "-", "normals left"
+    UNIFORM_HEAD = "-", "next uniform to read"
+    UNIFORM_LEFT = "-", "uniforms left"
+
+
+class RadioTables(NamedTuple):
+    """What transmit_one takes (RadioLinks.tables)."""
+
+    p: np.ndarray  # LinkParam
+    s: np.ndarray  # LinkState
+    ring: np.ndarray  # Ring
+    normals: np.ndarray  # (links, ring size): each link's normals
+    uniforms: np.ndarray  # (links, ring size): each link's uniforms
+    outages: np.ndarray  # (links, windows, 2): [start, end] s of each outage, NaN: none
+
+
 WIFI, DISC, FIXED = 0, 1, 2
 
 
@@ -189,58 +238,58 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
     The frame on the air adds MPDU_OVERHEAD_BYTES to the payload. delivered is -1 when the
     link's draws ran out (RadioLinks.refill was not called).
 
-    The tables are read through their tuple (radio[R_P][FIELD, k]) into scalars: numba
-    counts references to every array bound to a name, which would cost more than the model.
+    The tables are read through their tuple (radio.p[LinkParam.FIELD, k]) into scalars, not
+    bound to names: see links.compiled on reference counting.
     """
-    attempts = 1 if broadcast else int(radio[R_P][ATTEMPTS, k])
-    if radio[R_RING][NORMAL_LEFT, k] < BASE_NORMALS + NORMALS_PER_ATTEMPT * attempts or \
-            radio[R_RING][UNIFORM_LEFT, k] < BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * attempts:
+    attempts = 1 if broadcast else int(radio.p[LinkParam.ATTEMPTS, k])
+    if radio.ring[Ring.NORMAL_LEFT, k] < BASE_NORMALS + NORMALS_PER_ATTEMPT * attempts or \
+            radio.ring[Ring.UNIFORM_LEFT, k] < BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * attempts:
         return -1, 0.0, 0, np.nan, np.nan
-    n0, u0 = radio[R_RING][NORMAL_HEAD, k], radio[R_RING][UNIFORM_HEAD, k]
-    n_ring, u_ring = radio[R_NORMALS].shape[1], radio[R_UNIFORMS].shape[1]
+    n0, u0 = radio.ring[Ring.NORMAL_HEAD, k], radio.ring[Ring.UNIFORM_HEAD, k]
+    n_ring, u_ring = radio.normals.shape[1], radio.uniforms.shape[1]
     size = payload_bytes + MPDU_OVERHEAD_BYTES
-    kind = int(radio[R_P][KIND, k])
-    u_block = radio[R_UNIFORMS][k, u0]
-    delivered, latency, used = False, radio[R_P][FIXED_LATENCY_S, k], 1
+    kind = int(radio.p[LinkParam.KIND, k])
+    u_block = radio.uniforms[k, u0]
+    delivered, latency, used = False, radio.p[LinkParam.FIXED_LATENCY_S, k], 1
     rssi = snr0 = np.nan
     if kind == DISC:
-        delivered = d <= radio[R_P][RANGE_M, k] and u_block >= radio[R_P][DROP, k]
+        delivered = d <= radio.p[LinkParam.RANGE_M, k] and u_block >= radio.p[LinkParam.DROP, k]
     elif kind == FIXED:
-        delivered = u_block >= radio[R_P][DROP, k]
+        delivered = u_block >= radio.p[LinkParam.DROP, k]
     else:
-        gap = t - radio[R_S][LAST_T, k]  # inf for a link's first datagram
+        gap = t - radio.s[LinkState.LAST_T, k]  # inf for a link's first datagram
         # Slow shadowing, AR(1) in dB with correlation time shadow_tau.
-        a = math.exp(-gap / radio[R_P][SHADOW_TAU, k])
-        shadow = a * radio[R_S][SHADOW_DB, k] + math.sqrt(1 - a * a) \
-            * radio[R_P][SHADOW_SIGMA, k] * radio[R_NORMALS][k, n0]
-        radio[R_S][SHADOW_DB, k] = shadow
+        a = math.exp(-gap / radio.p[LinkParam.SHADOW_TAU, k])
+        shadow = a * radio.s[LinkState.SHADOW_DB, k] + math.sqrt(1 - a * a) \
+            * radio.p[LinkParam.SHADOW_SIGMA, k] * radio.normals[k, n0]
+        radio.s[LinkState.SHADOW_DB, k] = shadow
         # Blockage: a two-state Markov chain in continuous time (Gilbert-Elliott).
-        pi = radio[R_P][BLOCK_PI, k]
-        rate = (1.0 / radio[R_P][BLOCK_MEAN, k]) / max(1.0 - pi, 1e-12)
+        pi = radio.p[LinkParam.BLOCK_PI, k]
+        rate = (1.0 / radio.p[LinkParam.BLOCK_MEAN, k]) / max(1.0 - pi, 1e-12)
         decay = math.exp(-rate * gap)
-        p_bad = pi + (1 - pi) * decay if radio[R_S][BLOCKED, k] else pi * (1 - decay)
+        p_bad = pi + (1 - pi) * decay if radio.s[LinkState.BLOCKED, k] else pi * (1 - decay)
         blocked = u_block < p_bad
-        radio[R_S][BLOCKED, k] = blocked
-        freq = radio[R_P][FREQ, k]
-        path_loss = two_ray_db(d, radio[R_P][H_A, k], radio[R_P][H_B, k], freq,
-                               radio[R_P][WAVE, k])
-        mean_rx = radio[R_P][BUDGET, k] - path_loss + shadow \
-            - blocked * radio[R_P][BLOCK_LOSS, k]
+        radio.s[LinkState.BLOCKED, k] = blocked
+        freq = radio.p[LinkParam.FREQ, k]
+        path_loss = two_ray_db(d, radio.p[LinkParam.H_A, k], radio.p[LinkParam.H_B, k], freq,
+                               radio.p[LinkParam.WAVE, k])
+        mean_rx = radio.p[LinkParam.BUDGET, k] - path_loss + shadow \
+            - blocked * radio.p[LinkParam.BLOCK_LOSS, k]
         # Fast fading: the scattered part is complex Gaussian, AR(1) with the coherence time.
         coherence = coherence_s(v, freq)
         frame = frame_us(size)
-        los, scatter = radio[R_P][LOS_AMP, k], radio[R_P][SCATTER_AMP, k]
-        noise = radio[R_P][NOISE_DBM, k]
-        snr50, width = radio[R_P][SNR50, k], radio[R_P][PER_WIDTH, k]
-        g = complex(radio[R_S][FADING_RE, k], radio[R_S][FADING_IM, k])
+        los, scatter = radio.p[LinkParam.LOS_AMP, k], radio.p[LinkParam.SCATTER_AMP, k]
+        noise = radio.p[LinkParam.NOISE_DBM, k]
+        snr50, width = radio.p[LinkParam.SNR50, k], radio.p[LinkParam.PER_WIDTH, k]
+        g = complex(radio.s[LinkState.FADING_RE, k], radio.s[LinkState.FADING_IM, k])
         rho = math.exp(-gap / coherence)
         dcf_us = 0.0
         used = 0
         for n in range(attempts):
             na = n0 + BASE_NORMALS + NORMALS_PER_ATTEMPT * n
             ua = u0 + BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * n
-            w = complex(radio[R_NORMALS][k, na % n_ring],
-                        radio[R_NORMALS][k, (na + 1) % n_ring]) / math.sqrt(2.0)
+            w = complex(radio.normals[k, na % n_ring],
+                        radio.normals[k, (na + 1) % n_ring]) / math.sqrt(2.0)
             g = rho * g + math.sqrt(1 - rho * rho) * w
             power = abs(los + scatter * g) ** 2
             snr = mean_rx + 10 * math.log10(max(power, 1e-12)) - noise
@@ -248,32 +297,32 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
                 snr0 = snr
             per = per_of_attempt(snr, snr50, width, size)
             cw = min(CW_MAX, (CW_MIN + 1) * 2 ** n - 1)
-            backoff = math.floor(radio[R_UNIFORMS][k, (ua + 1) % u_ring] * (cw + 1)) * SLOT_US
+            backoff = math.floor(radio.uniforms[k, (ua + 1) % u_ring] * (cw + 1)) * SLOT_US
             dcf_us += DIFS_US + backoff + frame + SIFS_US + ACK_US
             used += 1
-            if radio[R_UNIFORMS][k, ua % u_ring] >= per:
+            if radio.uniforms[k, ua % u_ring] >= per:
                 delivered = True
                 break
             rho = math.exp(-(DIFS_US + frame + SIFS_US + ACK_US) * 1e-6 / coherence)
-        radio[R_S][FADING_RE, k], radio[R_S][FADING_IM, k] = g.real, g.imag
+        radio.s[LinkState.FADING_RE, k], radio.s[LinkState.FADING_IM, k] = g.real, g.imag
         # Host time: fixed part plus Gamma(k=2) jitter, as the sum of two exponentials.
-        jitter_ms = -0.5 * radio[R_P][JITTER_MS, k] * (
-            math.log1p(-radio[R_UNIFORMS][k, (u0 + 1) % u_ring])
-            + math.log1p(-radio[R_UNIFORMS][k, (u0 + 2) % u_ring]))
-        latency = (radio[R_P][HOST_MS, k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
+        jitter_ms = -0.5 * radio.p[LinkParam.JITTER_MS, k] * (
+            math.log1p(-radio.uniforms[k, (u0 + 1) % u_ring])
+            + math.log1p(-radio.uniforms[k, (u0 + 2) % u_ring]))
+        latency = (radio.p[LinkParam.HOST_MS, k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
         rssi = snr0 + noise
     # The draws this datagram took: its own, and those of the attempts the Wi-Fi model made.
     tried = used if kind == WIFI else 0
     taken_n = BASE_NORMALS + NORMALS_PER_ATTEMPT * tried
     taken_u = BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * tried
-    radio[R_RING][NORMAL_HEAD, k] = (n0 + taken_n) % n_ring
-    radio[R_RING][NORMAL_LEFT, k] -= taken_n
-    radio[R_RING][UNIFORM_HEAD, k] = (u0 + taken_u) % u_ring
-    radio[R_RING][UNIFORM_LEFT, k] -= taken_u
-    for j in range(radio[R_OUTAGES].shape[1]):
-        if radio[R_OUTAGES][k, j, 0] <= t <= radio[R_OUTAGES][k, j, 1]:
+    radio.ring[Ring.NORMAL_HEAD, k] = (n0 + taken_n) % n_ring
+    radio.ring[Ring.NORMAL_LEFT, k] -= taken_n
+    radio.ring[Ring.UNIFORM_HEAD, k] = (u0 + taken_u) % u_ring
+    radio.ring[Ring.UNIFORM_LEFT, k] -= taken_u
+    for j in range(radio.outages.shape[1]):
+        if radio.outages[k, j, 0] <= t <= radio.outages[k, j, 1]:
             delivered = False
-    radio[R_S][LAST_T, k] = t
+    radio.s[LinkState.LAST_T, k] = t
     return int(delivered), latency, used, rssi, snr0
 
 
@@ -295,32 +344,36 @@ class RadioLinks:
         self.n = len(params)
         a = max(p.attempts for p in params) if params else 1
         col = lambda name: np.array([getattr(p, name) for p in params], dtype=float)  # noqa: E731
-        p = self.p = np.zeros((PARAM_FIELDS, self.n))
-        p[KIND] = [("wifi", "disc", "fixed").index(x.model) for x in params]
-        p[FREQ], p[WAVE] = col("frequency_hz"), col("wave_height_sigma_m")
-        p[H_A], p[H_B] = col("antenna_height_a_m"), col("antenna_height_b_m")
-        p[BUDGET] = col("tx_power_dbm") + col("tx_gain_dbi") + col("rx_gain_dbi") \
+        p = self.p = LinkParam.zeros(self.n)
+        p[LinkParam.KIND] = [("wifi", "disc", "fixed").index(x.model) for x in params]
+        p[LinkParam.FREQ], p[LinkParam.WAVE] = col("frequency_hz"), col("wave_height_sigma_m")
+        p[LinkParam.H_A], p[LinkParam.H_B] = col("antenna_height_a_m"), col("antenna_height_b_m")
+        p[LinkParam.BUDGET] = col("tx_power_dbm") + col("tx_gain_dbi") + col("rx_gain_dbi") \
             - col("excess_loss_db")
-        p[NOISE_DBM] = THERMAL_NOISE_DBM_HZ + 10 * np.log10(col("bandwidth_hz")) \
+        p[LinkParam.NOISE_DBM] = THERMAL_NOISE_DBM_HZ + 10 * np.log10(col("bandwidth_hz")) \
             + col("noise_figure_db")
-        p[SHADOW_SIGMA], p[SHADOW_TAU] = col("shadowing_sigma_db"), col("shadowing_tau_s")
+        p[LinkParam.SHADOW_SIGMA] = col("shadowing_sigma_db")
+        p[LinkParam.SHADOW_TAU] = col("shadowing_tau_s")
         k_lin = 10 ** (col("rician_k_db") / 10)
-        p[LOS_AMP], p[SCATTER_AMP] = np.sqrt(k_lin / (k_lin + 1)), np.sqrt(1 / (k_lin + 1))
-        p[BLOCK_PI], p[BLOCK_MEAN] = col("blockage_fraction"), col("blockage_mean_s")
-        p[BLOCK_LOSS] = col("blockage_loss_db")
+        p[LinkParam.LOS_AMP] = np.sqrt(k_lin / (k_lin + 1))
+        p[LinkParam.SCATTER_AMP] = np.sqrt(1 / (k_lin + 1))
+        p[LinkParam.BLOCK_PI] = col("blockage_fraction")
+        p[LinkParam.BLOCK_MEAN] = col("blockage_mean_s")
+        p[LinkParam.BLOCK_LOSS] = col("blockage_loss_db")
         fits = np.array([PER_FITS[x.per_model] for x in params]).reshape(-1, 2)
-        p[SNR50], p[PER_WIDTH] = fits[:, 0], fits[:, 1]
-        p[ATTEMPTS] = col("attempts")
-        p[HOST_MS], p[JITTER_MS] = col("host_delay_ms"), col("host_jitter_mean_ms")
-        p[RANGE_M], p[DROP] = col("range_m"), col("drop_pct") / 100.0
-        p[FIXED_LATENCY_S] = col("latency_ms") / 1000.0
+        p[LinkParam.SNR50], p[LinkParam.PER_WIDTH] = fits[:, 0], fits[:, 1]
+        p[LinkParam.ATTEMPTS] = col("attempts")
+        p[LinkParam.HOST_MS] = col("host_delay_ms")
+        p[LinkParam.JITTER_MS] = col("host_jitter_mean_ms")
+        p[LinkParam.RANGE_M], p[LinkParam.DROP] = col("range_m"), col("drop_pct") / 100.0
+        p[LinkParam.FIXED_LATENCY_S] = col("latency_ms") / 1000.0
         windows = max([len(x.outages_s) for x in params], default=0)
         self.outages = np.full((self.n, windows, 2), np.nan)
         for k, x in enumerate(params):
             if x.outages_s:
                 self.outages[k, :len(x.outages_s)] = x.outages_s
-        self.s = np.zeros((STATE_FIELDS, self.n))
-        self.s[LAST_T] = -np.inf
+        self.s = LinkState.zeros(self.n)
+        self.s[LinkState.LAST_T] = -np.inf
         # Each link's generator gives two: one for its normals, one for its uniforms.
         self.gens = [g.spawn(2) for g in generators]
         # Each ring is two blocks; a block is DATAGRAMS_AHEAD datagrams of `a` attempts.
@@ -328,25 +381,22 @@ class RadioLinks:
         self.uniform_block = DATAGRAMS_AHEAD * (BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * a)
         self.normals = np.zeros((self.n, 2 * self.normal_block))
         self.uniforms = np.zeros((self.n, 2 * self.uniform_block))
-        self.ring = np.zeros((4, self.n), dtype=np.int64)
+        self.ring = Ring.zeros(self.n, dtype=np.int64)
+        self.tables = RadioTables(self.p, self.s, self.ring, self.normals, self.uniforms,
+                                  self.outages)  # what transmit_one takes
         self.refill()
 
     @property
-    def tables(self) -> tuple:
-        """What transmit_one takes (R_* order)."""
-        return self.p, self.s, self.ring, self.normals, self.uniforms, self.outages
-
-    @property
     def blocked(self) -> np.ndarray:
-        return self.s[BLOCKED].astype(bool)
+        return self.s[LinkState.BLOCKED].astype(bool)
 
     def refill(self) -> None:
         """Draw a block ahead into every ring with a block or less left. A ring's write
         position (head + left) moves a whole block at a time: a block never wraps."""
         for rows, head, left, block, which, draw in (
-                (self.normals, NORMAL_HEAD, NORMAL_LEFT, self.normal_block, 0,
+                (self.normals, Ring.NORMAL_HEAD, Ring.NORMAL_LEFT, self.normal_block, 0,
                  np.random.Generator.standard_normal),
-                (self.uniforms, UNIFORM_HEAD, UNIFORM_LEFT, self.uniform_block, 1,
+                (self.uniforms, Ring.UNIFORM_HEAD, Ring.UNIFORM_LEFT, self.uniform_block, 1,
                  np.random.Generator.random)):
             for k in np.flatnonzero(self.ring[left] <= block).tolist():
                 start = int(self.ring[head, k] + self.ring[left, k]) % rows.shape[1]

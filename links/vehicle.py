@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from links.mavlink import ACCEPTED, DENIED, Mode, Outcome, Telemetry
+from links.commands import ACCEPTED, DENIED, Outcome
+from links.mavlink import Mode, Telemetry
 
 
 class Navigator(Protocol):

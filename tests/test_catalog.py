@@ -3,17 +3,20 @@
 import numpy as np
 import pytest
 
+from fleet.world import actuation
 from vessels.catalog import CATALOG, KNOT, RESCUERUNNER
 from vessels.hull import hull_table, nu_dot
-from vessels.waterjet import Propulsion, propulsion_step
+from vessels.waterjet import Actuation, Propulsion, propulsion_step
 
 
 def steady_speed(vt, throttle_pct: float, seconds: float = 200.0) -> float:
     hull = hull_table([vt.model3])
     prop = Propulsion.for_types([vt])
+    command = actuation(1, np.ones(1))
+    command[Actuation.THROTTLE_PCT] = throttle_pct
     nu = np.zeros(3)
     for _ in range(int(seconds / 0.02)):
-        tau = propulsion_step(prop.params, prop.state, 0, 0.02, throttle_pct, 0.0)
+        tau = propulsion_step(prop.params, prop.state, 0, 0.02, command)
         nu += np.array(nu_dot(hull, 0, *nu, 0.0, 0.0, *tau)) * 0.02
     return float(nu[0])
 

@@ -68,7 +68,7 @@ vessels:
 """)
     run = Run(sc, tmp_path)
     for _ in range(100):  # two seconds of normal running
-        run.world.step()
+        run.loop.step()
     run.world.nu[1, 0] = 1e6  # as if the integration had diverged
     result = run.execute(10.0)
     assert result.status == "failed"

@@ -103,9 +103,7 @@ def test_random_messages_and_bytes_never_raise(server, data):
             packet = data.draw(st.binary(max_size=300))
         ep.receive(("fuzz", k), packet, ep.t)
     world = server.run.world
-    server.run.networked.actuate()
-    world.step()  # the world takes whatever the messages did
-    server.run._exchange(world.t)
+    server.run.loop.step()  # the world takes whatever the messages did
     for e in server.endpoints:
         e.tick(world.t)
     assert all(math.isfinite(v) for v in world.eta.ravel())

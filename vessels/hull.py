@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from links.table import Fields
+
 RHO_SEA = 1025.0  # sea water density, kg/m^3
 G = 9.81  # m/s^2
 DOF3 = (0, 1, 5)  # surge, sway, yaw within the 6-DOF vectors
@@ -189,20 +191,32 @@ class Model3DOF:
         return self.m_rb_diag + self.m_a_diag
 
 
-# Columns of the hull table (field-major: table[FIELD, vessel]) the compiled step reads.
-M11, M22, M66, A11, A22, X_U, Y_V, N_R, X_UU, Y_VV, N_RR, MUNK = range(12)
-HULL_FIELDS = 12
+class Hull(Fields):
+    """The 3-DOF hull coefficients the compiled step reads, one column per vessel."""
+
+    M11 = "kg", "m + A11: surge mass"
+    M22 = "kg", "m + A22: sway mass"
+    M66 = "kg m^2", "I_zz + A66: yaw inertia"
+    A11 = "kg", "surge added mass"
+    A22 = "kg", "sway added mass"
+    X_U = "N s/m", "linear surge damping"
+    Y_V = "N s/m", "linear sway damping"
+    N_R = "N m s", "linear yaw damping"
+    X_UU = "N s^2/m^2", "quadratic surge damping"
+    Y_VV = "N s^2/m^2", "quadratic sway damping"
+    N_RR = "N m s^2", "quadratic yaw damping"
+    MUNK = "-", "share of the Munk moment (A22 - A11) u v kept"
 
 
 def hull_table(models: list[Model3DOF]) -> np.ndarray:
-    """The Model3DOF coefficients of N vessels as a (HULL_FIELDS, N) table."""
-    t = np.zeros((HULL_FIELDS, len(models)))
+    """The Model3DOF coefficients of N vessels as a Hull table."""
+    t = Hull.zeros(len(models))
     for i, m in enumerate(models):
-        t[[M11, M22, M66], i] = m.mass_diag
-        t[[A11, A22], i] = m.m_a_diag[:2]
-        t[[X_U, Y_V, N_R], i] = m.damping.d_lin
-        t[[X_UU, Y_VV, N_RR], i] = m.damping.d_quad
-        t[MUNK, i] = m.munk_factor
+        t[[Hull.M11, Hull.M22, Hull.M66], i] = m.mass_diag
+        t[[Hull.A11, Hull.A22], i] = m.m_a_diag[:2]
+        t[[Hull.X_U, Hull.Y_V, Hull.N_R], i] = m.damping.d_lin
+        t[[Hull.X_UU, Hull.Y_VV, Hull.N_RR], i] = m.damping.d_quad
+        t[Hull.MUNK, i] = m.munk_factor
     return t
 
 
@@ -220,8 +234,8 @@ def nu_dot(h, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n):
     """
     u_r = u - u_c
     v_r = v - v_c
-    fx = tau_x - h[X_U, i] * u_r - h[X_UU, i] * abs(u_r) * u_r + h[M22, i] * v_r * r
-    fy = tau_y - h[Y_V, i] * v_r - h[Y_VV, i] * abs(v_r) * v_r - h[M11, i] * u_r * r
-    fn = (tau_n - h[N_R, i] * r - h[N_RR, i] * abs(r) * r
-          - h[MUNK, i] * (h[A22, i] - h[A11, i]) * u_r * v_r)
-    return (fx / h[M11, i] + r * v_c, fy / h[M22, i] - r * u_c, fn / h[M66, i])
+    fx = tau_x - h[Hull.X_U, i] * u_r - h[Hull.X_UU, i] * abs(u_r) * u_r + h[Hull.M22, i] * v_r * r
+    fy = tau_y - h[Hull.Y_V, i] * v_r - h[Hull.Y_VV, i] * abs(v_r) * v_r - h[Hull.M11, i] * u_r * r
+    fn = (tau_n - h[Hull.N_R, i] * r - h[Hull.N_RR, i] * abs(r) * r
+          - h[Hull.MUNK, i] * (h[Hull.A22, i] - h[Hull.A11, i]) * u_r * v_r)
+    return (fx / h[Hull.M11, i] + r * v_c, fy / h[Hull.M22, i] - r * u_c, fn / h[Hull.M66, i])

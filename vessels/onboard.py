@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -24,6 +25,7 @@ from numba import njit
 from links import arduino as A
 from links.arduino import LAT_LON_SCALE, REASONS, BoatData, status_text
 from links.compiled import leaf
+from links.table import Fields
 
 CRANK_S = 4.0  # RR_start(): the starter runs for four seconds
 M_PER_DEG_LAT = 111_320.0
@@ -33,15 +35,65 @@ ENGINE_NAMES = ("off", "cranking", "running")
 NOISE_BLOCK = 64  # fixes' worth of sensor noise drawn at a time from a board's generator
 NOISE_RING = 2 * NOISE_BLOCK
 
-# Float fields: timers and settings.
-(CRANK_UNTIL, INIT_UNTIL, LAST_SET_NAV_T, NEXT_FIX_T, FAILSAFE_TIMEOUT, BAR_MAX_DEG,
- INIT_HALF_S, GPS_PERIOD, GPS_SIGMA, SPEED_SIGMA, COURSE_MIN_SPEED, IMU_SIGMA) = range(12)
-FLOAT_FIELDS = 12
-# Integer fields: role, engine, relays, targets, the last fix, the noise ring, rejects.
-(ROLE, ENGINE, THROTTLE_AUTO, STEERING_AUTO, INITIALISED, STEERING_DEG, THROTTLE_CMD,
- FAILSAFE, LON_E7, LAT_E7, SPEED_CMS, HEADING, IMU, NOISE_HEAD, NOISE_LEFT) = range(15)
-REJECTS = 15  # REJECTS + reason: datagrams rejected for that reason
-INT_FIELDS = REJECTS + len(REASONS)
+class BoardFloat(Fields):
+    """A board's timers and settings, one column per board."""
+
+    CRANK_UNTIL = "s", "the starter cranks until then"
+    INIT_UNTIL = "s", "the steering initialisation ends then; -1: none running"
+    LAST_SET_NAV_T = "s", "when the last setNav (or relay switch) came"
+    NEXT_FIX_T = "s", "when the next GPS fix is due"
+    FAILSAFE_TIMEOUT = "s", "silence in automatic after which the failsafe fires"
+    BAR_MAX_DEG = "deg", "the handlebar's stop"
+    INIT_HALF_S = "s", "the handlebar motor's time from the centre to a stop"
+    GPS_PERIOD = "s", "time between GPS fixes"
+    GPS_SIGMA = "m", "GPS horizontal noise, 1 sigma per axis"
+    SPEED_SIGMA = "m/s", "GPS speed noise"
+    COURSE_MIN_SPEED = "m/s", "GPS course is held below this speed"
+    IMU_SIGMA = "deg", "IMU heading noise"
+
+
+class BoardInt(Fields):
+    """A board's role, engine, relays, targets, last fix and noise ring, one column per board."""
+
+    ROLE = "-", "ROLE_RR or ROLE_EB"
+    ENGINE = "-", "ENGINE_OFF, ENGINE_CRANKING or ENGINE_RUNNING"
+    THROTTLE_AUTO = "0/1", "relays: the throttle from the potentiometer (0: the rider's)"
+    STEERING_AUTO = "0/1", "pulley: the handlebar motor steers (0: the rider)"
+    INITIALISED = "0/1", "the steering is initialised"
+    STEERING_DEG = "deg", "the last setNav's steering target, + = starboard"
+    THROTTLE_PCT = "%", "the last setNav's throttle"
+    FAILSAFE = "0/1", "the link-loss failsafe holds"
+    LON_E7 = "1e-7 deg", "the last fix's longitude"
+    LAT_E7 = "1e-7 deg", "the last fix's latitude"
+    SPEED_CMS = "cm/s", "the last fix's speed over ground"
+    HEADING = "deg", "the last GPS course (held while slow)"
+    IMU = "deg", "the last IMU heading"
+    NOISE_HEAD = "-", "where the sensor-noise ring is read"
+    NOISE_LEFT = "-", "sensor-noise draws left in the ring"
+
+
+class BoardReject(Fields):
+    """Datagrams a board rejected, by reason (links.arduino.REASONS), one column per board."""
+
+    OVERSIZED = "datagrams", "longer than MAX_DATAGRAM"
+    NOT_ASCII = "datagrams", "a byte above 127"
+    UNKNOWN = "datagrams", "no command of this board's"
+    MALFORMED = "datagrams", "setNav with a broken layout"
+    OUT_OF_RANGE = "datagrams", "setNav values out of range"
+
+
+class BoardTables(NamedTuple):
+    """What the compiled board functions take: every board's tables (Boards.tables)."""
+
+    f: np.ndarray  # BoardFloat
+    i: np.ndarray  # BoardInt
+    rejects: np.ndarray  # BoardReject
+    noise: np.ndarray  # (boards, NOISE_RING, 4): each board's sensor-noise ring
+    events: np.ndarray  # (rows, 4): t, kind, board, value
+    event_count: np.ndarray  # (1,): events written since the last take_events
+    reply: np.ndarray  # uint8: a board's answer
+
+
 # Events: rows (t, kind, board, value) of a float buffer.
 FAILSAFE_ACTIVE, FAILSAFE_CLEARED = 0, 1
 
@@ -57,123 +109,131 @@ class SensorSettings:
 
 # -- compiled ---------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
-def board_event(events, count, t, kind, k, value):
-    n = count[0]
-    if n < events.shape[0]:
-        events[n, 0], events[n, 1], events[n, 2], events[n, 3] = t, kind, k, value
-    count[0] = n + 1  # past the buffer: the caller sees the overflow
+def board_event(b, t, kind, k, value):
+    n = b.event_count[0]
+    if n < b.events.shape[0]:
+        b.events[n, 0], b.events[n, 1], b.events[n, 2], b.events[n, 3] = t, kind, k, value
+    b.event_count[0] = n + 1  # past the buffer: the caller sees the overflow
 
 
 @njit(cache=True, inline="always")
 def board_status(bi, k):
     """The status flags of a Rescuerunner's data line (links.arduino.STATUS_*)."""
     s = 0
-    if bi[ENGINE, k] == ENGINE_CRANKING:
+    if bi[BoardInt.ENGINE, k] == ENGINE_CRANKING:
         s |= A.STATUS_CRANKING
-    if bi[ENGINE, k] == ENGINE_RUNNING:
+    if bi[BoardInt.ENGINE, k] == ENGINE_RUNNING:
         s |= A.STATUS_ENGINE
-    if bi[THROTTLE_AUTO, k]:
+    if bi[BoardInt.THROTTLE_AUTO, k]:
         s |= A.STATUS_THROTTLE_AUTO
-    if bi[STEERING_AUTO, k]:
+    if bi[BoardInt.STEERING_AUTO, k]:
         s |= A.STATUS_STEERING_AUTO
-    if bi[INITIALISED, k]:
+    if bi[BoardInt.INITIALISED, k]:
         s |= A.STATUS_INITIALISED
-    if bi[FAILSAFE, k]:
+    if bi[BoardInt.FAILSAFE, k]:
         s |= A.STATUS_FAILSAFE
     return s
 
 
 @leaf
-def board_handle(bf, bi, k, t, buf, n, reply, events, count):
-    """Board k takes datagram buf[:n] at t; the length of its answer in reply, or -1."""
+def board_handle(b, k, t, buf, n):
+    """Board k of tables b takes datagram buf[:n] at t; the length of its answer in
+    b.reply, or -1."""
+    bf, bi, reply = b.f, b.i, b.reply
     op, steering, throttle = A.parse_command(buf, n)
     if op >= 0:
-        rr = bi[ROLE, k] == ROLE_RR
+        rr = bi[BoardInt.ROLE, k] == ROLE_RR
         if A.RR_OP_CODE[op] != rr:
             op = -1 - A.UNKNOWN
     if op < 0:
-        bi[REJECTS - 1 - op, k] += 1
+        b.rejects[-1 - op, k] += 1
         return -1
     if op == A.RR_CONNECT or op == A.EB_CONNECT:
         return A.write_reply(op, reply)
     if op == A.RR_GET_DATA or op == A.EB_GET_DATA:
         imu, status = -1, 0
         if op == A.RR_GET_DATA:
-            imu, status = bi[IMU, k], board_status(bi, k)
-        return A.write_data(bi[LON_E7, k], bi[LAT_E7, k], bi[SPEED_CMS, k], bi[HEADING, k],
-                            imu, status, reply)
+            imu, status = bi[BoardInt.IMU, k], board_status(bi, k)
+        return A.write_data(bi[BoardInt.LON_E7, k], bi[BoardInt.LAT_E7, k],
+                            bi[BoardInt.SPEED_CMS, k], bi[BoardInt.HEADING, k], imu, status,
+                            reply)
     if op == A.SET_NAV:
-        bi[STEERING_DEG, k], bi[THROTTLE_CMD, k] = steering, throttle
-        bf[LAST_SET_NAV_T, k] = t
-        if bi[FAILSAFE, k]:
-            bi[FAILSAFE, k] = 0
-            board_event(events, count, t, FAILSAFE_CLEARED, k, 0.0)
+        bi[BoardInt.STEERING_DEG, k], bi[BoardInt.THROTTLE_PCT, k] = steering, throttle
+        bf[BoardFloat.LAST_SET_NAV_T, k] = t
+        if bi[BoardInt.FAILSAFE, k]:
+            bi[BoardInt.FAILSAFE, k] = 0
+            board_event(b, t, FAILSAFE_CLEARED, k, 0.0)
         return -1
     if op == A.RR_START:
-        if bi[ENGINE, k] == ENGINE_OFF:
-            bi[ENGINE, k] = ENGINE_CRANKING
-            bf[CRANK_UNTIL, k] = t + CRANK_S
+        if bi[BoardInt.ENGINE, k] == ENGINE_OFF:
+            bi[BoardInt.ENGINE, k] = ENGINE_CRANKING
+            bf[BoardFloat.CRANK_UNTIL, k] = t + CRANK_S
     elif op == A.RR_STOP:
-        bi[ENGINE, k] = ENGINE_OFF
+        bi[BoardInt.ENGINE, k] = ENGINE_OFF
     elif op == A.RR_INIT:
-        bi[INITIALISED, k] = 0
-        bf[INIT_UNTIL, k] = t + 3 * bf[INIT_HALF_S, k]  # to the left stop, worst case, and back
+        bi[BoardInt.INITIALISED, k] = 0
+        # to the left stop, worst case, and back
+        bf[BoardFloat.INIT_UNTIL, k] = t + 3 * bf[BoardFloat.INIT_HALF_S, k]
     elif op == A.RR_MAN2AUT:
-        bi[STEERING_AUTO, k] = 1
+        bi[BoardInt.STEERING_AUTO, k] = 1
     elif op == A.RR_AUT2MAN:
-        bi[STEERING_AUTO, k] = 0
+        bi[BoardInt.STEERING_AUTO, k] = 0
     elif op == A.RR_RELAY_AUT or op == A.RR_RELAY_MAN:
-        bi[THROTTLE_CMD, k] = 0  # "set minimum throttle" before switching the relays
-        bi[THROTTLE_AUTO, k] = op == A.RR_RELAY_AUT
-        bf[LAST_SET_NAV_T, k] = t
+        bi[BoardInt.THROTTLE_PCT, k] = 0  # "set minimum throttle" before switching the relays
+        bi[BoardInt.THROTTLE_AUTO, k] = op == A.RR_RELAY_AUT
+        bf[BoardFloat.LAST_SET_NAV_T, k] = t
     return A.write_reply(op, reply)
 
 
 @leaf
-def board_step(bf, bi, noise, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
+def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
     """Board k's timers, its failsafe and its GPS / IMU at t (the true pose given). Returns
     the silence (s) when the failsafe fires now, else NaN: the caller records the event (so
     boards can step in parallel)."""
+    bf, bi, noise = b.f, b.i, b.noise
     fired = np.nan
-    if bi[ENGINE, k] == ENGINE_CRANKING and t >= bf[CRANK_UNTIL, k]:
-        bi[ENGINE, k] = ENGINE_RUNNING
-    if bf[INIT_UNTIL, k] >= 0 and t >= bf[INIT_UNTIL, k]:
-        bf[INIT_UNTIL, k] = -1.0
-        bi[INITIALISED, k] = 1
-    silence = t - bf[LAST_SET_NAV_T, k]
-    if bi[THROTTLE_AUTO, k] and not bi[FAILSAFE, k] and silence > bf[FAILSAFE_TIMEOUT, k]:
-        bi[FAILSAFE, k] = 1
+    if bi[BoardInt.ENGINE, k] == ENGINE_CRANKING and t >= bf[BoardFloat.CRANK_UNTIL, k]:
+        bi[BoardInt.ENGINE, k] = ENGINE_RUNNING
+    if bf[BoardFloat.INIT_UNTIL, k] >= 0 and t >= bf[BoardFloat.INIT_UNTIL, k]:
+        bf[BoardFloat.INIT_UNTIL, k] = -1.0
+        bi[BoardInt.INITIALISED, k] = 1
+    silence = t - bf[BoardFloat.LAST_SET_NAV_T, k]
+    if bi[BoardInt.THROTTLE_AUTO, k] and not bi[BoardInt.FAILSAFE, k] \
+            and silence > bf[BoardFloat.FAILSAFE_TIMEOUT, k]:
+        bi[BoardInt.FAILSAFE, k] = 1
         fired = silence
-    if t + 1e-9 < bf[NEXT_FIX_T, k]:
+    if t + 1e-9 < bf[BoardFloat.NEXT_FIX_T, k]:
         return fired
     # A fix: GPS with noise, course only when moving; the IMU compass heading.
-    bf[NEXT_FIX_T, k] = t + bf[GPS_PERIOD, k]
-    row = bi[NOISE_HEAD, k]
-    bi[NOISE_HEAD, k] = (row + 1) % noise.shape[1]
-    bi[NOISE_LEFT, k] -= 1
+    bf[BoardFloat.NEXT_FIX_T, k] = t + bf[BoardFloat.GPS_PERIOD, k]
+    row = bi[BoardInt.NOISE_HEAD, k]
+    bi[BoardInt.NOISE_HEAD, k] = (row + 1) % noise.shape[1]
+    bi[BoardInt.NOISE_LEFT, k] -= 1
     n = noise[k, row]
-    lat = lat_deg + n[0] * bf[GPS_SIGMA, k] / M_PER_DEG_LAT
-    lon = lon_deg + n[1] * bf[GPS_SIGMA, k] / (M_PER_DEG_LAT * math.cos(math.radians(lat)))
-    speed = max(0.0, sog_mps + n[2] * bf[SPEED_SIGMA, k])
-    if sog_mps >= bf[COURSE_MIN_SPEED, k]:
-        bi[HEADING, k] = int(np.rint(math.degrees(cog_rad))) % 360
-    bi[IMU, k] = int(np.rint(math.degrees(psi_rad) + n[3] * bf[IMU_SIGMA, k])) % 360
-    bi[LON_E7, k] = int(np.rint(lon * LAT_LON_SCALE))
-    bi[LAT_E7, k] = int(np.rint(lat * LAT_LON_SCALE))
-    bi[SPEED_CMS, k] = int(np.rint(speed * 100))
+    lat = lat_deg + n[0] * bf[BoardFloat.GPS_SIGMA, k] / M_PER_DEG_LAT
+    lon = lon_deg + n[1] * bf[BoardFloat.GPS_SIGMA, k] \
+        / (M_PER_DEG_LAT * math.cos(math.radians(lat)))
+    speed = max(0.0, sog_mps + n[2] * bf[BoardFloat.SPEED_SIGMA, k])
+    if sog_mps >= bf[BoardFloat.COURSE_MIN_SPEED, k]:
+        bi[BoardInt.HEADING, k] = int(np.rint(math.degrees(cog_rad))) % 360
+    bi[BoardInt.IMU, k] = int(np.rint(math.degrees(psi_rad)
+                                      + n[3] * bf[BoardFloat.IMU_SIGMA, k])) % 360
+    bi[BoardInt.LON_E7, k] = int(np.rint(lon * LAT_LON_SCALE))
+    bi[BoardInt.LAT_E7, k] = int(np.rint(lat * LAT_LON_SCALE))
+    bi[BoardInt.SPEED_CMS, k] = int(np.rint(speed * 100))
     return fired
 
 
 @njit(cache=True, inline="always")
 def board_next_due(bf, bi, k):
     """The earliest time at which board_step has something to do (a fix, a timer)."""
-    due = bf[NEXT_FIX_T, k]
-    if bi[ENGINE, k] == ENGINE_CRANKING:
-        due = min(due, bf[CRANK_UNTIL, k])
-    if bf[INIT_UNTIL, k] >= 0:
-        due = min(due, bf[INIT_UNTIL, k])
-    if bi[THROTTLE_AUTO, k] and not bi[FAILSAFE, k]:
-        due = min(due, bf[LAST_SET_NAV_T, k] + bf[FAILSAFE_TIMEOUT, k])
+    due = bf[BoardFloat.NEXT_FIX_T, k]
+    if bi[BoardInt.ENGINE, k] == ENGINE_CRANKING:
+        due = min(due, bf[BoardFloat.CRANK_UNTIL, k])
+    if bf[BoardFloat.INIT_UNTIL, k] >= 0:
+        due = min(due, bf[BoardFloat.INIT_UNTIL, k])
+    if bi[BoardInt.THROTTLE_AUTO, k] and not bi[BoardInt.FAILSAFE, k]:
+        due = min(due, bf[BoardFloat.LAST_SET_NAV_T, k] + bf[BoardFloat.FAILSAFE_TIMEOUT, k])
     return due
 
 
@@ -181,21 +241,22 @@ def board_next_due(bf, bi, k):
 def board_throttle_pct(bi, k):
     """Digital throttle when the relays give it the engine; 0 (idle) otherwise: the rider's
     handlebar throttle is not modelled, and the failsafe sets idle."""
-    if not bi[THROTTLE_AUTO, k] or bi[FAILSAFE, k] or bi[ENGINE, k] != ENGINE_RUNNING:
+    if not bi[BoardInt.THROTTLE_AUTO, k] or bi[BoardInt.FAILSAFE, k] \
+            or bi[BoardInt.ENGINE, k] != ENGINE_RUNNING:
         return 0.0
-    return float(bi[THROTTLE_CMD, k])
+    return float(bi[BoardInt.THROTTLE_PCT, k])
 
 
 @njit(cache=True, inline="always")
 def board_handlebar_deg(bf, bi, k):
     """Where the motor drives the handlebar; NaN while the rider steers."""
-    if not bi[STEERING_AUTO, k]:
+    if not bi[BoardInt.STEERING_AUTO, k]:
         return np.nan
-    if bf[INIT_UNTIL, k] >= 0:  # the initialisation sweep: to the left stop, then centre
-        return -bf[BAR_MAX_DEG, k]
-    if bi[FAILSAFE, k]:
+    if bf[BoardFloat.INIT_UNTIL, k] >= 0:  # the initialisation sweep: to the left stop, then centre
+        return -bf[BoardFloat.BAR_MAX_DEG, k]
+    if bi[BoardInt.FAILSAFE, k]:
         return 0.0
-    return float(bi[STEERING_DEG, k])
+    return float(bi[BoardInt.STEERING_DEG, k])
 
 
 # -- the table --------------------------------------------------------------------------------
@@ -210,31 +271,38 @@ class Boards:
                  handlebar_rate_deg_s: list[float] | None = None):
         n = len(roles)
         self.n, self.rngs = n, rngs
-        self.f = np.zeros((FLOAT_FIELDS, n))
-        self.i = np.zeros((INT_FIELDS, n), dtype=np.int64)
+        self.f = BoardFloat.zeros(n)
+        self.i = BoardInt.zeros(n, dtype=np.int64)
+        self.rejects = BoardReject.zeros(n, dtype=np.int64)
         self.noise = np.zeros((n, NOISE_RING, 4))
         bar = np.array(handlebar_max_deg if handlebar_max_deg is not None else [30.0] * n)
         rate = np.array(handlebar_rate_deg_s if handlebar_rate_deg_s is not None
                         else [45.0] * n)
         f, i = self.f, self.i
-        i[ROLE] = roles
-        f[INIT_UNTIL], f[LAST_SET_NAV_T] = -1.0, -math.inf
-        f[FAILSAFE_TIMEOUT], f[BAR_MAX_DEG], f[INIT_HALF_S] = failsafe_timeout_s, bar, bar / rate
-        f[GPS_PERIOD] = 1.0 / sensors.gps_rate_hz
-        f[GPS_SIGMA], f[SPEED_SIGMA] = sensors.gps_sigma_m, sensors.gps_speed_sigma_mps
-        f[COURSE_MIN_SPEED], f[IMU_SIGMA] = sensors.course_min_speed_mps, sensors.imu_sigma_deg
+        i[BoardInt.ROLE] = roles
+        f[BoardFloat.INIT_UNTIL], f[BoardFloat.LAST_SET_NAV_T] = -1.0, -math.inf
+        f[BoardFloat.FAILSAFE_TIMEOUT] = failsafe_timeout_s
+        f[BoardFloat.BAR_MAX_DEG], f[BoardFloat.INIT_HALF_S] = bar, bar / rate
+        f[BoardFloat.GPS_PERIOD] = 1.0 / sensors.gps_rate_hz
+        f[BoardFloat.GPS_SIGMA] = sensors.gps_sigma_m
+        f[BoardFloat.SPEED_SIGMA] = sensors.gps_speed_sigma_mps
+        f[BoardFloat.COURSE_MIN_SPEED] = sensors.course_min_speed_mps
+        f[BoardFloat.IMU_SIGMA] = sensors.imu_sigma_deg
         self.events = np.zeros((2 * n + 16, 4))
         self.event_count = np.zeros(1, dtype=np.int64)
+        self.tables = BoardTables(self.f, self.i, self.rejects, self.noise, self.events,
+                                  self.event_count, np.zeros(A.MAX_REPLY, dtype=np.uint8))
         self.refill()
 
     def refill(self) -> None:
         """Draw a block ahead for every board with a block or less left: each board takes
         its normals from its own generator in order, whenever they are drawn. The write
         position (head + left) moves a whole block at a time: a block never wraps."""
-        for k in np.flatnonzero(self.i[NOISE_LEFT] <= NOISE_BLOCK).tolist():
-            start = int(self.i[NOISE_HEAD, k] + self.i[NOISE_LEFT, k]) % NOISE_RING
+        for k in np.flatnonzero(self.i[BoardInt.NOISE_LEFT] <= NOISE_BLOCK).tolist():
+            start = int(self.i[BoardInt.NOISE_HEAD, k]
+                        + self.i[BoardInt.NOISE_LEFT, k]) % NOISE_RING
             self.rngs[k].standard_normal(out=self.noise[k, start:start + NOISE_BLOCK])
-            self.i[NOISE_LEFT, k] += NOISE_BLOCK
+            self.i[BoardInt.NOISE_LEFT, k] += NOISE_BLOCK
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         """(t, type, board, fields) of the events since the last call."""
@@ -250,14 +318,15 @@ class Boards:
         return out
 
     def rejected(self, k: int) -> Counter[str]:
-        return Counter({r: int(self.i[REJECTS + j, k]) for j, r in enumerate(REASONS)
-                        if self.i[REJECTS + j, k]})
+        return Counter({r: int(self.rejects[j, k]) for j, r in enumerate(REASONS)
+                        if self.rejects[j, k]})
 
     def data(self, k: int) -> BoatData:
         i = self.i[:, k]
-        rr = i[ROLE] == ROLE_RR
-        return BoatData(int(i[LON_E7]), int(i[LAT_E7]), int(i[SPEED_CMS]), int(i[HEADING]),
-                        int(i[IMU]) if rr else None, None)
+        rr = i[BoardInt.ROLE] == ROLE_RR
+        return BoatData(int(i[BoardInt.LON_E7]), int(i[BoardInt.LAT_E7]),
+                        int(i[BoardInt.SPEED_CMS]), int(i[BoardInt.HEADING]),
+                        int(i[BoardInt.IMU]) if rr else None, None)
 
 
 # -- single boards with a Python face ---------------------------------------------------------
@@ -266,24 +335,21 @@ class _Board:
 
     def __init__(self, boards: Boards):
         self.table = boards
-        self._reply = np.zeros(A.MAX_REPLY, dtype=np.uint8)
         self.events: list[tuple[float, str, dict]] = []  # (t, type, fields) for the event log
 
     def handle(self, t: float, datagram: bytes) -> bytes | None:
-        b = self.table
-        n = board_handle(b.f, b.i, 0, t, np.frombuffer(datagram, dtype=np.uint8),
-                         len(datagram), self._reply, b.events, b.event_count)
+        b = self.table.tables
+        n = board_handle(b, 0, t, np.frombuffer(datagram, dtype=np.uint8), len(datagram))
         self._collect()
-        return None if n < 0 else self._reply[:n].tobytes()
+        return None if n < 0 else b.reply[:n].tobytes()
 
     def step(self, t: float, lat_deg: float, lon_deg: float, sog_mps: float, cog_rad: float,
              psi_rad: float) -> None:
-        b = self.table
-        b.refill()
-        fired = board_step(b.f, b.i, b.noise, 0, t, lat_deg, lon_deg, sog_mps, cog_rad,
-                           psi_rad)
+        self.table.refill()
+        b = self.table.tables
+        fired = board_step(b, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
         if not math.isnan(fired):
-            board_event(b.events, b.event_count, t, FAILSAFE_ACTIVE, 0, fired)
+            board_event(b, t, FAILSAFE_ACTIVE, 0, fired)
         self._collect()
 
     def _collect(self) -> None:
@@ -320,11 +386,12 @@ class RescuerunnerBoard(_Board):
     def _flag(self, field: int) -> bool:
         return bool(self.table.i[field, 0])
 
-    engine = property(lambda self: ENGINE_NAMES[self.table.i[ENGINE, 0]])
-    throttle_auto = property(lambda self: self._flag(THROTTLE_AUTO))  # False: the rider's
-    steering_auto = property(lambda self: self._flag(STEERING_AUTO))  # False: the rider steers
-    steering_initialised = property(lambda self: self._flag(INITIALISED))
-    failsafe = property(lambda self: self._flag(FAILSAFE))
+    engine = property(lambda self: ENGINE_NAMES[self.table.i[BoardInt.ENGINE, 0]])
+    # False: the rider's throttle; the rider steers.
+    throttle_auto = property(lambda self: self._flag(BoardInt.THROTTLE_AUTO))
+    steering_auto = property(lambda self: self._flag(BoardInt.STEERING_AUTO))
+    steering_initialised = property(lambda self: self._flag(BoardInt.INITIALISED))
+    failsafe = property(lambda self: self._flag(BoardInt.FAILSAFE))
 
     def status(self) -> str:
         return status_text(board_status(self.table.i, 0))
@@ -363,16 +430,15 @@ class GpsImu:
         self.table = Boards([ROLE_EB], [rng], sensors)
 
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
-        b = self.table
-        b.refill()
-        board_step(b.f, b.i, b.noise, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
+        self.table.refill()
+        board_step(self.table.tables, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
 
     @property
     def next_fix_t(self) -> float:
-        return float(self.table.f[NEXT_FIX_T, 0])
+        return float(self.table.f[BoardFloat.NEXT_FIX_T, 0])
 
     @property
     def data(self) -> BoatData:
         i = self.table.i[:, 0]
-        return BoatData(int(i[LON_E7]), int(i[LAT_E7]), int(i[SPEED_CMS]), int(i[HEADING]),
-                        int(i[IMU]))
+        return BoatData(int(i[BoardInt.LON_E7]), int(i[BoardInt.LAT_E7]),
+                        int(i[BoardInt.SPEED_CMS]), int(i[BoardInt.HEADING]), int(i[BoardInt.IMU]))

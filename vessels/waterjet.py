@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
+from links.table import Fields
 from vessels.catalog import VesselType
 
 # Appendix B, potentiometerDefine.h: percToOhm and ohmToByte.
@@ -22,16 +23,39 @@ POT_OHM_IDLE = 0.9  # the idle resistance at which the engine can start
 POT_OHM_OFFSET = 0.0957
 POT_OHM_PER_BYTE = 0.0308
 
-# Parameter table: thrust at 0 % and 100 % throttle [N], engine lag [s], jet arm aft of the
-# CG [m], handlebar stop [rad], motor slew rate [rad/s], IR counts per radian of handlebar,
-# motor deadband [counts], nozzle angle per handlebar angle.
-T_IDLE, T_SPAN, ENGINE_TAU, JET_ARM, BAR_MAX, BAR_RATE, COUNTS_PER_RAD, DEADBAND, \
-    NOZZLE_RATIO = range(9)
-PARAM_FIELDS = 9
-# State table: jet thrust [N], true handlebar angle [rad] (+ = starboard), IR pulse count
-# (0 = centre), motor direction (-1 port, 0 stopped, +1 starboard), engine running (0/1).
-THRUST, HANDLEBAR, PULSE_COUNT, MOTOR_DIR, ENGINE_ON = range(5)
-STATE_FIELDS = 5
+class Actuation(Fields):
+    """The actuator command of one step, one column per vessel: World.step's input, from the
+    ideal autopilot (a helm target the plant's servo chases, as the thesis's Simulink study
+    drives it) or from a board (the motor drive its firmware chases its target with)."""
+
+    THROTTLE_PCT = "%", "throttle commanded (the potentiometer quantises it)"
+    HELM_RAD = "rad", "handlebar target the plant's servo chases when MOTOR is NaN"
+    MOTOR = "-", "handlebar motor drive from a board: -1 port, 0 stop, +1 starboard; NaN: none"
+    ENGINE = "0/1", "the engine runs (ignition on, the starter done)"
+
+
+class JetParam(Fields):
+    """Engine, jet and handlebar-motor parameters, one column per vessel."""
+
+    T_IDLE = "N", "jet thrust at 0 % throttle, engine running"
+    T_SPAN = "N", "jet thrust from 0 % to 100 % throttle"
+    ENGINE_TAU = "s", "engine and jet lag (first order)"
+    JET_ARM = "m", "jet aft of the CG"
+    BAR_MAX = "rad", "handlebar stop"
+    BAR_RATE = "rad/s", "handlebar motor slew rate"
+    COUNTS_PER_RAD = "1/rad", "IR pulse counts per radian of handlebar"
+    DEADBAND = "counts", "the motor stops within this of its target"
+    NOZZLE_RATIO = "rad/rad", "nozzle angle per handlebar angle"
+
+
+class JetState(Fields):
+    """Engine, jet and handlebar state, one column per vessel."""
+
+    THRUST = "N", "jet thrust"
+    HANDLEBAR = "rad", "true handlebar angle, + = starboard"
+    PULSE_COUNT = "counts", "IR pulse count, signed, 0 = centre"
+    MOTOR_DIR = "-", "handlebar motor: -1 port, 0 stopped, +1 starboard"
+    ENGINE_ON = "0/1", "the engine runs"
 
 
 @njit(cache=True)
@@ -69,86 +93,84 @@ def jet_forces(thrust, nozzle, jet_arm):
 
 
 @njit(cache=True, inline="always")
-def propulsion_step(p, s, i, dt, throttle_pct, handlebar_target, motor_cmd=np.nan):
-    """Advance vessel i's engine and handlebar motor by dt; returns its jet forces (X, Y, N).
-    motor_cmd, when not NaN, is the motor direction a board drives (the real firmware chases
-    its target itself); NaN: the motor chases handlebar_target here."""
-    thrust_cmd = p[T_IDLE, i] + p[T_SPAN, i] * quantise_throttle_pct(throttle_pct) / 100.0
-    if s[ENGINE_ON, i] == 0.0:
+def propulsion_step(p, s, i, dt, command):
+    """Advance vessel i's engine and handlebar motor by dt under its column of command (an
+    Actuation table); returns its jet forces (X, Y, N)."""
+    throttle_pct, handlebar_target = command[Actuation.THROTTLE_PCT, i], \
+        command[Actuation.HELM_RAD, i]
+    motor_cmd = command[Actuation.MOTOR, i]
+    s[JetState.ENGINE_ON, i] = command[Actuation.ENGINE, i]
+    thrust_cmd = p[JetParam.T_IDLE, i] \
+        + p[JetParam.T_SPAN, i] * quantise_throttle_pct(throttle_pct) / 100.0
+    if s[JetState.ENGINE_ON, i] == 0.0:
         thrust_cmd = 0.0
-    s[THRUST, i] += (thrust_cmd - s[THRUST, i]) * min(dt / p[ENGINE_TAU, i], 1.0)
+    lag = min(dt / p[JetParam.ENGINE_TAU, i], 1.0)
+    s[JetState.THRUST, i] += (thrust_cmd - s[JetState.THRUST, i]) * lag
 
     # Bang-bang to the target within the deadband, as the firmware does: it knows the
     # handlebar only through the pulse count, never the true angle.
-    bar_max = p[BAR_MAX, i]
+    bar_max = p[JetParam.BAR_MAX, i]
     target = min(max(handlebar_target, -bar_max), bar_max)
-    err_counts = target * p[COUNTS_PER_RAD, i] - s[PULSE_COUNT, i]
+    err_counts = target * p[JetParam.COUNTS_PER_RAD, i] - s[JetState.PULSE_COUNT, i]
     direction = 0.0
     if not math.isnan(motor_cmd):
         direction = motor_cmd
-    elif abs(err_counts) > p[DEADBAND, i]:
+    elif abs(err_counts) > p[JetParam.DEADBAND, i]:
         direction = 1.0 if err_counts > 0 else -1.0
-    s[MOTOR_DIR, i] = direction
-    bar = s[HANDLEBAR, i] + direction * p[BAR_RATE, i] * dt
+    s[JetState.MOTOR_DIR, i] = direction
+    bar = s[JetState.HANDLEBAR, i] + direction * p[JetParam.BAR_RATE, i] * dt
     bar = min(max(bar, -bar_max), bar_max)
-    s[HANDLEBAR, i] = bar
-    s[PULSE_COUNT, i] = np.rint(bar * p[COUNTS_PER_RAD, i])
-    return jet_forces(s[THRUST, i], bar * p[NOZZLE_RATIO, i], p[JET_ARM, i])
+    s[JetState.HANDLEBAR, i] = bar
+    s[JetState.PULSE_COUNT, i] = np.rint(bar * p[JetParam.COUNTS_PER_RAD, i])
+    return jet_forces(s[JetState.THRUST, i], bar * p[JetParam.NOZZLE_RATIO, i],
+                      p[JetParam.JET_ARM, i])
 
 
 class Propulsion:
     """Parameter and state tables of N vessels' engines, jets and handlebar motors."""
 
-    def __init__(self, thrust_idle, thrust_max, engine_tau, jet_arm, handlebar_max,
-                 handlebar_rate, counts_per_rad, deadband_counts, nozzle_ratio):
-        cols = (thrust_idle, np.subtract(thrust_max, thrust_idle), engine_tau, jet_arm,
-                handlebar_max, handlebar_rate, counts_per_rad, deadband_counts, nozzle_ratio)
-        self.params = np.array([np.asarray(c, dtype=np.float64) for c in cols])
-        n = self.params.shape[1]
-        self.state = np.zeros((STATE_FIELDS, n))
-        self.state[ENGINE_ON] = 1.0
+    def __init__(self, params: np.ndarray):
+        """params: a JetParam table (one column per vessel)."""
+        self.params = np.asarray(params, dtype=np.float64)
+        self.state = JetState.zeros(self.params.shape[1])
+        self.state[JetState.ENGINE_ON] = 1.0
 
     @classmethod
     def for_types(cls, types: list[VesselType]) -> Propulsion:
         """The propulsion of vessels of the given catalog types, engines running."""
-        return cls(
-            thrust_idle=[t.thrust_idle for t in types],
-            thrust_max=[t.thrust_max for t in types],
-            engine_tau=[t.engine_tau for t in types],
-            jet_arm=[t.jet_arm for t in types],
-            handlebar_max=np.radians([t.handlebar_max_deg for t in types]),
-            handlebar_rate=np.radians([t.handlebar_rate_deg_s for t in types]),
-            counts_per_rad=[np.degrees(1.0) / t.deg_per_count for t in types],
-            deadband_counts=[t.deadband_counts for t in types],
-            nozzle_ratio=[t.nozzle_ratio for t in types],
-        )
+        p = JetParam.zeros(len(types))
+        for i, t in enumerate(types):
+            p[:, i] = [t.thrust_idle, t.thrust_max - t.thrust_idle, t.engine_tau, t.jet_arm,
+                       np.radians(t.handlebar_max_deg), np.radians(t.handlebar_rate_deg_s),
+                       np.degrees(1.0) / t.deg_per_count, t.deadband_counts, t.nozzle_ratio]
+        return cls(p)
 
-    def step(self, dt: float, throttle_pct, handlebar_target) -> np.ndarray:
-        """Advance every vessel (Python-level loop, for tests and tools); returns tau (N, 3)."""
-        return np.array([propulsion_step(self.params, self.state, i, dt, throttle_pct[i],
-                                         handlebar_target[i])
+    def step(self, dt: float, command: np.ndarray) -> np.ndarray:
+        """Advance every vessel under command (an Actuation table; a Python-level loop, for
+        tests and tools); returns tau (N, 3)."""
+        return np.array([propulsion_step(self.params, self.state, i, dt, command)
                          for i in range(self.params.shape[1])])
 
     @property
     def thrust(self) -> np.ndarray:
-        return self.state[THRUST]
+        return self.state[JetState.THRUST]
 
     @property
     def handlebar(self) -> np.ndarray:
-        return self.state[HANDLEBAR]
+        return self.state[JetState.HANDLEBAR]
 
     @property
     def pulse_count(self) -> np.ndarray:
-        return self.state[PULSE_COUNT]
+        return self.state[JetState.PULSE_COUNT]
 
     @property
     def motor_dir(self) -> np.ndarray:
-        return self.state[MOTOR_DIR]
+        return self.state[JetState.MOTOR_DIR]
 
     @property
     def nozzle(self) -> np.ndarray:
-        return self.state[HANDLEBAR] * self.params[NOZZLE_RATIO]
+        return self.state[JetState.HANDLEBAR] * self.params[JetParam.NOZZLE_RATIO]
 
     @property
     def engine_on(self) -> np.ndarray:
-        return self.state[ENGINE_ON]
+        return self.state[JetState.ENGINE_ON]

@@ -8,8 +8,8 @@ const int32_t DEADBAND_MDEG = MDEG_PER_PULSE / 2;
 }  // namespace
 
 uint8_t throttlePctToPotByte(uint8_t throttle_pct) {
-  int32_t ohm_e4 = 360 * (int32_t)throttle_pct + 9000;
-  return (uint8_t)((ohm_e4 - 957) / 308);
+  int32_t ohm_e4 = POT_E4_OHM_PER_PCT * (int32_t)throttle_pct + POT_E4_OHM_IDLE;
+  return (uint8_t)((ohm_e4 - POT_E4_OHM_OFFSET) / POT_E4_OHM_PER_BYTE);
 }
 
 void Board::readSensors() {

@@ -15,8 +15,7 @@
 
 namespace fleet {
 
-// potentiometerDefine.h: percToOhm 0.036 pct + 0.9, ohmToByte (ohm - 0.0957) / 0.0308,
-// truncated; in 1e-4 ohm so that it needs no floating point.
+// The throttle potentiometer's byte for a throttle (config.h's POT_E4_* mapping).
 uint8_t throttlePctToPotByte(uint8_t throttle_pct);
 
 class Board {

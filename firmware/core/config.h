@@ -1,5 +1,7 @@
-// Constants of both boards (thesis appendix B, docs/protocol.md). Times in milliseconds,
-// angles in degrees: the board has no floating point to spare.
+// Constants of both boards (thesis appendix B, docs/protocol.md): the one source. The Python
+// side (links/board_config.py) mirrors every constant here under the same name, and
+// tests/test_board_config.py parses this file to hold it to that. Times in milliseconds,
+// angles in millidegrees or degrees: the board has no floating point to spare.
 #ifndef FLEET_CONFIG_H
 #define FLEET_CONFIG_H
 
@@ -9,12 +11,21 @@ namespace fleet {
 
 const int MAX_DATAGRAM = 24;           // UDP_TX_PACKET_MAX_SIZE of the Arduino libraries
 const int MAX_REPLY = 64;              // longest answer: RR_getData's
+const uint16_t RR_UDP_PORT = 2390;     // the Rescuerunner's Wi-Fi shield listens here
+const uint16_t EB_UDP_PORT = 2391;     // the ego boat's Ethernet shield listens here
 const int STEERING_LIMIT_DEG = 30;     // the handlebar's mechanical stop
 const uint32_t CRANK_MS = 4000;        // RR_start(): the starter runs for four seconds
 const uint32_t FAILSAFE_MS = 1500;     // no setNav for this long in automatic: idle, centre
 const int32_t HANDLEBAR_RATE_MDEG_S = 45000;  // the handlebar motor's slew rate
 const int32_t MDEG_PER_PULSE = 660;    // thesis 6.2.1: 0.66 degrees of handlebar per IR count
 const int32_t COURSE_MIN_SPEED_CMS = 100;  // GPS course is kept below this speed (chapter 4)
+
+// potentiometerDefine.h: percToOhm = 0.036 pct + 0.9, ohmToByte = (ohm - 0.0957) / 0.0308
+// truncated, in 1e-4 ohm so that it needs no floating point.
+const int32_t POT_E4_OHM_PER_PCT = 360;
+const int32_t POT_E4_OHM_IDLE = 9000;   // the idle resistance at which the engine can start
+const int32_t POT_E4_OHM_OFFSET = 957;
+const int32_t POT_E4_OHM_PER_BYTE = 308;
 
 // The steering initialisation (initCounter): drive to the left stop for two half sweeps
 // (enough from anywhere), then count pulses back to the centre.

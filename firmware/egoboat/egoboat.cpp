@@ -24,7 +24,7 @@ static fleet::EgoBoat board(hardware);
 void setup() {
 #if defined(FLEET_TRANSPORT_ETHERNETUDP)
   Ethernet.begin(mac, IPAddress(192, 168, 0, 100));
-  udp.begin(2391);
+  udp.begin(fleet::EB_UDP_PORT);
 #else
   Serial.begin(115200);
 #endif

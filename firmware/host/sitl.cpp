@@ -168,7 +168,7 @@ int main(int argc, char** argv) {
   if (!role || (!is_rr && strcmp(role, "eb")) || (strcmp(clock, "wall") && strcmp(clock, "sim")) ||
       failsafe_ms <= 0)
     return usage();
-  if (port < 0) port = is_rr ? 2390 : 2391;
+  if (port < 0) port = is_rr ? fleet::RR_UDP_PORT : fleet::EB_UDP_PORT;
   if (sim_port < 0) sim_port = port == 0 ? 0 : port + 1000;  // 0: any free port
   if (port < 0 || port > 65535 || sim_port < 0 || sim_port > 65535) return usage();
 

@@ -24,7 +24,7 @@ void setup() {
 #if defined(FLEET_TRANSPORT_WIFIUDP)
   WiFi.config(IPAddress(192, 168, 0, 101));
   WiFi.begin(FLEET_WIFI_SSID, FLEET_WIFI_PASS);
-  udp.begin(2390);
+  udp.begin(fleet::RR_UDP_PORT);
 #else
   Serial.begin(115200);
 #endif

@@ -16,33 +16,15 @@ import math
 
 from numba import njit
 
-from fleet.autopilot.tables import (
-    ACTIVE,
-    CRUMB_INTERVAL,
-    CRUMB_SPACING,
-    DROP_T,
-    DROP_X,
-    DROP_Y,
-    EVENT_KIND,
-    EVENT_VESSEL,
-    EVENT_WAYPOINT,
-    FOLLOW_ANGLE,
-    FOLLOW_DISTANCE,
-    GAP_GAIN,
-    LEADER,
-    LOOKAHEAD,
-    MISSED_QUEUE_FULL,
-    V_MAX,
-    V_MIN,
-)
+from fleet.autopilot.tables import ApEvent, ApInt, ApParam, ApState, EventRow
 from fleet.autopilot.waypoints import advance, append
 
 
 @njit(cache=True, inline="always")
 def station(i, lead, eta, p):
     """Follower i's station point from its leader's pose."""
-    bearing = eta[lead, 2] + p[FOLLOW_ANGLE, i]
-    d = p[FOLLOW_DISTANCE, i]
+    bearing = eta[lead, 2] + p[ApParam.FOLLOW_ANGLE, i]
+    d = p[ApParam.FOLLOW_DISTANCE, i]
     return eta[lead, 0] + d * math.cos(bearing), eta[lead, 1] + d * math.sin(bearing)
 
 
@@ -54,7 +36,7 @@ def carrot(i, lead, eta, nu, p):
     sx, sy = station(i, lead, eta, p)
     psi = eta[lead, 2]
     lead_sog = math.hypot(nu[lead, 0], nu[lead, 1])
-    ahead = p[LOOKAHEAD, i] * min(1.0, lead_sog / max(p[V_MIN, i], 1e-6))
+    ahead = p[ApParam.LOOKAHEAD, i] * min(1.0, lead_sog / max(p[ApParam.V_MIN, i], 1e-6))
     return sx + ahead * math.cos(psi), sy + ahead * math.sin(psi)
 
 
@@ -65,7 +47,8 @@ def follow_speed(i, lead, eta, nu, p):
     psi = eta[lead, 2]
     gap = (sx - eta[i, 0]) * math.cos(psi) + (sy - eta[i, 1]) * math.sin(psi)
     lead_sog = math.hypot(nu[lead, 0], nu[lead, 1])
-    return min(max(lead_sog + p[GAP_GAIN, i] * gap, p[V_MIN, i]), p[V_MAX, i])
+    return min(max(lead_sog + p[ApParam.GAP_GAIN, i] * gap, p[ApParam.V_MIN, i]), p[ApParam.V_MAX,
+                                                                                    i])
 
 
 @njit(cache=True)
@@ -77,22 +60,23 @@ def drop_breadcrumbs(t, p, s, si, points, leg_speed, eta, events, n_events):
     the follower away from its station. A full queue skips its oldest waypoint (an event).
     """
     for i in range(eta.shape[0]):
-        lead = si[LEADER, i]
+        lead = si[ApInt.LEADER, i]
         if lead < 0:
             continue
-        moved = math.hypot(eta[lead, 0] - s[DROP_X, i], eta[lead, 1] - s[DROP_Y, i])
-        if not (moved >= p[CRUMB_SPACING, i] or math.isnan(moved)
-                or t - s[DROP_T, i] >= p[CRUMB_INTERVAL, i]):
+        moved = math.hypot(eta[lead, 0] - s[ApState.DROP_X, i], eta[lead, 1] - s[ApState.DROP_Y, i])
+        if not (moved >= p[ApParam.CRUMB_SPACING, i] or math.isnan(moved)
+                or t - s[ApState.DROP_T, i] >= p[ApParam.CRUMB_INTERVAL, i]):
             continue
-        s[DROP_X, i], s[DROP_Y, i], s[DROP_T, i] = eta[lead, 0], eta[lead, 1], t
+        s[ApState.DROP_X, i], s[ApState.DROP_Y, i], s[ApState.DROP_T, i] = eta[lead, 0], eta[lead,
+                                                                                             1], t
         sx, sy = station(i, lead, eta, p)
         psi = eta[lead, 2]
         if (sx - eta[i, 0]) * math.cos(psi) + (sy - eta[i, 1]) * math.sin(psi) <= 0.0:
             continue
         if append(i, sx, sy, p, s, si, points, leg_speed):
-            events[EVENT_KIND, n_events] = MISSED_QUEUE_FULL
-            events[EVENT_VESSEL, n_events] = i
-            events[EVENT_WAYPOINT, n_events] = si[ACTIVE, i]
+            events[EventRow.KIND, n_events] = ApEvent.MISSED_QUEUE_FULL
+            events[EventRow.VESSEL, n_events] = i
+            events[EventRow.WAYPOINT, n_events] = si[ApInt.ACTIVE, i]
             n_events += 1
             advance(i, s, si, points)
     return n_events

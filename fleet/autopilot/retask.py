@@ -8,27 +8,27 @@ import math
 
 import numpy as np
 
-from fleet.autopilot import tables as T
 from fleet.autopilot.autopilot import Autopilot
+from fleet.autopilot.tables import ApInt, ApMode, ApParam, ApState
 from fleet.autopilot.waypoints import append
 
 
 def _clear(ap: Autopilot, i: int, x: float, y: float) -> None:
     """An empty queue whose first leg starts at (x, y); no leader."""
     s, si = ap.state, ap.ints
-    si[T.COUNT, i] = si[T.ACTIVE, i] = 0
-    si[T.LEADER, i] = -1
-    s[T.LEG_X, i], s[T.LEG_Y, i] = x, y
-    s[T.TIME_ON_WP, i] = 0.0
-    s[T.CLOSEST, i] = math.inf
-    s[T.DIST_AT_START, i] = math.nan
-    s[T.DROP_X, i] = s[T.DROP_Y, i] = math.nan
-    s[T.DROP_T, i] = -math.inf
+    si[ApInt.COUNT, i] = si[ApInt.ACTIVE, i] = 0
+    si[ApInt.LEADER, i] = -1
+    s[ApState.LEG_X, i], s[ApState.LEG_Y, i] = x, y
+    s[ApState.TIME_ON_WP, i] = 0.0
+    s[ApState.CLOSEST, i] = math.inf
+    s[ApState.DIST_AT_START, i] = math.nan
+    s[ApState.DROP_X, i] = s[ApState.DROP_Y, i] = math.nan
+    s[ApState.DROP_T, i] = -math.inf
 
 
 def hold(ap: Autopilot, i: int, x: float, y: float) -> None:
     _clear(ap, i, x, y)
-    ap.ints[T.MODE, i] = T.HOLD
+    ap.ints[ApInt.MODE, i] = ApMode.HOLD
 
 
 def route(ap: Autopilot, i: int, x: float, y: float, points: np.ndarray) -> None:
@@ -38,23 +38,23 @@ def route(ap: Autopilot, i: int, x: float, y: float, points: np.ndarray) -> None
     _clear(ap, i, x, y)
     for px, py in points:
         append(i, float(px), float(py), ap.params, ap.state, ap.ints, ap.points, ap.leg_speed)
-    ap.ints[T.MODE, i] = T.ROUTE if len(points) else T.HOLD
+    ap.ints[ApInt.MODE, i] = ApMode.ROUTE if len(points) else ApMode.HOLD
 
 
 def follow(ap: Autopilot, i: int, x: float, y: float, leader: int, distance_m: float,
            angle_rad: float) -> None:
     """Follow me behind row `leader` at distance and angle (thesis 3.3; 180 deg: behind)."""
     _clear(ap, i, x, y)
-    ap.ints[T.LEADER, i] = leader
-    ap.params[T.FOLLOW_DISTANCE, i] = distance_m
-    ap.params[T.FOLLOW_ANGLE, i] = angle_rad
-    ap.ints[T.MODE, i] = T.FOLLOW
+    ap.ints[ApInt.LEADER, i] = leader
+    ap.params[ApParam.FOLLOW_DISTANCE, i] = distance_m
+    ap.params[ApParam.FOLLOW_ANGLE, i] = angle_rad
+    ap.ints[ApInt.MODE, i] = ApMode.FOLLOW
 
 
 def course(ap: Autopilot, i: int, x: float, y: float, heading_rad: float,
            speed_mps: float) -> None:
     """Hold a heading at a speed (the GUI's Semi manual)."""
     _clear(ap, i, x, y)
-    ap.params[T.COURSE_HEADING, i] = heading_rad
-    ap.params[T.COURSE_SPEED, i] = speed_mps
-    ap.ints[T.MODE, i] = T.COURSE
+    ap.params[ApParam.COURSE_HEADING, i] = heading_rad
+    ap.params[ApParam.COURSE_SPEED, i] = speed_mps
+    ap.ints[ApInt.MODE, i] = ApMode.COURSE

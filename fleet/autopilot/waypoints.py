@@ -1,8 +1,8 @@
 """Waypoint queues in one padded ring buffer, and the waypoint switch; compiled, per vessel.
 
 A predefined route is appended once at the start; breadcrumbs dropped by a leader are appended
-as they come. points[i, k % capacity] holds waypoint number k of vessel i; COUNT is how many
-were ever appended, ACTIVE the number of the one being steered to. leg_speed holds the
+as they come. points[i, k % capacity] holds waypoint number k of vessel i; ApInt.COUNT is how many
+were ever appended, ApInt.ACTIVE the number of the one being steered to. leg_speed holds the
 Eq. 3.12 speed of the leg into each waypoint, known once the waypoint after it is.
 
 Switching (thesis 3.2.1 and MOOS-IvP's waypoint behaviour):
@@ -26,26 +26,7 @@ import math
 from numba import njit
 
 from fleet.autopilot.guidance import gaussian_speed, turn_angle
-from fleet.autopilot.tables import (
-    ACTIVE,
-    CAPTURE_LINE,
-    CLOSEST,
-    COUNT,
-    DIST_AT_START,
-    LEG_X,
-    LEG_Y,
-    MISSED_K,
-    MISSED_TIMEOUT,
-    R_A,
-    REACHED_CAPTURE_LINE,
-    REACHED_RADIUS,
-    REACHED_SLIP,
-    SIGMA,
-    SLIP_RADIUS,
-    TIME_ON_WP,
-    V_MAX,
-    V_MIN,
-)
+from fleet.autopilot.tables import ApEvent, ApInt, ApParam, ApState
 
 SOG_FLOOR = 0.5  # m/s: below this Eq. 3.4's allowed time is computed with this speed
 SLIP_HYSTERESIS = 0.05  # m: distance growth that counts as "moving away again"
@@ -57,34 +38,35 @@ def append(i, px, py, p, s, si, points, leg_speed):
     """Append waypoint (px, py) to vessel i's queue; True if the queue overflowed (then the
     oldest unvisited waypoint was overwritten and the caller must skip it)."""
     cap = points.shape[1]
-    k = si[COUNT, i]
+    k = si[ApInt.COUNT, i]
     points[i, k % cap, 0] = px
     points[i, k % cap, 1] = py
-    leg_speed[i, k % cap] = p[V_MAX, i]
+    leg_speed[i, k % cap] = p[ApParam.V_MAX, i]
     if k >= 1:  # the turn at the previous waypoint is known now that its outgoing leg is
         prev_x, prev_y = points[i, (k - 1) % cap, 0], points[i, (k - 1) % cap, 1]
         if k >= 2:
             before_x, before_y = points[i, (k - 2) % cap, 0], points[i, (k - 2) % cap, 1]
         else:
-            before_x, before_y = s[LEG_X, i], s[LEG_Y, i]
+            before_x, before_y = s[ApState.LEG_X, i], s[ApState.LEG_Y, i]
         alpha = turn_angle(prev_x - before_x, prev_y - before_y, px - prev_x, py - prev_y)
-        leg_speed[i, (k - 1) % cap] = gaussian_speed(alpha, p[V_MIN, i], p[V_MAX, i],
-                                                     p[SIGMA, i])
-    si[COUNT, i] = k + 1
-    return si[COUNT, i] - si[ACTIVE, i] > cap
+        leg_speed[i, (k - 1) % cap] = gaussian_speed(alpha, p[ApParam.V_MIN, i], p[ApParam.V_MAX,
+                                                                                   i],
+                                                     p[ApParam.SIGMA, i])
+    si[ApInt.COUNT, i] = k + 1
+    return si[ApInt.COUNT, i] - si[ApInt.ACTIVE, i] > cap
 
 
 @njit(cache=True, inline="always")
 def advance(i, s, si, points):
     """Make the next waypoint active; the one passed or missed starts the new leg."""
     cap = points.shape[1]
-    k = si[ACTIVE, i]
-    s[LEG_X, i] = points[i, k % cap, 0]
-    s[LEG_Y, i] = points[i, k % cap, 1]
-    si[ACTIVE, i] = k + 1
-    s[TIME_ON_WP, i] = 0.0
-    s[CLOSEST, i] = math.inf
-    s[DIST_AT_START, i] = math.nan
+    k = si[ApInt.ACTIVE, i]
+    s[ApState.LEG_X, i] = points[i, k % cap, 0]
+    s[ApState.LEG_Y, i] = points[i, k % cap, 1]
+    si[ApInt.ACTIVE, i] = k + 1
+    s[ApState.TIME_ON_WP, i] = 0.0
+    s[ApState.CLOSEST, i] = math.inf
+    s[ApState.DIST_AT_START, i] = math.nan
 
 
 @njit(cache=True, inline="always")
@@ -92,27 +74,27 @@ def switch(i, x, y, sog, dt, p, s, si, points):
     """Test vessel i's active waypoint; returns an event kind (REACHED_*, MISSED_TIMEOUT) and
     advances the queue, or returns NO_SWITCH."""
     cap = points.shape[1]
-    k = si[ACTIVE, i]
-    if k >= si[COUNT, i]:
+    k = si[ApInt.ACTIVE, i]
+    if k >= si[ApInt.COUNT, i]:
         return NO_SWITCH
     tx, ty = points[i, k % cap, 0], points[i, k % cap, 1]
     dist = math.hypot(tx - x, ty - y)
-    leg_x, leg_y = tx - s[LEG_X, i], ty - s[LEG_Y, i]
-    s[TIME_ON_WP, i] += dt
+    leg_x, leg_y = tx - s[ApState.LEG_X, i], ty - s[ApState.LEG_Y, i]
+    s[ApState.TIME_ON_WP, i] += dt
     kind = NO_SWITCH
-    if dist < p[R_A, i]:
-        kind = REACHED_RADIUS
-    elif dist < p[SLIP_RADIUS, i] and dist > s[CLOSEST, i] + SLIP_HYSTERESIS:
-        kind = REACHED_SLIP
-    elif si[CAPTURE_LINE, i] and (tx - x) * leg_x + (ty - y) * leg_y < 0.0:
-        kind = REACHED_CAPTURE_LINE
-    s[CLOSEST, i] = min(s[CLOSEST, i], dist)
-    if math.isnan(s[DIST_AT_START, i]):
-        s[DIST_AT_START, i] = dist
+    if dist < p[ApParam.R_A, i]:
+        kind = ApEvent.REACHED_RADIUS
+    elif dist < p[ApParam.SLIP_RADIUS, i] and dist > s[ApState.CLOSEST, i] + SLIP_HYSTERESIS:
+        kind = ApEvent.REACHED_SLIP
+    elif si[ApInt.CAPTURE_LINE, i] and (tx - x) * leg_x + (ty - y) * leg_y < 0.0:
+        kind = ApEvent.REACHED_CAPTURE_LINE
+    s[ApState.CLOSEST, i] = min(s[ApState.CLOSEST, i], dist)
+    if math.isnan(s[ApState.DIST_AT_START, i]):
+        s[ApState.DIST_AT_START, i] = dist
     if kind == NO_SWITCH:
-        length = max(math.hypot(leg_x, leg_y), s[DIST_AT_START, i])
-        if s[TIME_ON_WP, i] > p[MISSED_K, i] * length / max(sog, SOG_FLOOR):
-            kind = MISSED_TIMEOUT
+        length = max(math.hypot(leg_x, leg_y), s[ApState.DIST_AT_START, i])
+        if s[ApState.TIME_ON_WP, i] > p[ApParam.MISSED_K, i] * length / max(sog, SOG_FLOOR):
+            kind = ApEvent.MISSED_TIMEOUT
     if kind != NO_SWITCH:
         advance(i, s, si, points)
     return kind
@@ -122,12 +104,12 @@ def switch(i, x, y, sog, dt, p, s, si, points):
 def cross_track(i, x, y, s, si, points):
     """Distance of vessel i from the line of its current leg (0 without a target)."""
     cap = points.shape[1]
-    k = si[ACTIVE, i]
-    if k >= si[COUNT, i]:
+    k = si[ApInt.ACTIVE, i]
+    if k >= si[ApInt.COUNT, i]:
         return 0.0
-    lx = points[i, k % cap, 0] - s[LEG_X, i]
-    ly = points[i, k % cap, 1] - s[LEG_Y, i]
-    rx, ry = x - s[LEG_X, i], y - s[LEG_Y, i]
+    lx = points[i, k % cap, 0] - s[ApState.LEG_X, i]
+    ly = points[i, k % cap, 1] - s[ApState.LEG_Y, i]
+    rx, ry = x - s[ApState.LEG_X, i], y - s[ApState.LEG_Y, i]
     length = math.hypot(lx, ly)
     if length < 1e-9:
         return math.hypot(rx, ry)

@@ -1,0 +1,65 @@
+"""One step of the world, as the block diagram of docs/architecture.md, in the order it runs.
+
+    1. autopilot  the ideal loop (fleet.autopilot) on the true state: the leaders' breadcrumbs,
+                  then guidance and control of every vessel it steers, into the command
+    2. boards     the networked vessels' boards (fleet.boards) drive theirs (NetworkedLoop)
+    3. plant      World.step(command): propulsion, hull dynamics, pose and hull contacts
+    4. exchange   at the world's new time: datagrams delivered, boards sense and time out,
+                  the controller host polls and steers (NetworkedLoop.exchange)
+
+The command (a vessels.waterjet.Actuation table, one column per vessel) is the only thing
+that crosses from the autopilot and the boards into the world. `external` marks the vessels
+whose command comes from outside the world's autopilot (a board, a GCS's sticks): the
+autopilot still judges their waypoints on the true state, but does not steer them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fleet.autopilot.autopilot import Autopilot
+from fleet.contact import Contact
+from fleet.world import World, actuation
+
+
+@dataclass
+class StepOutcome:
+    """What one step reported: the autopilot's events (the first `dropped` of them made by
+    the breadcrumbs at `t_start`, the others by the step ending at the world's time) and the
+    new hull contacts."""
+
+    t_start: float
+    dropped: int
+    events: int
+    contacts: list[Contact]
+
+
+class Loop:
+    def __init__(self, world: World, autopilot: Autopilot, engine_on: np.ndarray,
+                 networked=None, link_log=None):
+        """networked: a fleet.networked.NetworkedLoop or None; link_log receives its radio
+        records (fleet.record.LinkRecorder)."""
+        self.world, self.autopilot, self.networked, self.link_log = (world, autopilot,
+                                                                     networked, link_log)
+        self.command = actuation(world.n, engine_on)
+        self.external = np.zeros(world.n, dtype=np.bool_)
+        if networked is not None:
+            self.external[networked.networked] = True
+            networked.actuate(self.command)
+
+    def step(self) -> StepOutcome:
+        w = self.world
+        t = w.t
+        dropped, events = self.autopilot.step(t, w.eta, w.nu, w.dt, self.command,
+                                              self.external)
+        contacts = w.step(self.command)
+        if self.networked is not None:
+            self.networked.exchange(w.t, self.link_log)
+            self.networked.actuate(self.command)  # for the next step: what the boards drive
+        return StepOutcome(t, dropped, events, contacts)
+
+    def steer_from_outside(self, i: int, on: bool) -> None:
+        """Vessel i's command comes from outside the autopilot (on) or back from it."""
+        self.external[i] = on

@@ -1,0 +1,23 @@
+"""The boards' constants, mirrored from firmware/core/config.h (the one source) under the
+same names; tests/test_board_config.py parses config.h and holds every constant here to it.
+Everything Python that models the boards, codes their protocol or drives their firmware takes
+these (and derives its SI values from them)."""
+
+MAX_DATAGRAM = 24  # bytes: UDP_TX_PACKET_MAX_SIZE of the Arduino WiFi and Ethernet libraries
+MAX_REPLY = 64  # bytes: the longest answer, a Rescuerunner's data line, is 46
+RR_UDP_PORT = 2390  # the Rescuerunner's Wi-Fi shield
+EB_UDP_PORT = 2391  # the ego boat's Ethernet shield
+STEERING_LIMIT_DEG = 30  # the handlebar's mechanical stop
+CRANK_MS = 4000  # RR_start(): the starter runs for four seconds
+FAILSAFE_MS = 1500  # no setNav for this long in automatic: idle, centre
+HANDLEBAR_RATE_MDEG_S = 45000  # the handlebar motor's slew rate
+MDEG_PER_PULSE = 660  # thesis 6.2.1: 0.66 degrees of handlebar per IR count
+COURSE_MIN_SPEED_CMS = 100  # GPS course is kept below this speed (chapter 4)
+# potentiometerDefine.h in 1e-4 ohm: percToOhm = 0.036 pct + 0.9, ohmToByte = (ohm - 0.0957)
+# / 0.0308, truncated.
+POT_E4_OHM_PER_PCT = 360
+POT_E4_OHM_IDLE = 9000
+POT_E4_OHM_OFFSET = 957
+POT_E4_OHM_PER_BYTE = 308
+# The steering initialisation: to the left stop for two half sweeps, then count back.
+INIT_LEFT_MS = 2 * 1000 * 1000 * STEERING_LIMIT_DEG // HANDLEBAR_RATE_MDEG_S

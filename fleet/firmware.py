@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vessels.onboard import GpsImu, SensorSettings
-from vessels.waterjet import pot_byte_to_throttle_pct
+from links.board_config import FAILSAFE_MS
+from vessels.sensors import GpsImu, SensorSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "build" / "firmware"
@@ -42,18 +42,15 @@ class FirmwareError(RuntimeError):
     pass
 
 
-AVR_FAILSAFE_MS = 1500  # firmware/core/config.h's FAILSAFE_MS, built into the AVR image
-
-
-def executable(kind: str, role: str, failsafe_ms: int = AVR_FAILSAFE_MS) -> list[str]:
+def executable(kind: str, role: str, failsafe_ms: int = FAILSAFE_MS) -> list[str]:
     """The command line of one firmware process of `kind` ("sitl" or "simavr") and `role`."""
     if kind == "sitl":
         need = SITL
         cmd = [str(SITL), "--role", role, "--port", "0", "--clock", "sim", "--failsafe-ms",
                str(failsafe_ms)]
     elif kind == "simavr":
-        if failsafe_ms != AVR_FAILSAFE_MS:
-            raise FirmwareError(f"the AVR image's failsafe is {AVR_FAILSAFE_MS} ms, built in "
+        if failsafe_ms != FAILSAFE_MS:  # built into the AVR image
+            raise FirmwareError(f"the AVR image's failsafe is {FAILSAFE_MS} ms, built in "
                                 f"(config.h): use it, or firmware sitl for {failsafe_ms} ms")
         need = AVR_IMAGES[role]
         cmd = [str(SIMAVR_BRIDGE), str(need), "--port", "0"]
@@ -67,7 +64,7 @@ def executable(kind: str, role: str, failsafe_ms: int = AVR_FAILSAFE_MS) -> list
 class FirmwareProcess:
     """One firmware process on 127.0.0.1; a context manager that always stops it."""
 
-    def __init__(self, kind: str, role: str, failsafe_ms: int = AVR_FAILSAFE_MS):
+    def __init__(self, kind: str, role: str, failsafe_ms: int = FAILSAFE_MS):
         self.kind, self.role = kind, role
         self.proc = subprocess.Popen(executable(kind, role, failsafe_ms), stdout=subprocess.PIPE,
                                      stderr=subprocess.DEVNULL)
@@ -167,39 +164,33 @@ def hdt(heading_deg: float) -> str:
 
 
 class FirmwareBoard:
-    """A firmware process with the interface of vessels.onboard's boards."""
+    """A firmware process with the interface of vessels.onboard's boards: handle, step,
+    next_due_t, pins and events."""
 
     TICK_S = 0.05  # the firmware's loop() runs at least this often in simulated time
 
     def __init__(self, kind: str, role: str, rng: np.random.Generator,
-                 sensors: SensorSettings | None = None, failsafe_timeout_s: float = 1.5,
-                 pulses=None):
-        """pulses() gives the IR count of the boat's handlebar (the world's motor model)."""
+                 sensors: SensorSettings | None = None,
+                 failsafe_timeout_s: float = FAILSAFE_MS / 1000.0):
         self.role = role
         self.fw = FirmwareProcess(kind, role, round(1000 * failsafe_timeout_s))
-        self.pulses = pulses
         self.gps = GpsImu(rng, sensors or SensorSettings())
         self.out: dict[str, str] = {}
         self.events: list[tuple[float, str, dict]] = []
         self.pulses_fed = 0
         self.next_tick_t = 0.0
 
-    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
+    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, ir_pulses: int = 0) -> None:
+        """Advance to t: the sentences of a new fix, the handlebar's IR pulses since the last
+        step (ir_pulses counts them since power-up), the clock."""
         lines = []
-        before = self.gps.next_fix_t
-        self.gps.step(t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
-        if self.gps.next_fix_t != before:  # a new fix: the sentences the sensors would send
+        if self.gps.step(t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
             d = self.gps.data
             lines.append("G " + rmc(d.lat_e7 / 1e7, d.lon_e7 / 1e7, d.speed_cms / 100.0,
                                     math.degrees(cog_rad)))
             if self.role == "rr":
                 lines.append("C " + hdt(d.heading_imu_deg))
-        if self.pulses is not None:  # the IR sensor counts turns, not their direction
-            count = round(self.pulses())
-            if count != self.pulses_fed:
-                lines.append(f"P {abs(count - self.pulses_fed)}")
-                self.pulses_fed = count
-        lines.append(f"T {self.fw.clock_ms(t)}")
+        lines += [*self._pulses(ir_pulses), f"T {self.fw.clock_ms(t)}"]
         self._outputs(t, self.fw.command(lines))
         self.next_tick_t = t + self.TICK_S
 
@@ -210,9 +201,19 @@ class FirmwareBoard:
         if ("F" in now) != ("F" in was):
             self.events.append((t, "failsafe", {"state": "active" if "F" in now else "cleared"}))
 
-    def handle(self, t: float, datagram: bytes) -> bytes | None:
+    def _pulses(self, ir_pulses: int | None) -> list[str]:
+        """The sim line of the IR pulses since the last (ir_pulses counts since power-up)."""
+        if ir_pulses is None or ir_pulses == self.pulses_fed:
+            return []
+        fresh, self.pulses_fed = ir_pulses - self.pulses_fed, ir_pulses
+        return [f"P {fresh}"]
+
+    def handle(self, t: float, datagram: bytes, ir_pulses: int | None = None) -> bytes | None:
+        """The answer to a datagram at t; the pulses are counted before it is read, as the
+        firmware's loop counts them first."""
         self.fw.send(datagram)
-        self._outputs(t, self.fw.command([f"T {self.fw.clock_ms(t)}"]))
+        self._outputs(t, self.fw.command([*self._pulses(ir_pulses),
+                                          f"T {self.fw.clock_ms(t)}"]))
         replies = self.fw.replies()
         return replies[-1] if replies else None
 
@@ -220,19 +221,13 @@ class FirmwareBoard:
         return min(self.gps.next_fix_t, self.next_tick_t)
 
     @property
-    def engine_on(self) -> bool:
-        return self.out.get("ignition") == "1" and self.out.get("starter") == "0"
-
-    @property
-    def throttle_pct(self) -> float:
-        if self.out.get("throttle_auto") != "1":
-            return 0.0
-        return float(pot_byte_to_throttle_pct(int(self.out["pot"])))
-
-    @property
-    def motor_dir(self) -> int:
-        """The steering motor's direction: the firmware chases its target from the pulses."""
-        return int(self.out.get("motor", 0))
+    def pins(self) -> dict[str, int]:
+        """What the board drives (vessels.onboard.BoardPin's fields, lower case)."""
+        o = self.out
+        return {"ignition": int(o.get("ignition", 0)), "starter": int(o.get("starter", 0)),
+                "throttle_auto": int(o.get("throttle_auto", 0)),
+                "steering_auto": int(o.get("steering_auto", 0)), "pot": int(o.get("pot", 0)),
+                "motor": int(o.get("motor", 0))}
 
     @property
     def handlebar_target_deg(self) -> float | None:
@@ -244,5 +239,3 @@ class FirmwareBoard:
 
     def close(self) -> None:
         self.fw.close()
-
-

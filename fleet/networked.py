@@ -24,7 +24,7 @@ import numpy as np
 
 from fleet.autopilot.autopilot import VesselPlan
 from fleet.autopilot.tables import ApState
-from fleet.boards import BoardSet, FirmwareBoards, ModelBoards, pulse_counter
+from fleet.boards import BoardSet, FirmwareBoards, ModelBoards, wire
 from fleet.controller import BoatSpec, Controller, controller_tick
 from fleet.geo import Origin
 from fleet.scenario import Links, Scenario, VesselConfig, start_ned
@@ -32,7 +32,8 @@ from fleet.world import World
 from links.board_config import EB_UDP_PORT, RR_UDP_PORT
 from links.network import LogField, NetCount, Node, SimNetwork
 from links.radio import RadioLinks, link_generators
-from vessels.onboard import ROLE_EB, ROLE_RR, SensorSettings
+from vessels.onboard import ROLE_EB, ROLE_RR
+from vessels.sensors import SensorSettings
 
 CONTROLLER = "ctl"  # node 0; board k is node 1 + k
 
@@ -111,7 +112,7 @@ class Topology:
                    [routers[i] for i in wifi], nodes)
 
 
-def build_boards(sc: Scenario, vessels: list[VesselConfig], world: World, top: Topology,
+def build_boards(sc: Scenario, vessels: list[VesselConfig], top: Topology,
                  rngs: list[np.random.Generator], origin: Origin, radio: RadioLinks) -> BoardSet:
     """The boards of the boarded vessels: the Python model's, or the firmware's processes."""
     o = sc.links.onboard
@@ -122,14 +123,10 @@ def build_boards(sc: Scenario, vessels: list[VesselConfig], world: World, top: T
     outputs = np.array([i if i in top.networked else -1 for i in top.boarded], dtype=np.int64)
     egoboat = [vessels[i].type == "egoboat" for i in top.boarded]
     if o.firmware == "python":
-        types = [world.types[i] for i in top.boarded]
         return ModelBoards([ROLE_EB if eb else ROLE_RR for eb in egoboat], board_vessels,
-                           outputs, rngs, sensors, o.failsafe_timeout_s,
-                           [t.handlebar_max_deg for t in types],
-                           [t.handlebar_rate_deg_s for t in types], origin, radio)
+                           outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio)
     return FirmwareBoards(o.firmware, ["eb" if eb else "rr" for eb in egoboat], board_vessels,
-                          outputs, rngs, sensors, o.failsafe_timeout_s,
-                          pulse_counter(world.prop.state), origin, radio)
+                          outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio)
 
 
 def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, top: Topology,
@@ -183,7 +180,7 @@ class NetworkedLoop:
         self.radio = RadioLinks(params, link_generators(link_seq, len(top.wifi)))
         self.net = SimNetwork(top.nodes, self.radio, np.array([top.wifi, top.routers]),
                               world.eta, world.world_vel)
-        self.boards = build_boards(sc, vessels, world, top,
+        self.boards = build_boards(sc, vessels, top,
                                    [np.random.default_rng(s)
                                     for s in board_seq.spawn(len(top.boarded))],
                                    self.origin, self.radio)
@@ -218,7 +215,7 @@ class NetworkedLoop:
     # -- per step -----------------------------------------------------------------------------
     def actuate(self, command: np.ndarray) -> None:
         """What the boards drive, into the networked vessels' columns of command."""
-        self.boards.actuate(command)
+        wire(self.boards.pins, self.boards.outputs, command)
 
     def exchange(self, t: float, link_log=None) -> None:
         """Deliveries, sensors and timers, the controller (after the plant's step). The step's
@@ -229,8 +226,8 @@ class NetworkedLoop:
         # every answer that can reach the controller this step, and each boat's start
         self.controller.reserve_events(in_flight + self.sends_per_step + len(self.networked))
         self.radio.refill()
-        self.boards.deliver(t, net, self.controller.tables)
-        self.boards.step(t, w.eta, w.world_vel)
+        self.boards.deliver(t, net, self.controller.tables, w.prop.ir_pulses)
+        self.boards.step(t, w.eta, w.world_vel, w.prop.ir_pulses)
         controller_tick(self.controller.tables, self.controller.autopilot.tables, net.tables,
                         self.radio.tables, t)
         net.check()

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from fleet.autopilot.settings import AutopilotSettings, FollowSettings
 from fleet.geo import Origin
+from links.board_config import FAILSAFE_MS
 from links.radio import LinkParams
 from vessels.catalog import CATALOG
 
@@ -130,8 +131,8 @@ class ControllerSettings(Strict):
 
 class OnboardSettings(Strict):
     failsafe_timeout_s: float = Field(
-        1.5, gt=0, description="automatic mode without setNav this long: idle and centre "
-        "(1.5 s: four commands in a row lost at 3 Hz)")
+        FAILSAFE_MS / 1000.0, gt=0, description="automatic mode without setNav this long: "
+        "idle and centre (1.5 s: four commands in a row lost at 3 Hz)")
     gps_rate_hz: float = Field(5.0, gt=0, le=50)
     gps_sigma_m: float = Field(1.5, ge=0)
     gps_speed_sigma_mps: float = Field(0.05, ge=0)

@@ -20,11 +20,8 @@ from enum import Enum
 import numpy as np
 from numba import njit
 
-RR_PORT = 2390
-EB_PORT = 2391
-MAX_DATAGRAM = 24  # bytes: UDP_TX_PACKET_MAX_SIZE of the Arduino WiFi and Ethernet libraries
-MAX_REPLY = 64  # bytes: the longest answer, a Rescuerunner's data line, is 46
-STEERING_LIMIT_DEG = 30  # the handlebar's mechanical stop
+from links.board_config import MAX_DATAGRAM, MAX_REPLY, STEERING_LIMIT_DEG
+
 LAT_LON_SCALE = 10_000_000  # positions travel as int32 in 1e-7 degrees
 
 
@@ -44,7 +41,6 @@ class Op(Enum):
 
 
 RR_OPS = frozenset(op for op in Op if not op.name.startswith("EB"))
-EB_OPS = frozenset({Op.EB_CONNECT, Op.EB_GET_DATA})
 ACKNOWLEDGED = frozenset({Op.RR_START, Op.RR_STOP, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_AUT2MAN,
                           Op.RR_RELAY_MAN, Op.RR_RELAY_AUT})
 REASONS = ("oversized", "not_ascii", "unknown", "malformed", "out_of_range")
@@ -55,7 +51,6 @@ CODE = {op: k for k, op in enumerate(OPS)}
 (RR_CONNECT, RR_START, RR_STOP, RR_GET_DATA, RR_INIT, SET_NAV, RR_MAN2AUT, RR_AUT2MAN,
  RR_RELAY_MAN, RR_RELAY_AUT, EB_CONNECT, EB_GET_DATA) = range(len(OPS))
 OVERSIZED, NOT_ASCII, UNKNOWN, MALFORMED, OUT_OF_RANGE = range(len(REASONS))
-ACKNOWLEDGED_CODE = np.array([op in ACKNOWLEDGED for op in OPS])
 RR_OP_CODE = np.array([op in RR_OPS for op in OPS])
 _TEXT = np.zeros((len(OPS), 16), dtype=np.uint8)  # each op's command text, padded
 _TEXT_LEN = np.array([len(op.value) for op in OPS], dtype=np.int64)

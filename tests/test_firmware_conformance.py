@@ -1,9 +1,9 @@
 """One conformance suite, three implementations of the boards: the Python model
 (vessels/onboard.py), the host SITL process and the AVR image under simavr. Every shared
 vector (tests/vectors/*.json) gives the same replies and the same state changes: relays,
-potentiometer byte, status flags and data answers; the rejected counters where the
-implementation exposes them. The firmware runs on its simulated clock, with a handlebar
-plant that turns the motor output into IR pulses."""
+potentiometer byte, handlebar motor, status flags and data answers; the handlebar target and
+the rejected counters where the implementation exposes them. Each runs on its simulated
+clock, with the handlebar its motor turns (tests/handlebar.py) feeding back IR pulses."""
 
 import json
 import math
@@ -11,53 +11,70 @@ import math
 import numpy as np
 import pytest
 from conftest import ROOT, needs_firmware
+from handlebar import Handlebar
 
 from fleet.firmware import FirmwareProcess, hdt, rmc
 from links.arduino import MAX_DATAGRAM
-from vessels.onboard import EgoBoatBoard, RescuerunnerBoard, SensorSettings
-from vessels.waterjet import throttle_pct_to_pot_byte
+from vessels.onboard import EgoBoatBoard, RescuerunnerBoard
+from vessels.sensors import SensorSettings
 
 SEQUENCES = json.loads((ROOT / "tests" / "vectors" / "onboard_sequences.json").read_text())
 PROTOCOL = json.loads((ROOT / "tests" / "vectors" / "arduino_protocol.json").read_text())
 POS = SEQUENCES["position"]
 QUIET = SensorSettings(gps_sigma_m=0.0, gps_speed_sigma_mps=0.0, imu_sigma_deg=0.0)
 WINDOW_S = 0.01  # firmware: a request is sent at t and handled by t + WINDOW_S
-TICK_S = 0.01
+TICK_S = 0.01  # every implementation and its handlebar advance in steps of this
 SENSORS_S = 0.15  # the GPS sentence takes 80 ms at 9600 baud: t = 0 comes after it
-DEG_PER_PULSE = 0.66
-
+PINS = ("ignition", "starter", "throttle_auto", "steering_auto", "pot", "motor")
 
 
 def datagram(v) -> bytes:
     return bytes.fromhex(v["datagram_hex"]) if "datagram_hex" in v else v["datagram"].encode()
 
 
-class PythonModel:
-    exposes_rejected = True
+class Implementation:
+    """One board on its simulated clock, with the handlebar its motor turns."""
 
     def __init__(self, role):
         self.role = role
-        rng = np.random.default_rng(0)  # unused: the sensors are noise-free
-        self.b = (EgoBoatBoard(rng, QUIET) if role == "eb" else
-                  RescuerunnerBoard(rng, QUIET, SEQUENCES["failsafe_timeout_s"],
-                                    SEQUENCES["handlebar_max_deg"],
-                                    SEQUENCES["handlebar_rate_deg_s"]))
+        self.t = 0.0
+        self.bar = Handlebar()
 
     def advance(self, t):
+        while self.t + TICK_S < t - 1e-9:
+            self._tick(self.t + TICK_S)
+        self._tick(t)
+
+    def _tick(self, t):
+        pins = self.outputs()
+        pulses = self.bar.advance(t - self.t, pins.get("motor", 0),
+                                  bool(pins.get("steering_auto", 0)))
+        self._step(t, pulses)
+        self.t = t
+
+
+class PythonModel(Implementation):
+    exposes_rejected = True
+
+    def __init__(self, role):
+        super().__init__(role)
+        rng = np.random.default_rng(0)  # unused: the sensors are noise-free
+        self.b = (EgoBoatBoard(rng, QUIET) if role == "eb" else
+                  RescuerunnerBoard(rng, QUIET, SEQUENCES["failsafe_timeout_s"]))
+
+    def _step(self, t, pulses):
         self.b.step(t, POS["lat"], POS["lon"], POS["sog_mps"], math.radians(POS["cog_deg"]),
-                    math.radians(POS["psi_deg"]))
+                    math.radians(POS["psi_deg"]), pulses)
 
     def request(self, t, d):
         self.advance(t)
         return self.b.handle(t, d)
 
     def outputs(self):
-        if self.role == "eb":
-            return {}
-        b = self.b
-        return {"ignition": b.engine != "off", "starter": b.engine == "cranking",
-                "throttle_auto": b.throttle_auto, "steering_auto": b.steering_auto,
-                "pot": throttle_pct_to_pot_byte(b.throttle_pct)}
+        return {} if self.role == "eb" else self.b.pins
+
+    def target_deg(self):
+        return self.b.handlebar_target_deg
 
     def rejected(self):
         return dict(self.b.rejected)
@@ -66,36 +83,22 @@ class PythonModel:
         pass
 
 
-class Firmware:
-    """A firmware process on its simulated clock, with a handlebar plant."""
+class Firmware(Implementation):
+    """A firmware process on its simulated clock."""
 
     def __init__(self, kind, role):
-        self.role = role
+        super().__init__(role)
         self.fw = FirmwareProcess(kind, role)
         self.exposes_rejected = kind == "sitl"
-        self.t = 0.0
-        self.bar_deg, self.travel_deg = 0.0, 0.0
         self.out = {}
+        self.pulses_fed = 0
         self.fw.command(["G " + rmc(POS["lat"], POS["lon"], POS["sog_mps"], POS["cog_deg"]),
                          "C " + hdt(POS["psi_deg"]), f"T {self.fw.clock_ms(SENSORS_S)}"])
 
-    def _tick(self, t):
-        motor = int(self.out.get("motor", 0))
-        rate = SEQUENCES["handlebar_rate_deg_s"] * TICK_S
-        limit = SEQUENCES["handlebar_max_deg"]
-        before = self.bar_deg
-        self.bar_deg = max(-limit, min(limit, self.bar_deg + motor * rate))
-        old_pulses = int(self.travel_deg / DEG_PER_PULSE)
-        self.travel_deg += abs(self.bar_deg - before)
-        lines = [f"P {int(self.travel_deg / DEG_PER_PULSE) - old_pulses}",
-                 f"T {self.fw.clock_ms(t + SENSORS_S)}"]
+    def _step(self, t, pulses):
+        lines = [f"P {pulses - self.pulses_fed}", f"T {self.fw.clock_ms(t + SENSORS_S)}"]
+        self.pulses_fed = pulses
         self.out = self.fw.command(lines)
-        self.t = t
-
-    def advance(self, t):
-        while self.t + TICK_S < t - 1e-9:
-            self._tick(self.t + TICK_S)
-        self._tick(t)
 
     def request(self, t, d):
         self.advance(t)
@@ -106,11 +109,15 @@ class Firmware:
         return replies[0] if replies else None
 
     def outputs(self):
-        if self.role == "eb":
+        if self.role == "eb" or not self.out:
             return {}
-        o = self.out
-        return {k: o[k] == "1" for k in ("ignition", "starter", "throttle_auto",
-                                         "steering_auto")} | {"pot": int(o["pot"])}
+        return {k: int(self.out[k]) for k in PINS}
+
+    def target_deg(self):
+        """The SITL reports its target; the AVR's pins show only the motor."""
+        if "target_deg" not in self.out or self.out.get("steering_auto") != "1":
+            return None
+        return float(self.out["target_deg"])
 
     def rejected(self):
         return {k.removeprefix("rejected_"): int(v) for k, v in self.out.items()
@@ -131,9 +138,10 @@ def run_sequence(impl, seq):
             reply = impl.request(t, request.encode("ascii"))
         else:
             reply = None
-            impl.advance(t + WINDOW_S) if isinstance(impl, Firmware) else impl.advance(t)
+            impl.advance(t + WINDOW_S if isinstance(impl, Firmware) else t)
         data = impl.request(t + WINDOW_S, data_request)  # status flags and GPS, no side effect
         seen.append({"t": t, "reply": reply, "data": data, "outputs": impl.outputs(),
+                     "target_deg": impl.target_deg() if seq["board"] == "rr" else None,
                      "rejected": impl.rejected() if impl.exposes_rejected else None})
     return seen
 
@@ -160,6 +168,8 @@ def test_sequences_agree_across_python_sitl_and_avr(seq):
             assert fw["reply"] == py["reply"], (kind, py["t"])
             assert fw["data"] == py["data"], (kind, py["t"])
             assert fw["outputs"] == py["outputs"], (kind, py["t"])
+            if kind == "sitl" and py["target_deg"] is not None:
+                assert fw["target_deg"] == py["target_deg"], (kind, py["t"])
             if fw["rejected"] is not None:
                 assert fw["rejected"] == py["rejected"], (kind, py["t"])
 

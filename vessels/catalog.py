@@ -21,6 +21,7 @@ from functools import cached_property
 import numpy as np
 from numba import njit
 
+from links.board_config import HANDLEBAR_RATE_MDEG_S, MDEG_PER_PULSE, STEERING_LIMIT_DEG
 from vessels.hull import Damping3DOF, HullGeometry, Model3DOF, Model6DOF
 
 KNOT = 0.514444  # m/s
@@ -118,9 +119,10 @@ RESCUERUNNER = VesselType(
     yaw_damping=(500.0, 400.0),
     jet_arm=1.5,
     engine_tau=0.5,
-    handlebar_max_deg=30.0,
-    handlebar_rate_deg_s=45.0,
-    deg_per_count=0.66,
+    # The handlebar as its Arduino knows it (firmware/core/config.h, links.board_config).
+    handlebar_max_deg=float(STEERING_LIMIT_DEG),
+    handlebar_rate_deg_s=HANDLEBAR_RATE_MDEG_S / 1000.0,
+    deg_per_count=MDEG_PER_PULSE / 1000.0,
     deadband_counts=1.0,
     nozzle_ratio=0.8,
     planing_speed=9.0,

@@ -1,75 +1,84 @@
-"""What the Arduinos on the boats do (thesis appendix B), for in-process worlds.
+"""What the Arduinos on the boats do (thesis appendix B), in Python: the model of the firmware
+(firmware/core/boards.cpp) that in-process worlds run, held to it by the conformance suite.
 
 Rescuerunner boards: relays (handlebar or digital throttle; rider or motor steering), engine
-start (a 4 s crank) and stop, the steering initialisation (handlebar full left, count pulses
-back to centre), setNav targets, a link-loss failsafe, GPS fixes and an IMU heading, and the
-replies of docs/protocol.md. Ego-boat boards: EBconnect and EB_getData.
+start (the crank) and stop, the steering initialisation (the motor drives the handlebar to
+its left stop for INIT_LEFT_MS, then counts IR pulses back to the centre), setNav targets
+chased by the handlebar motor on the pulse count within half a pulse, a link-loss failsafe,
+GPS fixes and an IMU heading (vessels.sensors), and the replies of docs/protocol.md.
+Ego-boat boards: EBconnect and EB_getData. Their constants are links.board_config's
+(firmware/core/config.h). Neither does I/O.
 
-Every board of a run is a column of one `Boards` table, advanced by compiled functions
-(`board_handle` takes a datagram, `board_step` advances time and has work only at
-`board_next_due`), so the networked loop handles a step's datagrams in compiled code.
-`RescuerunnerBoard` and `EgoBoatBoard` are single boards with a Python face on bytes.
-Neither does I/O. Rejected datagrams are counted by reason (links.arduino.REASONS).
+What a board drives is what firmware/core/hardware.h drives (`BoardPin`): the relays, the
+potentiometer's byte and the handlebar motor's direction. Every board of a run is a column of
+one `Boards` table, advanced by compiled functions: `board_handle` takes a datagram,
+`board_step` counts the handlebar's pulses, runs the timers, takes a fix and drives the
+outputs, with work only at `board_next_due`. `RescuerunnerBoard` and `EgoBoatBoard` are
+single boards with a Python face on bytes. Rejected datagrams are counted by reason
+(links.arduino.REASONS).
 """
 
 from __future__ import annotations
 
 import math
 from collections import Counter
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from links import arduino as A
-from links.arduino import LAT_LON_SCALE, REASONS, BoatData, status_text
+from links.arduino import REASONS, BoatData, status_text
+from links.board_config import (
+    COURSE_MIN_SPEED_CMS,
+    CRANK_MS,
+    FAILSAFE_MS,
+    INIT_LEFT_MS,
+    MDEG_PER_PULSE,
+    STEERING_LIMIT_DEG,
+)
 from links.compiled import leaf
 from links.table import Fields
+from vessels.sensors import SensorFix, SensorFloat, Sensors, SensorSettings, SensorTables, sense
+from vessels.waterjet import throttle_pct_to_pot_byte
 
-CRANK_S = 4.0  # RR_start(): the starter runs for four seconds
-M_PER_DEG_LAT = 111_320.0
 ROLE_RR, ROLE_EB = 0, 1
 ENGINE_OFF, ENGINE_CRANKING, ENGINE_RUNNING = 0, 1, 2
 ENGINE_NAMES = ("off", "cranking", "running")
-NOISE_BLOCK = 64  # fixes' worth of sensor noise drawn at a time from a board's generator
-NOISE_RING = 2 * NOISE_BLOCK
+INIT_NONE, INIT_TO_LEFT_STOP, INIT_TO_CENTRE = 0, 1, 2
+DEADBAND_MDEG = MDEG_PER_PULSE // 2  # the motor stops within half a pulse of its target
+
 
 class BoardFloat(Fields):
     """A board's timers and settings, one column per board."""
 
-    CRANK_UNTIL = "s", "the starter cranks until then"
-    INIT_UNTIL = "s", "the steering initialisation ends then; -1: none running"
+    CRANK_START = "s", "when the starter began to crank"
+    INIT_START = "s", "when the steering initialisation began"
     LAST_SET_NAV_T = "s", "when the last setNav (or relay switch) came"
-    NEXT_FIX_T = "s", "when the next GPS fix is due"
     FAILSAFE_TIMEOUT = "s", "silence in automatic after which the failsafe fires"
-    BAR_MAX_DEG = "deg", "the handlebar's stop"
-    INIT_HALF_S = "s", "the handlebar motor's time from the centre to a stop"
-    GPS_PERIOD = "s", "time between GPS fixes"
-    GPS_SIGMA = "m", "GPS horizontal noise, 1 sigma per axis"
-    SPEED_SIGMA = "m/s", "GPS speed noise"
-    COURSE_MIN_SPEED = "m/s", "GPS course is held below this speed"
-    IMU_SIGMA = "deg", "IMU heading noise"
 
 
 class BoardInt(Fields):
-    """A board's role, engine, relays, targets, last fix and noise ring, one column per board."""
+    """A board's role, engine, relays, targets, handlebar count and data, one column per board."""
 
     ROLE = "-", "ROLE_RR or ROLE_EB"
     ENGINE = "-", "ENGINE_OFF, ENGINE_CRANKING or ENGINE_RUNNING"
     THROTTLE_AUTO = "0/1", "relays: the throttle from the potentiometer (0: the rider's)"
     STEERING_AUTO = "0/1", "pulley: the handlebar motor steers (0: the rider)"
     INITIALISED = "0/1", "the steering is initialised"
+    INIT_PHASE = "-", "INIT_NONE, INIT_TO_LEFT_STOP or INIT_TO_CENTRE"
     STEERING_DEG = "deg", "the last setNav's steering target, + = starboard"
     THROTTLE_PCT = "%", "the last setNav's throttle"
     FAILSAFE = "0/1", "the link-loss failsafe holds"
+    MOTOR = "-", "the handlebar motor's drive: -1 port, 0 stop, +1 starboard"
+    LAST_MOTOR = "-", "the last direction it ran (pulses while stopped are its coast)"
+    PULSES_SEEN = "counts", "IR pulses counted so far"
+    HANDLEBAR_MDEG = "mdeg", "the handlebar angle as counted from the pulses, 0 = centre"
     LON_E7 = "1e-7 deg", "the last fix's longitude"
     LAT_E7 = "1e-7 deg", "the last fix's latitude"
     SPEED_CMS = "cm/s", "the last fix's speed over ground"
-    HEADING = "deg", "the last GPS course (held while slow)"
-    IMU = "deg", "the last IMU heading"
-    NOISE_HEAD = "-", "where the sensor-noise ring is read"
-    NOISE_LEFT = "-", "sensor-noise draws left in the ring"
+    COURSE_DEG = "deg", "the last GPS course (held while too slow to have one)"
+    IMU_DEG = "deg", "the last IMU heading"
 
 
 class BoardReject(Fields):
@@ -82,13 +91,25 @@ class BoardReject(Fields):
     OUT_OF_RANGE = "datagrams", "setNav values out of range"
 
 
+class BoardPin(Fields):
+    """What a board drives (firmware/core/hardware.h), one column per board."""
+
+    IGNITION = "0/1", "relay: the engine is enabled"
+    STARTER = "0/1", "relay: the starter cranks"
+    THROTTLE_AUTO = "0/1", "relay: the engine's throttle from the potentiometer"
+    STEERING_AUTO = "0/1", "relay: the pulley extended, the handlebar motor steers"
+    POT = "byte", "the throttle potentiometer's wiper"
+    MOTOR = "-", "the handlebar motor: -1 port, 0 stop, +1 starboard"
+
+
 class BoardTables(NamedTuple):
     """What the compiled board functions take: every board's tables (Boards.tables)."""
 
     f: np.ndarray  # BoardFloat
     i: np.ndarray  # BoardInt
     rejects: np.ndarray  # BoardReject
-    noise: np.ndarray  # (boards, NOISE_RING, 4): each board's sensor-noise ring
+    pins: np.ndarray  # BoardPin
+    sensors: SensorTables  # vessels.sensors
     events: np.ndarray  # (rows, 4): t, kind, board, value
     event_count: np.ndarray  # (1,): events written since the last take_events
     reply: np.ndarray  # uint8: a board's answer
@@ -96,15 +117,6 @@ class BoardTables(NamedTuple):
 
 # Events: rows (t, kind, board, value) of a float buffer.
 FAILSAFE_ACTIVE, FAILSAFE_CLEARED = 0, 1
-
-
-@dataclass
-class SensorSettings:
-    gps_rate_hz: float = 5.0
-    gps_sigma_m: float = 1.5  # horizontal position noise, 1 sigma per axis
-    gps_speed_sigma_mps: float = 0.05
-    course_min_speed_mps: float = 1.0  # below this GPS course is not updated (thesis ch. 4)
-    imu_sigma_deg: float = 2.0
 
 
 # -- compiled ---------------------------------------------------------------------------------
@@ -135,10 +147,72 @@ def board_status(bi, k):
     return s
 
 
+@njit(cache=True, inline="always")
+def board_handlebar_deg(bi, k):
+    """Where the motor drives the handlebar (meaningful while the motor steers)."""
+    phase = bi[BoardInt.INIT_PHASE, k]
+    if phase == INIT_TO_LEFT_STOP:
+        return -STEERING_LIMIT_DEG
+    if phase == INIT_TO_CENTRE:
+        return 0
+    return 0 if bi[BoardInt.FAILSAFE, k] else bi[BoardInt.STEERING_DEG, k]
+
+
+@njit(cache=True, inline="always")
+def board_throttle_pct(bi, k):
+    """Digital throttle when the relays give it the engine; 0 (idle) otherwise: the rider's
+    handlebar throttle is not modelled, and the failsafe sets idle."""
+    if not bi[BoardInt.THROTTLE_AUTO, k] or bi[BoardInt.FAILSAFE, k] \
+            or bi[BoardInt.ENGINE, k] != ENGINE_RUNNING:
+        return 0
+    return bi[BoardInt.THROTTLE_PCT, k]
+
+
+@njit(cache=True, inline="always")
+def _drive_outputs(b, k):
+    """The pins from the state (Rescuerunner::driveOutputs): the motor chases the target
+    on the counted angle, within half a pulse."""
+    bi, pins = b.i, b.pins
+    phase = bi[BoardInt.INIT_PHASE, k]
+    motor = 0
+    if phase == INIT_TO_LEFT_STOP:
+        motor = -1
+    elif phase == INIT_TO_CENTRE:
+        motor = 1
+    elif bi[BoardInt.STEERING_AUTO, k]:
+        error = 1000 * board_handlebar_deg(bi, k) - bi[BoardInt.HANDLEBAR_MDEG, k]
+        motor = 1 if error > DEADBAND_MDEG else (-1 if error < -DEADBAND_MDEG else 0)
+    if motor != bi[BoardInt.MOTOR, k]:
+        if bi[BoardInt.MOTOR, k] != 0:
+            bi[BoardInt.LAST_MOTOR, k] = bi[BoardInt.MOTOR, k]
+        bi[BoardInt.MOTOR, k] = motor
+    engine = bi[BoardInt.ENGINE, k]
+    pins[BoardPin.IGNITION, k] = engine != ENGINE_OFF
+    pins[BoardPin.STARTER, k] = engine == ENGINE_CRANKING
+    pins[BoardPin.THROTTLE_AUTO, k] = bi[BoardInt.THROTTLE_AUTO, k]
+    pins[BoardPin.STEERING_AUTO, k] = bi[BoardInt.STEERING_AUTO, k]
+    pins[BoardPin.POT, k] = throttle_pct_to_pot_byte(board_throttle_pct(bi, k))
+    pins[BoardPin.MOTOR, k] = bi[BoardInt.MOTOR, k]
+
+
+@njit(cache=True, inline="always")
+def board_count_pulses(b, k, ir_pulses):
+    """The handlebar's IR pulses since power-up, counted on the motor's direction (those
+    while it stands are the coast of its last one), as the firmware's loop counts them
+    before it does anything else."""
+    bi = b.i
+    fresh = ir_pulses - bi[BoardInt.PULSES_SEEN, k]
+    bi[BoardInt.PULSES_SEEN, k] = ir_pulses
+    motor = bi[BoardInt.MOTOR, k]
+    direction = motor if motor != 0 else bi[BoardInt.LAST_MOTOR, k]
+    bi[BoardInt.HANDLEBAR_MDEG, k] += direction * fresh * MDEG_PER_PULSE
+
+
 @leaf
-def board_handle(b, k, t, buf, n):
-    """Board k of tables b takes datagram buf[:n] at t; the length of its answer in
-    b.reply, or -1."""
+def board_handle(b, k, t, buf, n, ir_pulses):
+    """Board k of tables b takes datagram buf[:n] at t, its handlebar's pulses counted
+    first; the length of its answer in b.reply, or -1."""
+    board_count_pulses(b, k, ir_pulses)
     bf, bi, reply = b.f, b.i, b.reply
     op, steering, throttle = A.parse_command(buf, n)
     if op >= 0:
@@ -153,27 +227,28 @@ def board_handle(b, k, t, buf, n):
     if op == A.RR_GET_DATA or op == A.EB_GET_DATA:
         imu, status = -1, 0
         if op == A.RR_GET_DATA:
-            imu, status = bi[BoardInt.IMU, k], board_status(bi, k)
+            imu, status = bi[BoardInt.IMU_DEG, k], board_status(bi, k)
         return A.write_data(bi[BoardInt.LON_E7, k], bi[BoardInt.LAT_E7, k],
-                            bi[BoardInt.SPEED_CMS, k], bi[BoardInt.HEADING, k], imu, status,
+                            bi[BoardInt.SPEED_CMS, k], bi[BoardInt.COURSE_DEG, k], imu, status,
                             reply)
-    if op == A.SET_NAV:
+    if op == A.SET_NAV:  # unacknowledged, as in the thesis
         bi[BoardInt.STEERING_DEG, k], bi[BoardInt.THROTTLE_PCT, k] = steering, throttle
         bf[BoardFloat.LAST_SET_NAV_T, k] = t
         if bi[BoardInt.FAILSAFE, k]:
             bi[BoardInt.FAILSAFE, k] = 0
             board_event(b, t, FAILSAFE_CLEARED, k, 0.0)
+        _drive_outputs(b, k)
         return -1
     if op == A.RR_START:
         if bi[BoardInt.ENGINE, k] == ENGINE_OFF:
             bi[BoardInt.ENGINE, k] = ENGINE_CRANKING
-            bf[BoardFloat.CRANK_UNTIL, k] = t + CRANK_S
+            bf[BoardFloat.CRANK_START, k] = t
     elif op == A.RR_STOP:
         bi[BoardInt.ENGINE, k] = ENGINE_OFF
     elif op == A.RR_INIT:
         bi[BoardInt.INITIALISED, k] = 0
-        # to the left stop, worst case, and back
-        bf[BoardFloat.INIT_UNTIL, k] = t + 3 * bf[BoardFloat.INIT_HALF_S, k]
+        bi[BoardInt.INIT_PHASE, k] = INIT_TO_LEFT_STOP
+        bf[BoardFloat.INIT_START, k] = t
     elif op == A.RR_MAN2AUT:
         bi[BoardInt.STEERING_AUTO, k] = 1
     elif op == A.RR_AUT2MAN:
@@ -182,127 +257,96 @@ def board_handle(b, k, t, buf, n):
         bi[BoardInt.THROTTLE_PCT, k] = 0  # "set minimum throttle" before switching the relays
         bi[BoardInt.THROTTLE_AUTO, k] = op == A.RR_RELAY_AUT
         bf[BoardFloat.LAST_SET_NAV_T, k] = t
+    _drive_outputs(b, k)
     return A.write_reply(op, reply)
 
 
 @leaf
-def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
-    """Board k's timers, its failsafe and its GPS / IMU at t (the true pose given). Returns
-    the silence (s) when the failsafe fires now, else NaN: the caller records the event (so
-    boards can step in parallel)."""
-    bf, bi, noise = b.f, b.i, b.noise
+def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, ir_pulses):
+    """Board k at t (Rescuerunner::loop): the handlebar's IR pulses since power-up counted,
+    the timers, a fix from its sensors on the true pose, the outputs. Returns the silence
+    (s) when the failsafe fires now, else NaN: the caller records the event (so boards can
+    step in parallel)."""
+    board_count_pulses(b, k, ir_pulses)
+    bf, bi = b.f, b.i
     fired = np.nan
-    if bi[BoardInt.ENGINE, k] == ENGINE_CRANKING and t >= bf[BoardFloat.CRANK_UNTIL, k]:
+    if bi[BoardInt.ENGINE, k] == ENGINE_CRANKING \
+            and t - bf[BoardFloat.CRANK_START, k] >= CRANK_MS / 1000.0 - 1e-9:
         bi[BoardInt.ENGINE, k] = ENGINE_RUNNING
-    if bf[BoardFloat.INIT_UNTIL, k] >= 0 and t >= bf[BoardFloat.INIT_UNTIL, k]:
-        bf[BoardFloat.INIT_UNTIL, k] = -1.0
+    phase = bi[BoardInt.INIT_PHASE, k]
+    if phase == INIT_TO_LEFT_STOP \
+            and t - bf[BoardFloat.INIT_START, k] >= INIT_LEFT_MS / 1000.0 - 1e-9:
+        bi[BoardInt.INIT_PHASE, k] = INIT_TO_CENTRE  # at the stop: from here pulses count
+        bi[BoardInt.HANDLEBAR_MDEG, k] = -1000 * STEERING_LIMIT_DEG
+    if bi[BoardInt.INIT_PHASE, k] == INIT_TO_CENTRE \
+            and bi[BoardInt.HANDLEBAR_MDEG, k] >= -DEADBAND_MDEG:
+        bi[BoardInt.INIT_PHASE, k] = INIT_NONE
         bi[BoardInt.INITIALISED, k] = 1
     silence = t - bf[BoardFloat.LAST_SET_NAV_T, k]
     if bi[BoardInt.THROTTLE_AUTO, k] and not bi[BoardInt.FAILSAFE, k] \
             and silence > bf[BoardFloat.FAILSAFE_TIMEOUT, k]:
         bi[BoardInt.FAILSAFE, k] = 1
         fired = silence
-    if t + 1e-9 < bf[BoardFloat.NEXT_FIX_T, k]:
-        return fired
-    # A fix: GPS with noise, course only when moving; the IMU compass heading.
-    bf[BoardFloat.NEXT_FIX_T, k] = t + bf[BoardFloat.GPS_PERIOD, k]
-    row = bi[BoardInt.NOISE_HEAD, k]
-    bi[BoardInt.NOISE_HEAD, k] = (row + 1) % noise.shape[1]
-    bi[BoardInt.NOISE_LEFT, k] -= 1
-    n = noise[k, row]
-    lat = lat_deg + n[0] * bf[BoardFloat.GPS_SIGMA, k] / M_PER_DEG_LAT
-    lon = lon_deg + n[1] * bf[BoardFloat.GPS_SIGMA, k] \
-        / (M_PER_DEG_LAT * math.cos(math.radians(lat)))
-    speed = max(0.0, sog_mps + n[2] * bf[BoardFloat.SPEED_SIGMA, k])
-    if sog_mps >= bf[BoardFloat.COURSE_MIN_SPEED, k]:
-        bi[BoardInt.HEADING, k] = int(np.rint(math.degrees(cog_rad))) % 360
-    bi[BoardInt.IMU, k] = int(np.rint(math.degrees(psi_rad)
-                                      + n[3] * bf[BoardFloat.IMU_SIGMA, k])) % 360
-    bi[BoardInt.LON_E7, k] = int(np.rint(lon * LAT_LON_SCALE))
-    bi[BoardInt.LAT_E7, k] = int(np.rint(lat * LAT_LON_SCALE))
-    bi[BoardInt.SPEED_CMS, k] = int(np.rint(speed * 100))
+    s = b.sensors
+    if sense(s, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):  # a fix, as parsed
+        fix = s.fix
+        bi[BoardInt.LON_E7, k], bi[BoardInt.LAT_E7, k] = fix[SensorFix.LON_E7, k], \
+            fix[SensorFix.LAT_E7, k]
+        bi[BoardInt.SPEED_CMS, k] = fix[SensorFix.SPEED_CMS, k]
+        if fix[SensorFix.SPEED_CMS, k] >= COURSE_MIN_SPEED_CMS:
+            bi[BoardInt.COURSE_DEG, k] = fix[SensorFix.COURSE_DEG, k]
+        bi[BoardInt.IMU_DEG, k] = fix[SensorFix.HEADING_DEG, k]
+    _drive_outputs(b, k)
     return fired
 
 
 @njit(cache=True, inline="always")
-def board_next_due(bf, bi, k):
-    """The earliest time at which board_step has something to do (a fix, a timer)."""
-    due = bf[BoardFloat.NEXT_FIX_T, k]
+def board_next_due(b, k, t):
+    """The earliest time after t at which board_step has something to do: a fix, a timer,
+    or the next world step (t) while the handlebar motor runs or has a target to chase."""
+    bf, bi = b.f, b.i
+    due = b.sensors.f[SensorFloat.NEXT_FIX_T, k]
+    if bi[BoardInt.MOTOR, k] != 0 or bi[BoardInt.INIT_PHASE, k] != INIT_NONE:
+        return t
+    if bi[BoardInt.STEERING_AUTO, k] and abs(1000 * board_handlebar_deg(bi, k)
+                                             - bi[BoardInt.HANDLEBAR_MDEG, k]) > DEADBAND_MDEG:
+        return t
     if bi[BoardInt.ENGINE, k] == ENGINE_CRANKING:
-        due = min(due, bf[BoardFloat.CRANK_UNTIL, k])
-    if bf[BoardFloat.INIT_UNTIL, k] >= 0:
-        due = min(due, bf[BoardFloat.INIT_UNTIL, k])
+        due = min(due, bf[BoardFloat.CRANK_START, k] + CRANK_MS / 1000.0)
     if bi[BoardInt.THROTTLE_AUTO, k] and not bi[BoardInt.FAILSAFE, k]:
         due = min(due, bf[BoardFloat.LAST_SET_NAV_T, k] + bf[BoardFloat.FAILSAFE_TIMEOUT, k])
     return due
 
 
-@njit(cache=True, inline="always")
-def board_throttle_pct(bi, k):
-    """Digital throttle when the relays give it the engine; 0 (idle) otherwise: the rider's
-    handlebar throttle is not modelled, and the failsafe sets idle."""
-    if not bi[BoardInt.THROTTLE_AUTO, k] or bi[BoardInt.FAILSAFE, k] \
-            or bi[BoardInt.ENGINE, k] != ENGINE_RUNNING:
-        return 0.0
-    return float(bi[BoardInt.THROTTLE_PCT, k])
-
-
-@njit(cache=True, inline="always")
-def board_handlebar_deg(bf, bi, k):
-    """Where the motor drives the handlebar; NaN while the rider steers."""
-    if not bi[BoardInt.STEERING_AUTO, k]:
-        return np.nan
-    if bf[BoardFloat.INIT_UNTIL, k] >= 0:  # the initialisation sweep: to the left stop, then centre
-        return -bf[BoardFloat.BAR_MAX_DEG, k]
-    if bi[BoardInt.FAILSAFE, k]:
-        return 0.0
-    return float(bi[BoardInt.STEERING_DEG, k])
-
-
 # -- the table --------------------------------------------------------------------------------
 class Boards:
-    """Every board of a run, one column each, with its sensor-noise generator. Its events
-    (a failsafe firing at a step, clearing at a setNav) are at most two per board between two
-    take_events calls: the buffer holds that."""
+    """Every board of a run, one column each, with its sensors. Its events (a failsafe firing
+    at a step, clearing at a setNav) are at most two per board between two take_events calls:
+    the buffer holds that."""
 
     def __init__(self, roles: list[int], rngs: list[np.random.Generator],
-                 sensors: SensorSettings, failsafe_timeout_s: float = 1.5,
-                 handlebar_max_deg: list[float] | None = None,
-                 handlebar_rate_deg_s: list[float] | None = None):
+                 sensors: SensorSettings, failsafe_timeout_s: float = FAILSAFE_MS / 1000.0):
         n = len(roles)
-        self.n, self.rngs = n, rngs
-        self.f = BoardFloat.zeros(n)
-        self.i = BoardInt.zeros(n, dtype=np.int64)
-        self.rejects = BoardReject.zeros(n, dtype=np.int64)
-        self.noise = np.zeros((n, NOISE_RING, 4))
-        bar = np.array(handlebar_max_deg if handlebar_max_deg is not None else [30.0] * n)
-        rate = np.array(handlebar_rate_deg_s if handlebar_rate_deg_s is not None
-                        else [45.0] * n)
-        f, i = self.f, self.i
-        i[BoardInt.ROLE] = roles
-        f[BoardFloat.INIT_UNTIL], f[BoardFloat.LAST_SET_NAV_T] = -1.0, -math.inf
+        self.n = n
+        self.sensors = Sensors(rngs, sensors)
+        f = BoardFloat.zeros(n)
+        f[BoardFloat.LAST_SET_NAV_T] = -math.inf
         f[BoardFloat.FAILSAFE_TIMEOUT] = failsafe_timeout_s
-        f[BoardFloat.BAR_MAX_DEG], f[BoardFloat.INIT_HALF_S] = bar, bar / rate
-        f[BoardFloat.GPS_PERIOD] = 1.0 / sensors.gps_rate_hz
-        f[BoardFloat.GPS_SIGMA] = sensors.gps_sigma_m
-        f[BoardFloat.SPEED_SIGMA] = sensors.gps_speed_sigma_mps
-        f[BoardFloat.COURSE_MIN_SPEED] = sensors.course_min_speed_mps
-        f[BoardFloat.IMU_SIGMA] = sensors.imu_sigma_deg
+        i = BoardInt.zeros(n, dtype=np.int64)
+        i[BoardInt.ROLE] = roles
+        self.f, self.i = f, i
+        self.rejects = BoardReject.zeros(n, dtype=np.int64)
+        self.pins = BoardPin.zeros(n, dtype=np.int64)
         self.events = np.zeros((2 * n + 16, 4))
         self.event_count = np.zeros(1, dtype=np.int64)
-        self.tables = BoardTables(self.f, self.i, self.rejects, self.noise, self.events,
-                                  self.event_count, np.zeros(A.MAX_REPLY, dtype=np.uint8))
-        self.refill()
+        self.tables = BoardTables(f, i, self.rejects, self.pins, self.sensors.tables,
+                                  self.events, self.event_count,
+                                  np.zeros(A.MAX_REPLY, dtype=np.uint8))
+        for k in range(n):
+            _drive_outputs(self.tables, k)
 
     def refill(self) -> None:
-        """Draw a block ahead for every board with a block or less left: each board takes
-        its normals from its own generator in order, whenever they are drawn. The write
-        position (head + left) moves a whole block at a time: a block never wraps."""
-        for k in np.flatnonzero(self.i[BoardInt.NOISE_LEFT] <= NOISE_BLOCK).tolist():
-            start = int(self.i[BoardInt.NOISE_HEAD, k]
-                        + self.i[BoardInt.NOISE_LEFT, k]) % NOISE_RING
-            self.rngs[k].standard_normal(out=self.noise[k, start:start + NOISE_BLOCK])
-            self.i[BoardInt.NOISE_LEFT, k] += NOISE_BLOCK
+        self.sensors.refill()
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         """(t, type, board, fields) of the events since the last call."""
@@ -325,8 +369,8 @@ class Boards:
         i = self.i[:, k]
         rr = i[BoardInt.ROLE] == ROLE_RR
         return BoatData(int(i[BoardInt.LON_E7]), int(i[BoardInt.LAT_E7]),
-                        int(i[BoardInt.SPEED_CMS]), int(i[BoardInt.HEADING]),
-                        int(i[BoardInt.IMU]) if rr else None, None)
+                        int(i[BoardInt.SPEED_CMS]), int(i[BoardInt.COURSE_DEG]),
+                        int(i[BoardInt.IMU_DEG]) if rr else None, None)
 
 
 # -- single boards with a Python face ---------------------------------------------------------
@@ -337,17 +381,24 @@ class _Board:
         self.table = boards
         self.events: list[tuple[float, str, dict]] = []  # (t, type, fields) for the event log
 
-    def handle(self, t: float, datagram: bytes) -> bytes | None:
+    def handle(self, t: float, datagram: bytes, ir_pulses: int | None = None) -> bytes | None:
+        """The answer to a datagram at t (None: none); ir_pulses as for step (None: no new
+        ones)."""
         b = self.table.tables
-        n = board_handle(b, 0, t, np.frombuffer(datagram, dtype=np.uint8), len(datagram))
+        if ir_pulses is None:
+            ir_pulses = int(b.i[BoardInt.PULSES_SEEN, 0])
+        n = board_handle(b, 0, t, np.frombuffer(datagram, dtype=np.uint8), len(datagram),
+                         ir_pulses)
         self._collect()
         return None if n < 0 else b.reply[:n].tobytes()
 
     def step(self, t: float, lat_deg: float, lon_deg: float, sog_mps: float, cog_rad: float,
-             psi_rad: float) -> None:
+             psi_rad: float, ir_pulses: int = 0) -> None:
+        """Advance to t on the true pose; ir_pulses: the handlebar's IR pulses since
+        power-up (the sensor counts turns, not their direction)."""
         self.table.refill()
         b = self.table.tables
-        fired = board_step(b, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
+        fired = board_step(b, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, ir_pulses)
         if not math.isnan(fired):
             board_event(b, t, FAILSAFE_ACTIVE, 0, fired)
         self._collect()
@@ -355,35 +406,32 @@ class _Board:
     def _collect(self) -> None:
         self.events += [(t, kind, fields) for t, kind, _, fields in self.table.take_events()]
 
-    def next_due_t(self) -> float:
-        return float(board_next_due(self.table.f, self.table.i, 0))
+    def next_due_t(self, t: float) -> float:
+        return float(board_next_due(self.table.tables, 0, t))
 
     @property
     def rejected(self) -> Counter[str]:
         return self.table.rejected(0)
 
     @property
-    def sensors(self) -> _Board:  # the fix is `sensors.data`, as on the boards' sketches
-        return self
-
-    @property
     def data(self) -> BoatData:
         return self.table.data(0)
 
+    @property
+    def pins(self) -> dict[str, int]:
+        """What the board drives: BoardPin's fields by their lower-case names."""
+        return {p.name.lower(): int(self.table.pins[p, 0]) for p in BoardPin}
+
 
 class RescuerunnerBoard(_Board):
-    """One Rescuerunner's Arduino. Outputs: engine_on, throttle_pct (what reaches the engine
-    through the relays and the potentiometer), handlebar_target_deg (where the motor is driven;
-    None when the rider steers)."""
+    """One Rescuerunner's Arduino."""
 
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None,
-                 failsafe_timeout_s: float = 1.5, handlebar_max_deg: float = 30.0,
-                 handlebar_rate_deg_s: float = 45.0):
+                 failsafe_timeout_s: float = FAILSAFE_MS / 1000.0):
         super().__init__(Boards([ROLE_RR], [rng], sensors or SensorSettings(),
-                                failsafe_timeout_s, [handlebar_max_deg],
-                                [handlebar_rate_deg_s]))
+                                failsafe_timeout_s))
 
-    def _flag(self, field: int) -> bool:
+    def _flag(self, field: BoardInt) -> bool:
         return bool(self.table.i[field, 0])
 
     engine = property(lambda self: ENGINE_NAMES[self.table.i[BoardInt.ENGINE, 0]])
@@ -397,23 +445,21 @@ class RescuerunnerBoard(_Board):
         return status_text(board_status(self.table.i, 0))
 
     @property
-    def engine_on(self) -> bool:
-        """The engine drives the jet: not yet while the starter cranks."""
-        return self.engine == "running"
+    def motor(self) -> int:
+        """The handlebar motor's drive: -1 port, 0 stop, +1 starboard."""
+        return int(self.table.pins[BoardPin.MOTOR, 0])
 
     @property
-    def throttle_pct(self) -> float:
-        return board_throttle_pct(self.table.i, 0)
-
-    @property
-    def motor_dir(self) -> None:
-        """The model leaves the motor to the world, which chases handlebar_target_deg."""
-        return None
+    def throttle_pct(self) -> int:
+        """What reaches the engine through the relays and the potentiometer."""
+        return int(board_throttle_pct(self.table.i, 0))
 
     @property
     def handlebar_target_deg(self) -> float | None:
-        target = board_handlebar_deg(self.table.f, self.table.i, 0)
-        return None if math.isnan(target) else target
+        """Where the motor drives the handlebar; None while the rider steers."""
+        if not self.steering_auto and self.table.i[BoardInt.INIT_PHASE, 0] == INIT_NONE:
+            return None
+        return float(board_handlebar_deg(self.table.i, 0))
 
 
 class EgoBoatBoard(_Board):
@@ -421,24 +467,3 @@ class EgoBoatBoard(_Board):
 
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None):
         super().__init__(Boards([ROLE_EB], [rng], sensors or SensorSettings()))
-
-
-class GpsImu:
-    """The sensors of one board alone (a firmware process's GPS and compass feed)."""
-
-    def __init__(self, rng: np.random.Generator, sensors: SensorSettings):
-        self.table = Boards([ROLE_EB], [rng], sensors)
-
-    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> None:
-        self.table.refill()
-        board_step(self.table.tables, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
-
-    @property
-    def next_fix_t(self) -> float:
-        return float(self.table.f[BoardFloat.NEXT_FIX_T, 0])
-
-    @property
-    def data(self) -> BoatData:
-        i = self.table.i[:, 0]
-        return BoatData(int(i[BoardInt.LON_E7]), int(i[BoardInt.LAT_E7]),
-                        int(i[BoardInt.SPEED_CMS]), int(i[BoardInt.HEADING]), int(i[BoardInt.IMU]))

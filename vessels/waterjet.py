@@ -14,14 +14,15 @@ import math
 import numpy as np
 from numba import njit
 
+from links.board_config import (
+    POT_E4_OHM_IDLE,
+    POT_E4_OHM_OFFSET,
+    POT_E4_OHM_PER_BYTE,
+    POT_E4_OHM_PER_PCT,
+)
 from links.table import Fields
 from vessels.catalog import VesselType
 
-# Appendix B, potentiometerDefine.h: percToOhm and ohmToByte.
-POT_OHM_PER_PCT = 0.036
-POT_OHM_IDLE = 0.9  # the idle resistance at which the engine can start
-POT_OHM_OFFSET = 0.0957
-POT_OHM_PER_BYTE = 0.0308
 
 class Actuation(Fields):
     """The actuator command of one step, one column per vessel: World.step's input, from the
@@ -53,24 +54,28 @@ class JetState(Fields):
 
     THRUST = "N", "jet thrust"
     HANDLEBAR = "rad", "true handlebar angle, + = starboard"
-    PULSE_COUNT = "counts", "IR pulse count, signed, 0 = centre"
+    PULSE_COUNT = "counts", "handlebar angle in IR pulses, signed, 0 = centre"
+    IR_PULSES = "counts", "IR pulses since power-up: the sensor counts turns, not direction"
     MOTOR_DIR = "-", "handlebar motor: -1 port, 0 stopped, +1 starboard"
     ENGINE_ON = "0/1", "the engine runs"
 
 
 @njit(cache=True)
 def throttle_pct_to_pot_byte(throttle_pct):
-    """The byte the Arduino writes to the digital potentiometer (int truncation as in C)."""
+    """potentiometerDefine.h's percToOhm then ohmToByte, truncated as in C: the byte the
+    Arduino writes to the digital potentiometer (in 1e-4 ohm, as config.h gives it)."""
     pct = min(max(throttle_pct, 0.0), 100.0)
-    ohm = POT_OHM_PER_PCT * pct + POT_OHM_IDLE
-    return math.floor((ohm - POT_OHM_OFFSET) / POT_OHM_PER_BYTE)
+    return math.floor((POT_E4_OHM_PER_PCT * pct + POT_E4_OHM_IDLE - POT_E4_OHM_OFFSET)
+                      / POT_E4_OHM_PER_BYTE)
 
 
 @njit(cache=True)
 def pot_byte_to_throttle_pct(pot_byte):
-    """The throttle the engine sees for a potentiometer byte: the inverse mapping, clipped."""
-    ohm = pot_byte * POT_OHM_PER_BYTE + POT_OHM_OFFSET
-    return min(max((ohm - POT_OHM_IDLE) / POT_OHM_PER_PCT, 0.0), 100.0)
+    """The throttle the engine sees for a potentiometer byte: the inverse mapping, clipped
+    (throttle_pct_to_pot_byte gives the byte back exactly)."""
+    pct = (POT_E4_OHM_PER_BYTE * pot_byte + POT_E4_OHM_OFFSET - POT_E4_OHM_IDLE) \
+        / POT_E4_OHM_PER_PCT
+    return min(max(pct, 0.0), 100.0)
 
 
 @njit(cache=True)
@@ -121,7 +126,9 @@ def propulsion_step(p, s, i, dt, command):
     bar = s[JetState.HANDLEBAR, i] + direction * p[JetParam.BAR_RATE, i] * dt
     bar = min(max(bar, -bar_max), bar_max)
     s[JetState.HANDLEBAR, i] = bar
-    s[JetState.PULSE_COUNT, i] = np.rint(bar * p[JetParam.COUNTS_PER_RAD, i])
+    count = np.rint(bar * p[JetParam.COUNTS_PER_RAD, i])
+    s[JetState.IR_PULSES, i] += abs(count - s[JetState.PULSE_COUNT, i])
+    s[JetState.PULSE_COUNT, i] = count
     return jet_forces(s[JetState.THRUST, i], bar * p[JetParam.NOZZLE_RATIO, i],
                       p[JetParam.JET_ARM, i])
 
@@ -162,6 +169,10 @@ class Propulsion:
     @property
     def pulse_count(self) -> np.ndarray:
         return self.state[JetState.PULSE_COUNT]
+
+    @property
+    def ir_pulses(self) -> np.ndarray:
+        return self.state[JetState.IR_PULSES]
 
     @property
     def motor_dir(self) -> np.ndarray:

@@ -1,0 +1,139 @@
+"""The boards' sensors: the GPS shield and the IMU heading, as measurements of the true state.
+
+A board's GPS fixes come at its update rate with white horizontal noise (per axis), speed
+noise, and the course over ground; the IMU gives a compass heading with noise. Every board's
+sensors are a column of one `Sensors` table, read by compiled code (`sense`), with each
+board's normals drawn from its own generator a block ahead into a ring (four a fix: north,
+east, speed, heading), so a board's noise depends on its own fixes only. The Python model of
+the boards (vessels.onboard) takes each fix as its firmware parses one; the firmware in the
+loop (fleet.firmware) is sent the same fix as NMEA sentences.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from links.arduino import LAT_LON_SCALE, BoatData
+from links.compiled import leaf
+from links.table import Fields
+
+M_PER_DEG_LAT = 111_320.0
+NOISE_BLOCK = 64  # fixes' worth of noise drawn at a time from a board's generator
+NOISE_RING = 2 * NOISE_BLOCK
+
+
+@dataclass
+class SensorSettings:
+    gps_rate_hz: float = 5.0
+    gps_sigma_m: float = 1.5  # horizontal position noise, 1 sigma per axis
+    gps_speed_sigma_mps: float = 0.05
+    imu_sigma_deg: float = 2.0
+
+
+class SensorFloat(Fields):
+    """A board's sensor settings and timer, one column per board."""
+
+    NEXT_FIX_T = "s", "when the next GPS fix is due"
+    GPS_PERIOD = "s", "time between GPS fixes"
+    GPS_SIGMA = "m", "GPS horizontal noise, 1 sigma per axis"
+    SPEED_SIGMA = "m/s", "GPS speed noise"
+    IMU_SIGMA = "deg", "IMU heading noise"
+
+
+class SensorFix(Fields):
+    """A board's last measurements and its noise ring, one column per board."""
+
+    LON_E7 = "1e-7 deg", "GPS longitude"
+    LAT_E7 = "1e-7 deg", "GPS latitude"
+    SPEED_CMS = "cm/s", "GPS speed over ground"
+    COURSE_DEG = "deg", "GPS course over ground"
+    HEADING_DEG = "deg", "IMU heading"
+    NOISE_HEAD = "-", "where the noise ring is read"
+    NOISE_LEFT = "-", "noise draws left in the ring"
+
+
+class SensorTables(NamedTuple):
+    """What `sense` takes (Sensors.tables)."""
+
+    f: np.ndarray  # SensorFloat
+    fix: np.ndarray  # SensorFix
+    noise: np.ndarray  # (boards, NOISE_RING, 4): each board's normals
+
+
+@leaf
+def sense(st, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
+    """Board k's GPS fix and IMU heading at t, when one is due, from the true pose; True
+    when there is a new fix."""
+    f, fix = st.f, st.fix
+    if t + 1e-9 < f[SensorFloat.NEXT_FIX_T, k]:
+        return False
+    f[SensorFloat.NEXT_FIX_T, k] = t + f[SensorFloat.GPS_PERIOD, k]
+    row = fix[SensorFix.NOISE_HEAD, k]
+    fix[SensorFix.NOISE_HEAD, k] = (row + 1) % st.noise.shape[1]
+    fix[SensorFix.NOISE_LEFT, k] -= 1
+    n = st.noise[k, row]
+    sigma = f[SensorFloat.GPS_SIGMA, k]
+    lat = lat_deg + n[0] * sigma / M_PER_DEG_LAT
+    lon = lon_deg + n[1] * sigma / (M_PER_DEG_LAT * math.cos(math.radians(lat)))
+    speed = max(0.0, sog_mps + n[2] * f[SensorFloat.SPEED_SIGMA, k])
+    fix[SensorFix.COURSE_DEG, k] = int(np.rint(math.degrees(cog_rad))) % 360
+    fix[SensorFix.HEADING_DEG, k] = int(np.rint(math.degrees(psi_rad)
+                                                + n[3] * f[SensorFloat.IMU_SIGMA, k])) % 360
+    fix[SensorFix.LON_E7, k] = int(np.rint(lon * LAT_LON_SCALE))
+    fix[SensorFix.LAT_E7, k] = int(np.rint(lat * LAT_LON_SCALE))
+    fix[SensorFix.SPEED_CMS, k] = int(np.rint(speed * 100))
+    return True
+
+
+class Sensors:
+    """The sensors of N boards, each with its noise generator."""
+
+    def __init__(self, rngs: list[np.random.Generator], settings: SensorSettings):
+        n = len(rngs)
+        self.rngs = rngs
+        f = SensorFloat.zeros(n)
+        f[SensorFloat.GPS_PERIOD] = 1.0 / settings.gps_rate_hz
+        f[SensorFloat.GPS_SIGMA] = settings.gps_sigma_m
+        f[SensorFloat.SPEED_SIGMA] = settings.gps_speed_sigma_mps
+        f[SensorFloat.IMU_SIGMA] = settings.imu_sigma_deg
+        self.tables = SensorTables(f, SensorFix.zeros(n, dtype=np.int64),
+                                   np.zeros((n, NOISE_RING, 4)))
+        self.refill()
+
+    def refill(self) -> None:
+        """Draw a block ahead for every board with a block or less left: each board takes
+        its normals from its own generator in order, whenever they are drawn. The write
+        position (head + left) moves a whole block at a time: a block never wraps."""
+        fix, noise = self.tables.fix, self.tables.noise
+        for k in np.flatnonzero(fix[SensorFix.NOISE_LEFT] <= NOISE_BLOCK).tolist():
+            start = int(fix[SensorFix.NOISE_HEAD, k] + fix[SensorFix.NOISE_LEFT, k]) % NOISE_RING
+            self.rngs[k].standard_normal(out=noise[k, start:start + NOISE_BLOCK])
+            fix[SensorFix.NOISE_LEFT, k] += NOISE_BLOCK
+
+
+class GpsImu:
+    """The sensors of one board alone (what a firmware process's GPS and compass read)."""
+
+    def __init__(self, rng: np.random.Generator, settings: SensorSettings):
+        self.sensors = Sensors([rng], settings)
+
+    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> bool:
+        """True when a new fix was taken."""
+        self.sensors.refill()
+        return sense(self.sensors.tables, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
+
+    @property
+    def next_fix_t(self) -> float:
+        return float(self.sensors.tables.f[SensorFloat.NEXT_FIX_T, 0])
+
+    @property
+    def data(self) -> BoatData:
+        """The last fix: position, speed, GPS course and IMU heading."""
+        x = self.sensors.tables.fix[:, 0]
+        return BoatData(int(x[SensorFix.LON_E7]), int(x[SensorFix.LAT_E7]),
+                        int(x[SensorFix.SPEED_CMS]), int(x[SensorFix.COURSE_DEG]),
+                        int(x[SensorFix.HEADING_DEG]))

@@ -12,7 +12,7 @@ FIRMWARE_DEBS := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz \
-	sketches
+	sketches docs
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -69,11 +69,20 @@ fuzz: firmware $(STAMP)
 firmware-test: firmware
 	ctest --test-dir $(FW)/host --output-on-failure
 
+# Three tiers: the whole suite compiled; a subset with numba's bounds checks on (a slip in a
+# kernel raises instead of corrupting memory); the reference tier, plain Python against the
+# compiled code (tests/test_reference_tier.py).
 test: lint firmware-test fuzz
 	$(BIN)/python -m pytest
+	NUMBA_BOUNDSCHECK=1 $(BIN)/python -m pytest -m boundscheck
+	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -m reference
 
 thesis: $(STAMP)
 	$(BIN)/fleet thesis
+
+# docs/tables.md from the tables' declarations (a test checks it is current).
+docs: $(STAMP)
+	$(BIN)/python -m fleet.tables_doc > docs/tables.md
 
 bench: $(STAMP)
 	$(BIN)/python bench/world_scaling.py

@@ -30,6 +30,7 @@ from numba import njit
 from fleet.controller import controller_receive
 from fleet.firmware import FirmwareBoard
 from fleet.geo import Origin, ned_to_geodetic
+from links.compiled import hypot
 from links.network import QueueInt, QueueTime, SimNetwork, net_pop, net_release, net_send
 from vessels.onboard import (
     FAILSAFE_ACTIVE,
@@ -107,7 +108,7 @@ def _step(t, bt, vessels, eta, world_vel, ir_pulses, plane, due_t):
         i = vessels[k]
         lat, lon = ned_to_geodetic(plane, eta[i, 0], eta[i, 1])
         cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
-        sog = math.hypot(world_vel[i, 0], world_vel[i, 1])
+        sog = hypot(world_vel[i, 0], world_vel[i, 1])
         fired[k] = board_step(bt, k, t, lat, lon, sog, cog, eta[i, 2], int(ir_pulses[i]))
         due_t[k] = board_next_due(bt, k, t)
     for k in range(n):

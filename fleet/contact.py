@@ -20,6 +20,7 @@ import pymunk
 import pymunk.batch as pb
 from numba import njit
 
+from links.compiled import hypot
 from vessels.catalog import VesselType
 
 _POSE_FIELDS = (pb.BodyFields.POSITION | pb.BodyFields.ANGLE | pb.BodyFields.VELOCITY
@@ -56,7 +57,7 @@ def _clearance(eta, world_vel, reach, dt, horizon):
     grown = np.empty(n)
     widest = 0.0
     for i in range(n):
-        grown[i] = reach[i] + math.hypot(world_vel[i, 0], world_vel[i, 1]) * dt
+        grown[i] = reach[i] + hypot(world_vel[i, 0], world_vel[i, 1]) * dt
         widest = max(widest, grown[i])
     cell = 2.0 * widest + CONTACT_MARGIN_M + horizon
     size = 1
@@ -85,7 +86,7 @@ def _clearance(eta, world_vel, reach, dt, horizon):
                 j = bucket[b]
                 if cx[j] != ox or cy[j] != oy or (dx == 0 and dy == 0 and j <= i):
                     continue
-                gap = min(gap, math.hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1])
+                gap = min(gap, hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1])
                           - grown[i] - grown[j] - CONTACT_MARGIN_M)
                 if gap <= 0.0:
                     return gap
@@ -97,7 +98,7 @@ def _fastest(world_vel):
     """The largest speed (m/s) in world_vel."""
     top = 0.0
     for i in range(world_vel.shape[0]):
-        top = max(top, world_vel[i, 0] ** 2 + world_vel[i, 1] ** 2)
+        top = max(top, world_vel[i, 0] * world_vel[i, 0] + world_vel[i, 1] * world_vel[i, 1])
     return math.sqrt(top)
 
 
@@ -140,7 +141,7 @@ class HullContacts:
 
     def __init__(self, types: list[VesselType], eta: np.ndarray):
         self.n = len(types)
-        self.reach = np.array([max(math.hypot(x, y) for x, y in t.hull_outline())
+        self.reach = np.array([max(hypot(x, y) for x, y in t.hull_outline())
                                for t in types])  # m, bounding circle about the CG
         self.current = True  # pymunk's bodies hold the world's state
         self._touching = False  # pymunk had arbiters after its last step

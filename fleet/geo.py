@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from links.compiled import hypot
+
 WGS84_A = 6_378_137.0  # m, semi-major axis
 WGS84_F = 1.0 / 298.257223563
 WGS84_E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared
@@ -22,7 +24,8 @@ WGS84_EP2 = WGS84_E2 / (1.0 - WGS84_E2)  # second eccentricity squared
 
 @njit(cache=True)
 def _ecef(lat_rad, lon_rad, h):
-    n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * math.sin(lat_rad) ** 2)
+    s = math.sin(lat_rad)
+    n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * s * s)
     c = (n + h) * math.cos(lat_rad)
     return c * math.cos(lon_rad), c * math.sin(lon_rad), (n * (1.0 - WGS84_E2) + h) \
         * math.sin(lat_rad)
@@ -57,10 +60,11 @@ def ned_to_geodetic(plane, north, east):
     z = z0 + cp * north
     # Bowring's closed form (1976) through the parametric latitude: within 0.2 um of the
     # converged latitude at sea level 50 km from the origin, in one step.
-    p = math.hypot(x, y)
+    p = hypot(x, y)
     beta = math.atan2(z * WGS84_A, p * WGS84_B)
-    lat = math.atan2(z + WGS84_EP2 * WGS84_B * math.sin(beta) ** 3,
-                     p - WGS84_E2 * WGS84_A * math.cos(beta) ** 3)
+    sb, cb = math.sin(beta), math.cos(beta)  # cubes as products: the same compiled or not
+    lat = math.atan2(z + WGS84_EP2 * WGS84_B * sb * sb * sb,
+                     p - WGS84_E2 * WGS84_A * cb * cb * cb)
     return math.degrees(lat), math.degrees(math.atan2(y, x))
 
 

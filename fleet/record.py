@@ -8,7 +8,6 @@ Events are written as they happen. Both are flushed when a run ends, however it 
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import IO
 
@@ -20,6 +19,7 @@ from numba import njit, prange
 from fleet.autopilot.tables import ApInt
 from fleet.autopilot.waypoints import cross_track
 from fleet.geo import Origin
+from links.compiled import hypot
 from links.network import LogField
 from links.table import Fields
 
@@ -171,7 +171,7 @@ class MetricSum(Fields):
 @njit(cache=True, parallel=True)
 def _accumulate(m, eta, nu, ap_s, ap_i, points):
     for i in prange(eta.shape[0]):  # each vessel's sums on their own: shared among threads
-        m[MetricSum.SPEED_SUM, i] += math.hypot(nu[i, 0], nu[i, 1])
+        m[MetricSum.SPEED_SUM, i] += hypot(nu[i, 0], nu[i, 1])
         if ap_i[ApInt.ACTIVE, i] < ap_i[ApInt.COUNT, i]:
             xte = cross_track(i, eta[i, 0], eta[i, 1], ap_s, ap_i, points)
             m[MetricSum.XTE_SUM, i] += xte
@@ -179,7 +179,7 @@ def _accumulate(m, eta, nu, ap_s, ap_i, points):
             m[MetricSum.XTE_STEPS, i] += 1.0
         lead = ap_i[ApInt.LEADER, i]
         if lead >= 0:
-            m[MetricSum.FOLLOW_SUM, i] += math.hypot(eta[i, 0] - eta[lead, 0],
+            m[MetricSum.FOLLOW_SUM, i] += hypot(eta[i, 0] - eta[lead, 0],
                                                      eta[i, 1] - eta[lead, 1])
 
 

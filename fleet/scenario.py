@@ -56,8 +56,8 @@ Point = XY | PointSpec
 
 
 class Start(Strict):
-    x: float = 0.0
-    y: float = 0.0
+    x: float | None = Field(None, description="metres north of the origin (default 0)")
+    y: float | None = Field(None, description="metres east of the origin (default 0)")
     lat: float | None = Field(None, ge=-90, le=90)
     lon: float | None = Field(None, ge=-180, le=180)
     heading_deg: float = 0.0
@@ -67,9 +67,13 @@ class Start(Strict):
         "controller starts it with RRstart")
 
     @model_validator(mode="after")
-    def _lat_lon_together(self) -> Start:
+    def _one_form(self) -> Start:
         if (self.lat is None) != (self.lon is None):
             raise ValueError("give lat and lon together (or x and y)")
+        if self.lat is None:
+            self.x, self.y = self.x or 0.0, self.y or 0.0
+        elif self.x is not None or self.y is not None:
+            raise ValueError("a start is {x: .., y: ..} or {lat: .., lon: ..}, not both")
         return self
 
 
@@ -210,6 +214,7 @@ class Scenario(Strict):
     def all_vessels(self) -> list[VesselConfig]:
         """The vessels with every group expanded, each copy shifted to its grid cell."""
         out = list(self.vessels)
+        origin = self.origin_frame()
         for g in self.groups:
             ids = {v.id for v in g.vessels}
             for k in range(g.count):
@@ -217,20 +222,29 @@ class Scenario(Strict):
                 dy = (k % g.columns) * g.spacing_m
                 prefix = f"{g.id_prefix}{k:04d}-"
                 for v in g.vessels:
-                    out.append(_shifted(v, prefix, ids, dx, dy))
+                    out.append(_shifted(v, prefix, ids, dx, dy, origin))
         return out
 
     def origin_frame(self) -> Origin:
         return Origin(self.origin.lat, self.origin.lon)
 
 
-def _shifted(v: VesselConfig, prefix: str, group_ids: set[str], dx: float, dy: float):
-    start = v.start.model_copy(update={"x": v.start.x + dx, "y": v.start.y + dy})
+def _moved(p: Start | PointSpec, dx: float, dy: float, origin: Origin) -> dict:
+    """The fields of position p moved dx m north and dy m east, in the form it was given."""
+    if p.lat is None:
+        return {"x": p.x + dx, "y": p.y + dy}
+    x, y = origin.to_ned(p.lat, p.lon)
+    lat, lon = origin.to_geodetic(np.array([x + dx]), np.array([y + dy]))
+    return {"lat": float(lat[0]), "lon": float(lon[0])}
+
+
+def _shifted(v: VesselConfig, prefix: str, group_ids: set[str], dx: float, dy: float,
+             origin: Origin) -> VesselConfig:
+    start = v.start.model_copy(update=_moved(v.start, dx, dy, origin))
     update: dict = {"id": prefix + v.id, "start": start}
     if v.route is not None:
         shifted = [(p[0] + dx, p[1] + dy) if isinstance(p, tuple)
-                   else PointSpec(x=p.x + dx, y=p.y + dy) if p.x is not None else p
-                   for p in v.route.waypoints]
+                   else PointSpec(**_moved(p, dx, dy, origin)) for p in v.route.waypoints]
         update["route"] = Route(waypoints=shifted)
     if v.follow is not None and v.follow.leader in group_ids:
         update["follow"] = v.follow.model_copy(update={"leader": prefix + v.follow.leader})

@@ -25,7 +25,7 @@ from pathlib import Path
 from fleet.autopilot.tables import ApMode
 from fleet.run import Run, RunResult
 from fleet.scenario import Scenario, mavlink_sysids, route_ned
-from fleet.vehicles import ControllerLink, DirectVehicle, Navigator, Row
+from fleet.vehicles import ControllerLink, DirectVehicle, Row, RowNavigator
 from links.bridge import Bridge
 from links.mavlink import Endpoint, Mode, passphrase_key
 
@@ -194,7 +194,7 @@ class Server:
             rows.insert(0, Row(ctl.autopilot, net.row_of[i], ctl.eta, ctl_rows))
         h = v.autopilot.heading
         route = route_ned(v, origin)
-        nav = Navigator(rows, origin, (h.reference_omega, h.reference_zeta), leader_sysid,
+        nav = RowNavigator(rows, origin, (h.reference_omega, h.reference_zeta), leader_sysid,
                         follow, route_len=0 if route is None else len(route))
         mode = MODE_OF_AUTOPILOT[int(self.run.autopilot.mode[i])]
         if bridged:

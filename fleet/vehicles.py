@@ -1,9 +1,9 @@
 """The simulator's side of the MAVLink vehicles (links.mavlink): what a GCS's intent does to
 an autopilot row, and the two kinds of vehicle `fleet serve` exposes.
 
-- `Navigator`: one vessel's row in one or more autopilots (fleet.autopilot.retask), geodetic
-  at the edge; it serves links.bridge's Navigator and holds the parameter mapping of
-  docs/mavlink.md (WP_RADIUS -> r_a, ...).
+- `RowNavigator`: one vessel's row in one or more autopilots (fleet.autopilot.retask),
+  geodetic at the edge; it is the links.vehicle.Navigator of both kinds of vehicle and holds
+  the parameter mapping of docs/mavlink.md (WP_RADIUS -> r_a, ...).
 - `ControllerLink`: links.bridge's BoatLink on the controller host (fleet.controller): a
   networked Rescuerunner is a `links.bridge.Bridge` over one of these.
 - `DirectVehicle`: a vessel steered on its true state by the world's own autopilot (a crewed
@@ -50,7 +50,7 @@ _STORED = {"SYSID_MYGCS", "CRUISE_SPEED", "FS_ACTION", "FS_TIMEOUT", "FS_GCS_ENA
            "FOLL_OFS_TYPE"}
 
 
-class Navigator:
+class RowNavigator:
     """Retasks a vessel's rows; the first row is the one the GCS is told about."""
 
     def __init__(self, rows: list[Row], origin: Origin, reference: tuple[float, float],
@@ -223,7 +223,7 @@ class DirectVehicle(NavigatedVehicle):
     """links.mavlink.Vehicle for a vessel on the world's autopilot and true state; arming and
     a GCS's sticks act on its column of the loop's actuator command."""
 
-    def __init__(self, loop: Loop, i: int, nav: Navigator, origin: Origin,
+    def __init__(self, loop: Loop, i: int, nav: RowNavigator, origin: Origin,
                  home: tuple[float, float], params: dict[str, float], mode: Mode):
         super().__init__(nav, home, params, mode)
         self.loop, self.w, self.i, self.origin = loop, loop.world, i, origin

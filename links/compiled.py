@@ -22,6 +22,10 @@ Leaves rely on numba's undocumented `_nrt=False` option; FLEET_NUMBA_NRT=1 in th
 compiles them as plain `njit` functions instead (the same results, slower: a test holds the
 two to identical outputs), which is the switch to use should a numba release drop it.
 
+Same results compiled or not: integer powers are written as products (x ** 2 compiles to
+x * x but is pow() in Python), and `hypot` here replaces math.hypot (CPython's own algorithm
+differs from the compiled one in the last bit for about one pair in 200).
+
 Checks: NUMBA_BOUNDSCHECK=1 compiles every kernel with bounds checks, NUMBA_DISABLE_JIT=1 runs
 them as plain Python (the test command's two extra tiers); both key their own cache folder.
 """
@@ -29,6 +33,7 @@ them as plain Python (the test command's two extra tiers); both key their own ca
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 from pathlib import Path
 
@@ -40,6 +45,12 @@ _thread_cap: int | None = None
 
 
 LEAVES_COUNT_REFERENCES = os.environ.get("FLEET_NUMBA_NRT") == "1"
+
+
+@numba.njit(cache=True, inline="always")
+def hypot(x, y):
+    """sqrt(x^2 + y^2), the same compiled and in plain Python (see the module's docstring)."""
+    return math.sqrt(x * x + y * y)
 
 
 def leaf(fn):

@@ -15,7 +15,6 @@ boat and the router, decided by links.radio. Two implementations of one interfac
 
 from __future__ import annotations
 
-import math
 import selectors
 import socket
 from dataclasses import dataclass
@@ -25,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from links.arduino import MAX_REPLY
-from links.compiled import leaf
+from links.compiled import hypot, leaf
 from links.radio import RadioLinks, transmit_one
 from links.table import Fields
 
@@ -190,10 +189,10 @@ def net_send(net, radio, t, src, dst, buf, n):
     if link < 0:
         return _enqueue(net, t + WIRED_LATENCY_S, t, src, dst, buf, n, -1)
     a, b = net.link_ends[0, link], net.link_ends[1, link]
-    d = math.hypot(net.pose[a, 0] - net.pose[b, 0], net.pose[a, 1] - net.pose[b, 1])
-    v = math.hypot(net.velocity[a, 0] - net.velocity[b, 0],
+    d = hypot(net.pose[a, 0] - net.pose[b, 0], net.pose[a, 1] - net.pose[b, 1])
+    v = hypot(net.velocity[a, 0] - net.velocity[b, 0],
                    net.velocity[a, 1] - net.velocity[b, 1])
-    ok, latency, attempts, rssi, snr = transmit_one(radio, link, t, d, v, n, False)
+    ok, latency, attempts, rssi, snr = transmit_one(radio, link, t, d, v, n)
     row = net.count[NetCount.LOG_SIZE]
     if ok < 0 or row >= net.log.shape[0]:
         net.count[NetCount.SEND_FAILED] += 1

@@ -7,7 +7,7 @@ The model of notes/link-model.md, evaluated for each datagram when it is sent:
     -> fast Rician fading per 802.11 attempt, correlated in time (coherence time from the
        relative speed, so the attempts of one retry train are not independent draws)
     -> packet error per attempt from SNR (logistic fits of ns-3's error models, scaled to the
-       frame length) -> up to `attempts` unicast attempts (broadcast: one)
+       frame length) -> up to `attempts` unicast attempts
     -> latency: host time plus the 802.11g DCF time of the attempts used.
 Calibrated defaults reproduce the thesis's range test (6.2.2.2): no loss inside ~100 m,
 ~3.5 % on its course reaching 140 m, 6.4 ms mean response time. Two simpler models are
@@ -104,16 +104,24 @@ def two_ray_db(d, h_a, h_b, frequency_hz, wave_sigma):
     """Two-ray path loss over sea water, vertical polarisation (notes/link-model.md)."""
     d = max(d, 0.1)
     lam = C_LIGHT / frequency_hz
-    d_direct = math.sqrt(d * d + (h_a - h_b) ** 2)
-    d_reflect = math.sqrt(d * d + (h_a + h_b) ** 2)
+    # Squares as products throughout: x ** 2 compiles to x * x, but is pow() in Python.
+    d_direct = math.sqrt(d * d + (h_a - h_b) * (h_a - h_b))
+    d_reflect = math.sqrt(d * d + (h_a + h_b) * (h_a + h_b))
     grazing = math.atan((h_a + h_b) / d)
     s, c = math.sin(grazing), math.cos(grazing)
     root = np.sqrt(SEA_PERMITTIVITY - c * c)
-    gamma = (SEA_PERMITTIVITY * s - root) / (SEA_PERMITTIVITY * s + root)
-    roughness = math.exp(-2.0 * (2.0 * math.pi * wave_sigma * s / lam) ** 2)
+    # gamma = (eps s - root) / (eps s + root), divided out by hand: numba's complex division
+    # differs from CPython's in the last bit (links.compiled: the same results either way)
+    num, den = SEA_PERMITTIVITY * s - root, SEA_PERMITTIVITY * s + root
+    den2 = den.real * den.real + den.imag * den.imag
+    gamma = complex((num.real * den.real + num.imag * den.imag) / den2,
+                    (num.imag * den.real - num.real * den.imag) / den2)
+    rough = 2.0 * math.pi * wave_sigma * s / lam
+    roughness = math.exp(-2.0 * rough * rough)
     phase = np.exp(-2j * math.pi / lam * (d_reflect - d_direct))
-    gain = (lam / (4 * math.pi * d_direct)) ** 2 * abs(
-        1.0 + roughness * gamma * (d_direct / d_reflect) * phase) ** 2
+    spread = lam / (4 * math.pi * d_direct)
+    field = abs(1.0 + roughness * gamma * (d_direct / d_reflect) * phase)
+    gain = spread * spread * field * field
     return -10.0 * math.log10(gain)
 
 
@@ -232,7 +240,7 @@ WIFI, DISC, FIXED = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
-def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
+def transmit_one(radio, k, t, d, v, payload_bytes):
     """Decide the fate of one UDP datagram sent at t on link k, d m apart at relative speed v:
     (delivered, one-way latency s, attempts, RSSI dBm, SNR dB). radio: RadioLinks.tables.
     The frame on the air adds MPDU_OVERHEAD_BYTES to the payload. delivered is -1 when the
@@ -241,7 +249,7 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
     The tables are read through their tuple (radio.p[LinkParam.FIELD, k]) into scalars, not
     bound to names: see links.compiled on reference counting.
     """
-    attempts = 1 if broadcast else int(radio.p[LinkParam.ATTEMPTS, k])
+    attempts = int(radio.p[LinkParam.ATTEMPTS, k])
     if radio.ring[Ring.NORMAL_LEFT, k] < BASE_NORMALS + NORMALS_PER_ATTEMPT * attempts or \
             radio.ring[Ring.UNIFORM_LEFT, k] < BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * attempts:
         return -1, 0.0, 0, np.nan, np.nan
@@ -291,7 +299,8 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
             w = complex(radio.normals[k, na % n_ring],
                         radio.normals[k, (na + 1) % n_ring]) / math.sqrt(2.0)
             g = rho * g + math.sqrt(1 - rho * rho) * w
-            power = abs(los + scatter * g) ** 2
+            amplitude = abs(los + scatter * g)
+            power = amplitude * amplitude
             snr = mean_rx + 10 * math.log10(max(power, 1e-12)) - noise
             if n == 0:
                 snr0 = snr
@@ -327,11 +336,10 @@ def transmit_one(radio, k, t, d, v, payload_bytes, broadcast):
 
 
 @njit(cache=True)
-def _transmit_batch(radio, links, t, d, v, size, bcast, delivered, latency, attempts, rssi,
-                    snr):
+def _transmit_batch(radio, links, t, d, v, size, delivered, latency, attempts, rssi, snr):
     for j in range(links.size):
         delivered[j], latency[j], attempts[j], rssi[j], snr[j] = transmit_one(
-            radio, links[j], t, d[j], v[j], size[j], bcast[j])
+            radio, links[j], t, d[j], v[j], size[j])
 
 
 class RadioLinks:
@@ -403,8 +411,8 @@ class RadioLinks:
                 draw(self.gens[k][which], out=rows[k, start:start + block])
                 self.ring[left, k] += block
 
-    def transmit(self, links, t: float, distance_m, relative_speed_mps, payload_bytes,
-                 broadcast=None) -> Delivery:
+    def transmit(self, links, t: float, distance_m, relative_speed_mps,
+                 payload_bytes) -> Delivery:
         """Decide the fate of UDP datagrams sent at time t on `links` (one per link per call;
         call again for a second datagram on the same link). payload_bytes is the UDP payload;
         the frame on the air adds MPDU_OVERHEAD_BYTES."""
@@ -419,7 +427,6 @@ class RadioLinks:
                        np.zeros(m), np.zeros(m))
         _transmit_batch(self.tables, links, float(t), each(distance_m),
                         each(relative_speed_mps), each(payload_bytes, np.int64),
-                        each(False if broadcast is None else broadcast, np.bool_),
                         out.delivered, out.latency_s, out.attempts, out.rssi_dbm, out.snr_db)
         out.delivered = out.delivered.astype(bool)
         return out

@@ -1,7 +1,7 @@
 """What a MAVLink vehicle does with modes, a mission, a go-to point, a speed, parameters and a
 lost GCS, whatever steers it: the part that links.bridge.Bridge (a Rescuerunner behind the
 Arduino link) and fleet.vehicles.DirectVehicle (a vessel on the world's autopilot) share.
-The autopilot itself is behind a Navigator (fleet.vehicles.Navigator)."""
+The autopilot itself is behind a Navigator (fleet.vehicles.RowNavigator implements it)."""
 
 from __future__ import annotations
 

@@ -25,9 +25,14 @@ def scenario(text: str) -> Scenario:
     return parse_scenario(text, "<test>")
 
 
+def completed(result):
+    """result, after checking that its run went the whole way (a blow-up passes no test)."""
+    assert result.status == "completed", result.error
+    return result
+
+
 def run_in_memory(text: str, duration: float | None = None):
-    sc = scenario(text)
-    return run_scenario(sc, None, duration=duration)
+    return completed(run_scenario(scenario(text), None, duration=duration))
 
 
 @pytest.fixture
@@ -48,8 +53,10 @@ def digest(path: Path) -> str:
 
 
 def twice(sc: Scenario, folder: Path, duration: float, files: tuple[str, ...]) -> None:
-    """Run sc twice into folder/a and folder/b; every named output must match bit for bit."""
+    """Run sc twice into folder/a and folder/b; both must complete the whole duration, and
+    every named output must match bit for bit."""
     for name in ("a", "b"):
-        run_scenario(sc, folder / name, duration=duration, plots=False)
+        result = completed(run_scenario(sc, folder / name, duration=duration, plots=False))
+        assert result.steps == round(duration / sc.dt)
     for f in files:
         assert digest(folder / "a" / f) == digest(folder / "b" / f), f

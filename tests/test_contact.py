@@ -4,9 +4,12 @@ import json
 
 import numpy as np
 import pyarrow.parquet as pq
-from conftest import scenario
+import pytest
+from conftest import completed, scenario
 
 from fleet.run import run_scenario
+
+pytestmark = pytest.mark.boundscheck  # also run with NUMBA_BOUNDSCHECK=1
 
 HEAD_ON = """
 name: head-on
@@ -55,5 +58,6 @@ def test_the_contact_changes_the_motion(tmp_path):
 
 def test_boats_far_apart_never_touch():
     text = HEAD_ON.replace("y: 0.5", "y: 40").replace("-200, 0.5", "-200, 40")
-    result = run_scenario(scenario(text), None)
+    result = completed(run_scenario(scenario(text), None))
+    assert len(result.metrics["vessels"]) == 2
     assert all(v["contacts"] == 0 for v in result.metrics["vessels"].values())

@@ -1,6 +1,6 @@
 """Same scenario and seed: the same bytes out."""
 
-from conftest import ROOT, digest, twice
+from conftest import ROOT, completed, digest, twice
 
 from fleet.run import run_scenario
 from fleet.scenario import load_scenario
@@ -13,9 +13,9 @@ def test_two_runs_give_identical_outputs(tmp_path):
 
 def test_the_resolved_scenario_reruns_to_the_same_tracks(tmp_path):
     sc = load_scenario(ROOT / "scenarios" / "convoy.yaml")
-    run_scenario(sc, tmp_path / "first", duration=30.0, plots=False)
+    completed(run_scenario(sc, tmp_path / "first", duration=30.0, plots=False))
     again = load_scenario(tmp_path / "first" / "scenario.yaml")
-    run_scenario(again, tmp_path / "second", duration=30.0, plots=False)
+    completed(run_scenario(again, tmp_path / "second", duration=30.0, plots=False))
     assert digest(tmp_path / "first" / "tracks.parquet") == \
         digest(tmp_path / "second" / "tracks.parquet")
 
@@ -26,5 +26,5 @@ def test_networked_runs_are_deterministic(tmp_path):
     twice(sc, tmp_path, 40.0, ("tracks.parquet", "events.jsonl", "metrics.json",
                                "links.parquet"))
     other = sc.model_copy(update={"seed": sc.seed + 1})
-    run_scenario(other, tmp_path / "c", duration=40.0, plots=False)
+    completed(run_scenario(other, tmp_path / "c", duration=40.0, plots=False))
     assert digest(tmp_path / "a" / "links.parquet") != digest(tmp_path / "c" / "links.parquet")

@@ -7,6 +7,8 @@ from conftest import scenario
 
 from fleet.run import run_scenario
 
+pytestmark = pytest.mark.boundscheck  # also run with NUMBA_BOUNDSCHECK=1
+
 LEADER_AND_FOLLOWER = """
 name: follow
 duration: 150

@@ -47,6 +47,7 @@ def settled_distance(folder, after_s=40.0):
     return float(np.median(d[time[v == "rr"] > after_s]))
 
 
+@pytest.mark.boundscheck
 def test_networked_follower_follows_over_the_link(tmp_path):
     result = run_scenario(scenario(FOLLOW.format(seed=12, loss=0, outages=[])), tmp_path)
     assert settled_distance(tmp_path) == pytest.approx(25, rel=0.2)
@@ -82,6 +83,7 @@ def test_following_degrades_gracefully_as_loss_grows(tmp_path):
     assert bad > 2 * clean  # most of them lost: it falls behind, but nothing breaks
 
 
+@pytest.mark.boundscheck
 def test_failsafe_fires_when_the_link_dies_and_clears_when_it_returns(tmp_path):
     text = FOLLOW.format(seed=12, loss=0, outages=[[30.0, 36.0]])
     run_scenario(scenario(text), tmp_path, plots=False)
@@ -100,6 +102,7 @@ def test_failsafe_fires_when_the_link_dies_and_clears_when_it_returns(tmp_path):
     assert lost and all(30.0 <= e["t"] <= 36.0 for e in lost)
 
 
+@pytest.mark.boundscheck
 def test_range_test_scenario_reports_its_links(tmp_path):
     sc = load_scenario(ROOT / "scenarios" / "range_test.yaml")
     result = run_scenario(sc, tmp_path, duration=60.0)
@@ -107,8 +110,13 @@ def test_range_test_scenario_reports_its_links(tmp_path):
     assert {"link", "packets_sent", "packets_received", "loss_pct", "rtt_mean_ms",
             "loss_pct_by_range"} <= set(link)
     assert link["packets_received"] <= link["packets_sent"]
-    assert all("-" in k for k in link["loss_pct_by_range"])
-    assert link["loss_pct_by_range"].get("70-80", 0.0) == 0.0
+    by_range = link["loss_pct_by_range"]
+    assert all("-" in k for k in by_range)
+    # the course keeps 65 m and more from the router: every 10 m bin from 70 m to its
+    # corners is there, lossless up to 100 m (the thesis's field test: none lost below ~120 m)
+    assert {"70-80", "80-90", "90-100", "100-110", "110-120", "120-130"} <= set(by_range)
+    assert [by_range[k] for k in ("70-80", "80-90", "90-100")] == [0.0, 0.0, 0.0]
+    assert link["datagrams_truncated"] == 0 and result.metrics["datagrams_truncated"] == 0
     table = pq.read_table(tmp_path / "links.parquet")
     assert table.num_rows == link["packets_sent"]
     assert set(table.column_names) >= {"t", "link", "distance_m", "rssi_dbm", "snr_db",
@@ -116,6 +124,7 @@ def test_range_test_scenario_reports_its_links(tmp_path):
     assert (tmp_path / "plots" / "links.png").exists()
 
 
+@pytest.mark.boundscheck
 def test_sim_network_orders_deliveries_and_wired_hops_are_lossless():
     radio = RadioLinks([LinkParams(model="fixed", drop_pct=100)],
                        link_generators(np.random.SeedSequence(0), 1))
@@ -240,6 +249,7 @@ def test_link_records_stream_to_parquet_in_row_groups(tmp_path, monkeypatch):
     assert table.column("latency_ms").to_pylist()[0] == pytest.approx(3.0)
 
 
+@pytest.mark.boundscheck
 def test_a_fleet_wide_outage_fires_every_failsafe_at_once(tmp_path):
     """1100 networked boats lose their links in the same instant: 1100 failsafes in one
     exchange (more than any fixed buffer this loop once had), all cleared when it ends."""

@@ -11,6 +11,8 @@ from handlebar import Handlebar
 from vessels.onboard import BoardInt, EgoBoatBoard, RescuerunnerBoard
 from vessels.sensors import SensorSettings
 
+pytestmark = pytest.mark.boundscheck  # also run with NUMBA_BOUNDSCHECK=1
+
 DOC = json.loads((ROOT / "tests" / "vectors" / "onboard_sequences.json").read_text())
 QUIET = SensorSettings(gps_sigma_m=0.0, gps_speed_sigma_mps=0.0, imu_sigma_deg=0.0)
 TICK_S = 0.01  # the board and its handlebar advance in steps of this

@@ -20,6 +20,8 @@ from links.radio import (
 sys.path.insert(0, str(ROOT / "bench"))
 from radio_calibration import run as range_test
 
+pytestmark = pytest.mark.boundscheck  # also run with NUMBA_BOUNDSCHECK=1
+
 
 def links(params, n=1, seed=0):
     return RadioLinks([params] * n, link_generators(np.random.SeedSequence(seed), n))

@@ -130,6 +130,47 @@ def test_groups_expand_with_prefixed_ids_and_local_leaders():
                for v in followers)
 
 
+def test_copies_of_a_geodetic_group_land_on_their_own_grid_cells():
+    sc = parse_scenario("""name: geo-group
+duration: 5
+origin: {lat: 57.0, lon: 11.0}
+groups:
+  - count: 3
+    id_prefix: g
+    spacing_m: 400
+    columns: 3
+    vessels:
+      - id: rr
+        type: rescuerunner
+        start: {lat: 57.0005, lon: 11.0}
+        route: {waypoints: [{lat: 57.001, lon: 11.0}, [100, 0]]}
+""")
+    from fleet.scenario import route_ned, start_ned
+
+    origin = sc.origin_frame()
+    vessels = sc.all_vessels()
+    starts = [start_ned(v.start, origin) for v in vessels]
+    firsts = [route_ned(v, origin)[0] for v in vessels]
+    for k in range(3):  # copy k is k columns east: 400 m a column
+        assert starts[k][0] == pytest.approx(55.7, abs=0.5)
+        assert starts[k][1] == pytest.approx(400.0 * k, abs=1e-4)  # a round trip through WGS84
+        assert firsts[k][1] == pytest.approx(400.0 * k, abs=1e-4)
+        assert vessels[k].start.lat is not None  # still geodetic, as written
+        assert route_ned(vessels[k], origin)[1].tolist() == [100.0, 400.0 * k]
+
+
+def test_a_start_with_both_x_y_and_lat_lon_is_refused():
+    (p,) = problems("""name: both
+duration: 5
+vessels:
+  - id: rr
+    type: rescuerunner
+    start: {x: 10, y: 0, lat: 57.0, lon: 11.0}
+""")
+    assert p.startswith("bad.yaml:6: vessels[0].start: ")
+    assert "not both" in p
+
+
 def test_every_shipped_scenario_validates():
     files = sorted((ROOT / "scenarios").rglob("*.yaml"))
     assert len(files) >= 14
@@ -176,6 +217,7 @@ def test_any_text_is_a_scenario_or_a_located_error(text):
     try:
         parse_scenario(text, "f.yaml")
     except ScenarioError as exc:
+        assert exc.problems
         assert all(p.startswith("f.yaml:") for p in exc.problems)
 
 

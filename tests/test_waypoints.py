@@ -2,9 +2,12 @@
 
 import json
 
+import pytest
 from conftest import run_in_memory, scenario
 
 from fleet.run import run_scenario
+
+pytestmark = pytest.mark.boundscheck  # also run with NUMBA_BOUNDSCHECK=1
 
 STRAIGHT = """
 name: straight

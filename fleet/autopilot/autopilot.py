@@ -25,6 +25,7 @@ from fleet.autopilot.settings import AutopilotSettings, FollowSettings
 from fleet.autopilot.tables import ApEvent, ApInt, ApMode, ApParam, ApState, EventRow
 from fleet.autopilot.tuning import heading_gains, speed_gains
 from fleet.autopilot.waypoints import NO_SWITCH, append, switch
+from links.compiled import hypot
 from vessels.catalog import VesselType, steady_thrust
 from vessels.waterjet import Actuation
 
@@ -211,7 +212,7 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
     for i in prange(n):
         x, y, psi = eta[i, 0], eta[i, 1], eta[i, 2]
         u, r = nu[i, 0], nu[i, 2]
-        sog = math.hypot(nu[i, 0], nu[i, 1])
+        sog = hypot(nu[i, 0], nu[i, 1])
         kind = switch(i, x, y, sog, dt, p, s, si, points)
         k = 2 * i
         if kind != NO_SWITCH:

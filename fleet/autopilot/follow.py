@@ -18,6 +18,7 @@ from numba import njit
 
 from fleet.autopilot.tables import ApEvent, ApInt, ApParam, ApState, EventRow
 from fleet.autopilot.waypoints import advance, append
+from links.compiled import hypot
 
 
 @njit(cache=True, inline="always")
@@ -35,7 +36,7 @@ def carrot(i, lead, eta, nu, p):
     still: the station itself, not a point next to the leader's hull)."""
     sx, sy = station(i, lead, eta, p)
     psi = eta[lead, 2]
-    lead_sog = math.hypot(nu[lead, 0], nu[lead, 1])
+    lead_sog = hypot(nu[lead, 0], nu[lead, 1])
     ahead = p[ApParam.LOOKAHEAD, i] * min(1.0, lead_sog / max(p[ApParam.V_MIN, i], 1e-6))
     return sx + ahead * math.cos(psi), sy + ahead * math.sin(psi)
 
@@ -46,7 +47,7 @@ def follow_speed(i, lead, eta, nu, p):
     sx, sy = station(i, lead, eta, p)
     psi = eta[lead, 2]
     gap = (sx - eta[i, 0]) * math.cos(psi) + (sy - eta[i, 1]) * math.sin(psi)
-    lead_sog = math.hypot(nu[lead, 0], nu[lead, 1])
+    lead_sog = hypot(nu[lead, 0], nu[lead, 1])
     return min(max(lead_sog + p[ApParam.GAP_GAIN, i] * gap, p[ApParam.V_MIN, i]), p[ApParam.V_MAX,
                                                                                     i])
 
@@ -63,7 +64,7 @@ def drop_breadcrumbs(t, p, s, si, points, leg_speed, eta, events, n_events):
         lead = si[ApInt.LEADER, i]
         if lead < 0:
             continue
-        moved = math.hypot(eta[lead, 0] - s[ApState.DROP_X, i], eta[lead, 1] - s[ApState.DROP_Y, i])
+        moved = hypot(eta[lead, 0] - s[ApState.DROP_X, i], eta[lead, 1] - s[ApState.DROP_Y, i])
         if not (moved >= p[ApParam.CRUMB_SPACING, i] or math.isnan(moved)
                 or t - s[ApState.DROP_T, i] >= p[ApParam.CRUMB_INTERVAL, i]):
             continue

@@ -27,6 +27,7 @@ from numba import njit
 
 from fleet.autopilot.guidance import gaussian_speed, turn_angle
 from fleet.autopilot.tables import ApEvent, ApInt, ApParam, ApState
+from links.compiled import hypot
 
 SOG_FLOOR = 0.5  # m/s: below this Eq. 3.4's allowed time is computed with this speed
 SLIP_HYSTERESIS = 0.05  # m: distance growth that counts as "moving away again"
@@ -78,7 +79,7 @@ def switch(i, x, y, sog, dt, p, s, si, points):
     if k >= si[ApInt.COUNT, i]:
         return NO_SWITCH
     tx, ty = points[i, k % cap, 0], points[i, k % cap, 1]
-    dist = math.hypot(tx - x, ty - y)
+    dist = hypot(tx - x, ty - y)
     leg_x, leg_y = tx - s[ApState.LEG_X, i], ty - s[ApState.LEG_Y, i]
     s[ApState.TIME_ON_WP, i] += dt
     kind = NO_SWITCH
@@ -92,7 +93,7 @@ def switch(i, x, y, sog, dt, p, s, si, points):
     if math.isnan(s[ApState.DIST_AT_START, i]):
         s[ApState.DIST_AT_START, i] = dist
     if kind == NO_SWITCH:
-        length = max(math.hypot(leg_x, leg_y), s[ApState.DIST_AT_START, i])
+        length = max(hypot(leg_x, leg_y), s[ApState.DIST_AT_START, i])
         if s[ApState.TIME_ON_WP, i] > p[ApParam.MISSED_K, i] * length / max(sog, SOG_FLOOR):
             kind = ApEvent.MISSED_TIMEOUT
     if kind != NO_SWITCH:
@@ -110,7 +111,7 @@ def cross_track(i, x, y, s, si, points):
     lx = points[i, k % cap, 0] - s[ApState.LEG_X, i]
     ly = points[i, k % cap, 1] - s[ApState.LEG_Y, i]
     rx, ry = x - s[ApState.LEG_X, i], y - s[ApState.LEG_Y, i]
-    length = math.hypot(lx, ly)
+    length = hypot(lx, ly)
     if length < 1e-9:
-        return math.hypot(rx, ry)
+        return hypot(rx, ry)
     return abs(lx * ry - ly * rx) / length

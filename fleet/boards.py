@@ -71,6 +71,7 @@ def wire(pins, outputs, command):
                                               if pins[BoardPin.THROTTLE_AUTO, k] else 0.0)
         command[Actuation.MOTOR, i] = (float(pins[BoardPin.MOTOR, k])
                                        if pins[BoardPin.STEERING_AUTO, k] else 0.0)
+        command[Actuation.MOTOR_STOP, i] = pins[BoardPin.MOTOR_STOP, k]
 
 
 # -- the model ------------------------------------------------------------------------------

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from links.board_config import FAILSAFE_MS
+from vessels.onboard import motor_stop_pulses
 from vessels.sensors import GpsImu, SensorSettings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -224,10 +225,15 @@ class FirmwareBoard:
     def pins(self) -> dict[str, int]:
         """What the board drives (vessels.onboard.BoardPin's fields, lower case)."""
         o = self.out
+        motor = int(o.get("motor", 0))
+        stop = -1  # the AVR's pins show no counted angle: its motor runs the step
+        if "handlebar_mdeg" in o:  # the SITL's do
+            stop = int(motor_stop_pulses(motor, int(o["init"]), int(o["target_deg"]),
+                                         int(o["handlebar_mdeg"])))
         return {"ignition": int(o.get("ignition", 0)), "starter": int(o.get("starter", 0)),
                 "throttle_auto": int(o.get("throttle_auto", 0)),
                 "steering_auto": int(o.get("steering_auto", 0)), "pot": int(o.get("pot", 0)),
-                "motor": int(o.get("motor", 0))}
+                "motor": motor, "motor_stop": stop}
 
     @property
     def handlebar_target_deg(self) -> float | None:

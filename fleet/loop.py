@@ -2,10 +2,11 @@
 
     1. autopilot  the ideal loop (fleet.autopilot) on the true state: the leaders' breadcrumbs,
                   then guidance and control of every vessel it steers, into the command
-    2. boards     the networked vessels' boards (fleet.boards) drive theirs (NetworkedLoop)
-    3. plant      World.step(command): propulsion, hull dynamics, pose and hull contacts
-    4. exchange   at the world's new time: datagrams delivered, boards sense and time out,
+    2. plant      World.step(command): propulsion, hull dynamics, pose and hull contacts
+    3. exchange   at the world's new time: datagrams delivered, boards sense and time out,
                   the controller host polls and steers (NetworkedLoop.exchange)
+    4. boards     what the networked vessels' boards drive into their columns of the command,
+                  for the next step (NetworkedLoop.actuate: fleet.boards.wire)
 
 The command (a vessels.waterjet.Actuation table, one column per vessel) is the only thing
 that crosses from the autopilot and the boards into the world. `external` marks the vessels

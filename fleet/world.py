@@ -52,18 +52,12 @@ def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, w
         world_vel[i, 1] = nu[i, 0] * s + nu[i, 1] * c
 
 
-@njit(cache=True, inline="always")
-def _bad(eta, nu, speed_limit, i):
-    """Vessel i's state is not finite or beyond its speed limit."""
-    return not (abs(nu[i, 0]) <= speed_limit[i] and abs(nu[i, 1]) <= speed_limit[i]
-                and math.isfinite(eta[i, 0] + eta[i, 1] + eta[i, 2] + nu[i, 2]))
-
-
 @njit(cache=True)
 def _drift(eta, nu, world_vel, dt, speed_limit):
     """The pose step pymunk takes for a body no contact touches (no forces, no damping:
     p += v dt, angle += w dt), then nu in the body frame, as fleet.contact reads it back;
-    returns the first vessel whose state went bad, or -1."""
+    returns the first vessel whose state went bad (not finite, or beyond its speed limit),
+    or -1."""
     bad = -1
     for i in range(eta.shape[0]):
         xd, yd = world_vel[i, 0], world_vel[i, 1]
@@ -73,7 +67,9 @@ def _drift(eta, nu, world_vel, dt, speed_limit):
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
         nu[i, 0] = xd * c + yd * s
         nu[i, 1] = -xd * s + yd * c
-        if bad < 0 and _bad(eta, nu, speed_limit, i):
+        ok = (abs(nu[i, 0]) <= speed_limit[i] and abs(nu[i, 1]) <= speed_limit[i]
+              and math.isfinite(eta[i, 0] + eta[i, 1] + eta[i, 2] + nu[i, 2]))
+        if not ok and bad < 0:
             bad = i
     return bad
 
@@ -82,7 +78,8 @@ def _drift(eta, nu, world_vel, dt, speed_limit):
 def _first_bad(eta, nu, speed_limit):
     """The first vessel whose state is not finite or beyond its speed limit, or -1."""
     for i in range(eta.shape[0]):
-        if _bad(eta, nu, speed_limit, i):
+        if not (abs(nu[i, 0]) <= speed_limit[i] and abs(nu[i, 1]) <= speed_limit[i]
+                and math.isfinite(eta[i, 0] + eta[i, 1] + eta[i, 2] + nu[i, 2])):
             return i
     return -1
 
@@ -91,6 +88,7 @@ def actuation(n: int, engine_on: np.ndarray) -> np.ndarray:
     """A command table at rest: idle, helm centred, the plant's servo, engines as given."""
     command = Actuation.zeros(n)
     command[Actuation.MOTOR] = np.nan
+    command[Actuation.MOTOR_STOP] = -1.0
     command[Actuation.ENGINE] = engine_on
     return command
 

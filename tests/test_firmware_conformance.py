@@ -71,7 +71,7 @@ class PythonModel(Implementation):
         return self.b.handle(t, d)
 
     def outputs(self):
-        return {} if self.role == "eb" else self.b.pins
+        return {} if self.role == "eb" else {k: self.b.pins[k] for k in PINS}
 
     def target_deg(self):
         return self.b.handlebar_target_deg

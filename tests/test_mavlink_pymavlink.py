@@ -7,6 +7,7 @@ import time
 import pytest
 from serving import RawGcs, Served, mavutil, wait_for
 
+from links import commands
 from links.mavlink import PARAMS, Mode, passphrase_key
 
 M = mavutil.mavlink
@@ -228,3 +229,10 @@ def test_guided_go_to_and_remote_driving_over_the_bridge(served):
         gcs.mav.manual_control_send(2, 0, 0, 1000, 0, 0)
         fast = wait_for(gcs, "VFR_HUD", 0.2, 2, lambda m: m.groundspeed > 8.0)
     assert fast is not None  # setNav from the sticks reached the boat
+
+
+def test_the_command_results_are_mavlinks_numbers():
+    """links.commands numbers results without loading pymavlink: as MAV_RESULT does."""
+    assert (commands.ACCEPTED, commands.DENIED, commands.UNSUPPORTED, commands.FAILED) == (
+        M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_DENIED, M.MAV_RESULT_UNSUPPORTED,
+        M.MAV_RESULT_FAILED)

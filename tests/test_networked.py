@@ -2,6 +2,8 @@
 
 import json
 import socket
+import subprocess
+import sys
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -10,7 +12,7 @@ from conftest import ROOT, scenario
 
 from fleet.run import run_scenario
 from fleet.scenario import load_scenario
-from links.network import Node, SimNetwork, UdpNetwork
+from links.network import MAX_PAYLOAD, Node, SimNetwork, UdpNetwork
 from links.radio import LinkParams, RadioLinks, link_generators
 
 FOLLOW = """
@@ -140,6 +142,33 @@ def test_sim_network_orders_deliveries_and_wired_hops_are_lossless():
     got = net.due(1.0)
     assert [d.payload for d in got] == [b"EB_getData", b"EBconnect"]  # send order kept
     assert net.counters[0].lost == 1 and net.counters[0].sent == 1
+
+
+@pytest.mark.boundscheck
+def test_a_datagram_too_long_for_the_queue_arrives_cut_and_counted_on_its_link():
+    radio = RadioLinks([LinkParams(model="fixed", drop_pct=0, latency_ms=1)],
+                       link_generators(np.random.SeedSequence(0), 1))
+    nodes = [Node("ctl", "10.0.0.1", 1), Node("rr:rr", "10.0.0.3", 2390, wifi_link=0)]
+    pose, velocity = np.array([[0.0, 0.0, 0.0], [50.0, 0.0, 0.0]]), np.zeros((2, 2))
+    net = SimNetwork(nodes, radio, np.array([[1], [0]]), pose, velocity)
+    long = b"RR_getData" + b"x" * (MAX_PAYLOAD + 10)
+    net.send(0.0, "ctl", "rr:rr", long)
+    net.send(0.0, "ctl", "rr:rr", b"RR_getData")
+    got = net.due(1.0)
+    assert [d.payload for d in got] == [long[:MAX_PAYLOAD], b"RR_getData"]
+    assert net.counters[0].truncated == 1 and net.truncated == 1
+
+
+def test_a_networked_batch_run_loads_no_mavlink():
+    """fleet run of a networked scenario needs neither pymavlink nor MAVSDK."""
+    code = ("import sys; from fleet.run import run_scenario; from fleet.scenario import "
+            "load_scenario; r = run_scenario(load_scenario('scenarios/loss_study.yaml'), None, "
+            "duration=2.0); assert r.status == 'completed', r.error; "
+            "print(sorted(m for m in sys.modules if 'mav' in m))")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]"
 
 
 def free_ports(n):

@@ -100,6 +100,9 @@ class BoardPin(Fields):
     STEERING_AUTO = "0/1", "relay: the pulley extended, the handlebar motor steers"
     POT = "byte", "the throttle potentiometer's wiper"
     MOTOR = "-", "the handlebar motor: -1 port, 0 stop, +1 starboard"
+    MOTOR_STOP = "pulses", ("not a pin: the IR pulses after which the firmware will stop the "
+                            "motor (its loop reacts at each pulse; the plant resolves that "
+                            "within a step); -1: not by pulses")
 
 
 class BoardTables(NamedTuple):
@@ -168,6 +171,17 @@ def board_throttle_pct(bi, k):
     return bi[BoardInt.THROTTLE_PCT, k]
 
 
+@njit(cache=True)
+def motor_stop_pulses(motor, phase, target_deg, counted_mdeg):
+    """The IR pulses after which Rescuerunner::driveOutputs stops a running motor: the first
+    at which the counted angle is within half a pulse of the target; -1 while it drives to
+    the left stop (stopped by time, not pulses) or stands."""
+    if motor == 0 or phase == INIT_TO_LEFT_STOP:
+        return -1
+    error = abs(1000 * target_deg - counted_mdeg)
+    return max((error - DEADBAND_MDEG + MDEG_PER_PULSE - 1) // MDEG_PER_PULSE, 0)
+
+
 @njit(cache=True, inline="always")
 def _drive_outputs(b, k):
     """The pins from the state (Rescuerunner::driveOutputs): the motor chases the target
@@ -193,6 +207,9 @@ def _drive_outputs(b, k):
     pins[BoardPin.STEERING_AUTO, k] = bi[BoardInt.STEERING_AUTO, k]
     pins[BoardPin.POT, k] = throttle_pct_to_pot_byte(board_throttle_pct(bi, k))
     pins[BoardPin.MOTOR, k] = bi[BoardInt.MOTOR, k]
+    pins[BoardPin.MOTOR_STOP, k] = motor_stop_pulses(bi[BoardInt.MOTOR, k], phase,
+                                                     board_handlebar_deg(bi, k),
+                                                     bi[BoardInt.HANDLEBAR_MDEG, k])
 
 
 @njit(cache=True, inline="always")

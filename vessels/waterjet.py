@@ -32,6 +32,8 @@ class Actuation(Fields):
     THROTTLE_PCT = "%", "throttle commanded (the potentiometer quantises it)"
     HELM_RAD = "rad", "handlebar target the plant's servo chases when MOTOR is NaN"
     MOTOR = "-", "handlebar motor drive from a board: -1 port, 0 stop, +1 starboard; NaN: none"
+    MOTOR_STOP = "pulses", ("a board's drive stops after this many IR pulses within the step "
+                            "(its firmware's loop reacts at each pulse); -1: it runs the step")
     ENGINE = "0/1", "the engine runs (ignition on, the starter done)"
 
 
@@ -123,8 +125,13 @@ def propulsion_step(p, s, i, dt, command):
     elif abs(err_counts) > p[JetParam.DEADBAND, i]:
         direction = 1.0 if err_counts > 0 else -1.0
     s[JetState.MOTOR_DIR, i] = direction
-    bar = s[JetState.HANDLEBAR, i] + direction * p[JetParam.BAR_RATE, i] * dt
-    bar = min(max(bar, -bar_max), bar_max)
+    bar0 = s[JetState.HANDLEBAR, i]
+    bar = min(max(bar0 + direction * p[JetParam.BAR_RATE, i] * dt, -bar_max), bar_max)
+    stop = command[Actuation.MOTOR_STOP, i]
+    if direction != 0.0 and not math.isnan(motor_cmd) and stop >= 0:
+        # The firmware stops the motor at the stop-th pulse; it coasts to that pulse's middle.
+        edge = (s[JetState.PULSE_COUNT, i] + direction * stop) / p[JetParam.COUNTS_PER_RAD, i]
+        bar = max(min(bar, edge), bar0) if direction > 0 else min(max(bar, edge), bar0)
     s[JetState.HANDLEBAR, i] = bar
     count = np.rint(bar * p[JetParam.COUNTS_PER_RAD, i])
     s[JetState.IR_PULSES, i] += abs(count - s[JetState.PULSE_COUNT, i])

@@ -61,6 +61,7 @@ class Rescuerunner : public Board {
   // Where the motor drives the handlebar (only meaningful with steeringAuto()).
   int8_t handlebarTargetDeg() const;
   int32_t handlebarMdeg() const { return handlebar_mdeg_; }  // as counted from the pulses
+  Init initPhase() const { return init_; }
   uint8_t throttlePct() const;  // what reaches the engine through relays and potentiometer
   // docs/protocol.md's status flags into out (>= 7 bytes), "-" when none.
   const char* status(char* out) const;

@@ -127,11 +127,11 @@ int outputs(const HostHardware& hw, const fleet::Board& b, const fleet::Rescueru
     char flags[8];
     n += snprintf(out + n, (size_t)(cap - n),
                   " ignition=%d starter=%d throttle_auto=%d steering_auto=%d pot=%u motor=%d"
-                  " target_deg=%d handlebar_mdeg=%ld status=%s",
+                  " target_deg=%d handlebar_mdeg=%ld init=%d status=%s",
                   hw.relays_[fleet::RELAY_IGNITION], hw.relays_[fleet::RELAY_STARTER],
                   hw.relays_[fleet::RELAY_THROTTLE_AUTO], hw.relays_[fleet::RELAY_STEERING_AUTO],
                   (unsigned)hw.pot_, hw.motor_, rr->handlebarTargetDeg(),
-                  (long)rr->handlebarMdeg(), rr->status(flags));
+                  (long)rr->handlebarMdeg(), (int)rr->initPhase(), rr->status(flags));
   }
   n += rejectedText(b, out + n, cap - n);
   n += snprintf(out + n, (size_t)(cap - n), " nmea_dropped=%u\n", (unsigned)b.nmeaDropped());

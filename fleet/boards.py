@@ -5,10 +5,11 @@
 - `FirmwareBoards`: the real firmware, a process per board (fleet.firmware), on loopback
   UDP in lockstep with the world; their datagrams go to the processes one by one.
 
-Either one, every world step: `deliver` hands every datagram due to the controller host or
-to its board (answers are sent at once; a board counts its handlebar's IR pulses first, as
-the firmware's loop does), `step` gives the boards with a fix, a timer or a
-moving handlebar due their vessel's true pose and IR pulses, and `take_events` gives what
+Either one, every world step (`exchange`; with the model, one compiled call): every datagram
+due goes to the controller host or to its board (answers are sent at once; a board counts its
+handlebar's IR pulses first, as the firmware's loop does), the boards with a fix, a timer or
+a moving handlebar due step on their vessel's true pose and IR pulses, the controller host
+ticks, and what the boards drive goes into the actuator command; `take_events` gives what
 they reported (failsafes). What each board drives is a column of a vessels.onboard.BoardPin
 table, as firmware/core/hardware.h drives it: relays, the potentiometer byte, the handlebar
 motor. `wire` turns the pins into the world's actuator command, the same for both: the
@@ -27,9 +28,10 @@ from typing import Protocol
 import numpy as np
 from numba import njit
 
-from fleet.controller import controller_receive
+from fleet.controller import Controller, controller_receive, controller_tick
 from fleet.firmware import FirmwareBoard
 from fleet.geo import Origin, ned_to_geodetic
+from fleet.world import World
 from links.compiled import hypot
 from links.network import QueueInt, QueueTime, SimNetwork, net_pop, net_release, net_send
 from vessels.onboard import (
@@ -49,10 +51,10 @@ class BoardSet(Protocol):
     pins: np.ndarray  # BoardPin, one column per board
     outputs: np.ndarray  # per board: the command column it drives, -1: none
 
-    def deliver(self, t: float, net: SimNetwork, controller_tables,
-                ir_pulses: np.ndarray) -> None: ...
-    def step(self, t: float, eta: np.ndarray, world_vel: np.ndarray,
-             ir_pulses: np.ndarray) -> None: ...
+    def exchange(self, t: float, net: SimNetwork, controller: Controller, world: World,
+                 command: np.ndarray) -> None:
+        """The step's deliveries (to the boards and the controller host), the boards' steps,
+        the controller's tick, and the pins into command."""
     def take_events(self) -> list[tuple[float, str, int, dict]]: ...  # (t, type, board, fields)
     def close(self) -> None: ...
 
@@ -75,7 +77,7 @@ def wire(pins, outputs, command):
 
 
 # -- the model ------------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _deliver(t, net, radio, bt, ctl, vessels, ir_pulses, due_t):
     """Handle every datagram due by t at its delivery time, answers sent then (a request and
     its answer can both arrive within one world step: the field's 6 ms round trip)."""
@@ -97,7 +99,7 @@ def _deliver(t, net, radio, bt, ctl, vessels, ir_pulses, due_t):
         net_release(net, slot)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _step(t, bt, vessels, eta, world_vel, ir_pulses, plane, due_t):
     """Every board with something due by t, on its vessel's true pose and IR pulses;
     failsafe events recorded in board order."""
@@ -117,6 +119,17 @@ def _step(t, bt, vessels, eta, world_vel, ir_pulses, plane, due_t):
             board_event(bt, t, FAILSAFE_ACTIVE, k, fired[k])
 
 
+@njit(cache=True)
+def _exchange(t, net, radio, bt, ctl, ap, vessels, outputs, eta, world_vel, ir_pulses, plane,
+              due_t, command):
+    """The model's whole exchange of a step in one compiled call (the tables are handed to
+    compiled code once a step)."""
+    _deliver(t, net, radio, bt, ctl, vessels, ir_pulses, due_t)
+    _step(t, bt, vessels, eta, world_vel, ir_pulses, plane, due_t)
+    controller_tick(ctl, ap, net, radio, t)
+    wire(bt.pins, outputs, command)
+
+
 class ModelBoards:
     """The Python model: every board a column of one vessels.onboard.Boards table."""
 
@@ -128,16 +141,13 @@ class ModelBoards:
         self.vessels, self.outputs, self.origin, self.radio = vessels, outputs, origin, radio
         self.due_t = np.zeros(len(roles))  # each board's next fix, timer or motor step
 
-    def deliver(self, t: float, net: SimNetwork, controller_tables,
-                ir_pulses: np.ndarray) -> None:
+    def exchange(self, t: float, net: SimNetwork, controller: Controller, world: World,
+                 command: np.ndarray) -> None:
         self.table.refill()
-        _deliver(t, net.tables, self.radio.tables, self.table.tables, controller_tables,
-                 self.vessels, ir_pulses, self.due_t)
-
-    def step(self, t: float, eta: np.ndarray, world_vel: np.ndarray,
-             ir_pulses: np.ndarray) -> None:
-        _step(t, self.table.tables, self.vessels, eta, world_vel, ir_pulses,
-              self.origin.plane, self.due_t)
+        _exchange(t, net.tables, self.radio.tables, self.table.tables, controller.tables,
+                  controller.autopilot.tables, self.vessels, self.outputs, world.eta,
+                  world.world_vel, world.prop.ir_pulses, self.origin.plane, self.due_t,
+                  command)
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         return self.table.take_events()
@@ -165,8 +175,16 @@ class FirmwareBoards:
         self.due_t = np.zeros(len(roles))
         self.events: list[tuple[float, str, int, dict]] = []
 
-    def deliver(self, t: float, net: SimNetwork, controller_tables,
-                ir_pulses: np.ndarray) -> None:
+    def exchange(self, t: float, net: SimNetwork, controller: Controller, world: World,
+                 command: np.ndarray) -> None:
+        self._deliver(t, net, controller.tables, world.prop.ir_pulses)
+        self._step(t, world.eta, world.world_vel, world.prop.ir_pulses)
+        controller_tick(controller.tables, controller.autopilot.tables, net.tables,
+                        self.radio.tables, t)
+        wire(self.pins, self.outputs, command)
+
+    def _deliver(self, t: float, net: SimNetwork, controller_tables,
+                 ir_pulses: np.ndarray) -> None:
         """Each datagram due, at its delivery time: the processes answer at once."""
         tables = net.tables
         while (slot := net_pop(tables, t)) >= 0:
@@ -187,8 +205,8 @@ class FirmwareBoards:
                 net_send(tables, self.radio.tables, at, dst, src,
                          np.frombuffer(reply, dtype=np.uint8), len(reply))
 
-    def step(self, t: float, eta: np.ndarray, world_vel: np.ndarray,
-             ir_pulses: np.ndarray) -> None:
+    def _step(self, t: float, eta: np.ndarray, world_vel: np.ndarray,
+              ir_pulses: np.ndarray) -> None:
         due = np.flatnonzero(self.due_t <= t + 1e-9)
         idx = self.vessels[due]
         lat, lon = self.origin.to_geodetic(eta[idx, 0], eta[idx, 1])

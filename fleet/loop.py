@@ -6,7 +6,7 @@
     3. exchange   at the world's new time: datagrams delivered, boards sense and time out,
                   the controller host polls and steers (NetworkedLoop.exchange)
     4. boards     what the networked vessels' boards drive into their columns of the command,
-                  for the next step (NetworkedLoop.actuate: fleet.boards.wire)
+                  for the next step (fleet.boards.wire, at the exchange's end)
 
 The command (a vessels.waterjet.Actuation table, one column per vessel) is the only thing
 that crosses from the autopilot and the boards into the world. `external` marks the vessels
@@ -16,7 +16,7 @@ autopilot still judges their waypoints on the true state, but does not steer the
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -25,8 +25,7 @@ from fleet.contact import Contact
 from fleet.world import World, actuation
 
 
-@dataclass
-class StepOutcome:
+class StepOutcome(NamedTuple):
     """What one step reported: the autopilot's events (the first `dropped` of them made by
     the breadcrumbs at `t_start`, the others by the step ending at the world's time) and the
     new hull contacts."""
@@ -56,9 +55,8 @@ class Loop:
         dropped, events = self.autopilot.step(t, w.eta, w.nu, w.dt, self.command,
                                               self.external)
         contacts = w.step(self.command)
-        if self.networked is not None:
-            self.networked.exchange(w.t, self.link_log)
-            self.networked.actuate(self.command)  # for the next step: what the boards drive
+        if self.networked is not None:  # and what the boards drive, for the next step
+            self.networked.exchange(w.t, self.command, self.link_log)
         return StepOutcome(t, dropped, events, contacts)
 
     def steer_from_outside(self, i: int, on: bool) -> None:

@@ -25,7 +25,7 @@ import numpy as np
 from fleet.autopilot.autopilot import VesselPlan
 from fleet.autopilot.tables import ApState
 from fleet.boards import BoardSet, FirmwareBoards, ModelBoards, wire
-from fleet.controller import BoatSpec, Controller, controller_tick
+from fleet.controller import BoatSpec, Controller
 from fleet.geo import Origin
 from fleet.scenario import Links, Scenario, VesselConfig, start_ned
 from fleet.world import World
@@ -217,19 +217,17 @@ class NetworkedLoop:
         """What the boards drive, into the networked vessels' columns of command."""
         wire(self.boards.pins, self.boards.outputs, command)
 
-    def exchange(self, t: float, link_log=None) -> None:
-        """Deliveries, sensors and timers, the controller (after the plant's step). The step's
-        radio decisions go to link_log (a fleet.record.LinkRecorder) and leave memory."""
+    def exchange(self, t: float, command: np.ndarray, link_log=None) -> None:
+        """Deliveries, sensors and timers, the controller (after the plant's step), and what
+        the boards drive into command, for the next step. The step's radio decisions go to
+        link_log (a fleet.record.LinkRecorder) and leave memory."""
         net, w = self.net, self.world
         in_flight = int(net.tables.count[NetCount.HEAP_SIZE])
         net.reserve(self.sends_per_step + in_flight, self.sends_per_step)
         # every answer that can reach the controller this step, and each boat's start
         self.controller.reserve_events(in_flight + self.sends_per_step + len(self.networked))
         self.radio.refill()
-        self.boards.deliver(t, net, self.controller.tables, w.prop.ir_pulses)
-        self.boards.step(t, w.eta, w.world_vel, w.prop.ir_pulses)
-        controller_tick(self.controller.tables, self.controller.autopilot.tables, net.tables,
-                        self.radio.tables, t)
+        self.boards.exchange(t, net, self.controller, w, command)
         net.check()
         self._collect(link_log)
 

@@ -392,6 +392,12 @@ class RadioLinks:
         self.ring = Ring.zeros(self.n, dtype=np.int64)
         self.tables = RadioTables(self.p, self.s, self.ring, self.normals, self.uniforms,
                                   self.outages)  # what transmit_one takes
+        # refill's work list: each ring's draws, its head and left (views), block, generator
+        self._rings = ((self.normals, self.ring[Ring.NORMAL_HEAD], self.ring[Ring.NORMAL_LEFT],
+                        self.normal_block, 0, np.random.Generator.standard_normal),
+                       (self.uniforms, self.ring[Ring.UNIFORM_HEAD],
+                        self.ring[Ring.UNIFORM_LEFT], self.uniform_block, 1,
+                        np.random.Generator.random))
         self.refill()
 
     @property
@@ -401,15 +407,11 @@ class RadioLinks:
     def refill(self) -> None:
         """Draw a block ahead into every ring with a block or less left. A ring's write
         position (head + left) moves a whole block at a time: a block never wraps."""
-        for rows, head, left, block, which, draw in (
-                (self.normals, Ring.NORMAL_HEAD, Ring.NORMAL_LEFT, self.normal_block, 0,
-                 np.random.Generator.standard_normal),
-                (self.uniforms, Ring.UNIFORM_HEAD, Ring.UNIFORM_LEFT, self.uniform_block, 1,
-                 np.random.Generator.random)):
-            for k in np.flatnonzero(self.ring[left] <= block).tolist():
-                start = int(self.ring[head, k] + self.ring[left, k]) % rows.shape[1]
+        for rows, head, left, block, which, draw in self._rings:
+            for k in np.flatnonzero(left <= block).tolist():
+                start = int(head[k] + left[k]) % rows.shape[1]
                 draw(self.gens[k][which], out=rows[k, start:start + block])
-                self.ring[left, k] += block
+                left[k] += block
 
     def transmit(self, links, t: float, distance_m, relative_speed_mps,
                  payload_bytes) -> Delivery:

@@ -102,17 +102,19 @@ class Sensors:
         f[SensorFloat.IMU_SIGMA] = settings.imu_sigma_deg
         self.tables = SensorTables(f, SensorFix.zeros(n, dtype=np.int64),
                                    np.zeros((n, NOISE_RING, 4)))
+        self._head = self.tables.fix[SensorFix.NOISE_HEAD]  # views, for refill
+        self._left = self.tables.fix[SensorFix.NOISE_LEFT]
         self.refill()
 
     def refill(self) -> None:
         """Draw a block ahead for every board with a block or less left: each board takes
         its normals from its own generator in order, whenever they are drawn. The write
         position (head + left) moves a whole block at a time: a block never wraps."""
-        fix, noise = self.tables.fix, self.tables.noise
-        for k in np.flatnonzero(fix[SensorFix.NOISE_LEFT] <= NOISE_BLOCK).tolist():
-            start = int(fix[SensorFix.NOISE_HEAD, k] + fix[SensorFix.NOISE_LEFT, k]) % NOISE_RING
+        head, left, noise = self._head, self._left, self.tables.noise
+        for k in np.flatnonzero(left <= NOISE_BLOCK).tolist():
+            start = int(head[k] + left[k]) % NOISE_RING
             self.rngs[k].standard_normal(out=noise[k, start:start + NOISE_BLOCK])
-            fix[SensorFix.NOISE_LEFT, k] += NOISE_BLOCK
+            left[k] += NOISE_BLOCK
 
 
 class GpsImu:

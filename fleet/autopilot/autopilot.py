@@ -142,6 +142,9 @@ class Autopilot:
                 si[ApInt.MODE, i] = ApMode.COURSE
         self.events = np.zeros((3, 4 * n + 4), dtype=np.int64)  # room for every kind at once
         self.none_external = np.zeros(n, dtype=np.bool_)
+        # What autopilot_step and control_step take first (the arrays are never replaced).
+        self.tables = ApTables(self.params, self.state, self.ints, self.points, self.leg_speed,
+                               self.events)
 
     @property
     def mode(self) -> np.ndarray:
@@ -159,11 +162,6 @@ class Autopilot:
     def followers(self) -> np.ndarray:
         return np.flatnonzero(self.ints[ApInt.LEADER] >= 0)
 
-    @property
-    def tables(self) -> ApTables:
-        """What autopilot_step and control_step take first."""
-        return ApTables(self.params, self.state, self.ints, self.points, self.leg_speed,
-                        self.events)
 
     def step(self, t: float, eta: np.ndarray, nu: np.ndarray, dt: float,
              command: np.ndarray, external: np.ndarray | None = None) -> tuple[int, int]:

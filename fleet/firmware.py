@@ -4,9 +4,10 @@ their sim socket (docs/firmware.md), in place of vessels/onboard.py.
 
 `FirmwareProcess` starts one, on free 127.0.0.1 ports, and stops it. `FirmwareBoard` gives a
 FirmwareProcess the interface of vessels.onboard's boards (handle, step, next_due_t and the
-outputs), so fleet.networked can run either: the simulator feeds it NMEA sentences made from
-its GPS and compass model (the same noise as the Python boards) and the handlebar motor's IR
-pulses, and reads back relays, the potentiometer byte and the steering motor's direction.
+pins), so fleet.boards can run either: the simulator feeds it NMEA sentences made from the
+boat's sensors (vessels.sensors, as the Python boards' fixes) and the handlebar's IR pulses,
+and reads back what hardware.h drives: relays, the potentiometer byte and the handlebar
+motor's direction (the BoardPin fields).
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fleet.autopilot.autopilot import Autopilot
+from fleet.autopilot.autopilot import Autopilot, autopilot_step
 from fleet.contact import Contact
 from fleet.world import World, actuation
 
@@ -44,17 +44,18 @@ class Loop:
         self.world, self.autopilot, self.networked, self.link_log = (world, autopilot,
                                                                      networked, link_log)
         self.command = actuation(world.n, engine_on)
+        self._autopilot_tables = autopilot.tables
         self.external = np.zeros(world.n, dtype=np.bool_)
         if networked is not None:
             self.external[networked.networked] = True
             networked.actuate(self.command)
 
     def step(self) -> StepOutcome:
-        w = self.world
+        w, command = self.world, self.command
         t = w.t
-        dropped, events = self.autopilot.step(t, w.eta, w.nu, w.dt, self.command,
-                                              self.external)
-        contacts = w.step(self.command)
+        dropped, events = autopilot_step(*self._autopilot_tables, t, w.eta, w.nu, w.dt,
+                                         command, self.external)
+        contacts = w.step(command)
         if self.networked is not None:  # and what the boards drive, for the next step
             self.networked.exchange(w.t, self.command, self.link_log)
         return StepOutcome(t, dropped, events, contacts)

@@ -169,7 +169,7 @@ class Autopilot:
         Actuation table); returns the events of the breadcrumbs dropped and all events
         (autopilot_step). external: a mask of the vessels steered from outside (see
         control_step)."""
-        return autopilot_step(self.tables, t, eta, nu, dt, command,
+        return autopilot_step(*self.tables, t, eta, nu, dt, command,
                               self.none_external if external is None else external)
 
 
@@ -292,10 +292,13 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
 
 
 @njit(cache=True)
-def autopilot_step(ap, t, eta, nu, dt, command, external):
-    """One step of the chain at t for the vessels of autopilot tables ap: the leaders drop
-    their breadcrumbs, then control_step. Returns the number of events the drops made and
-    the number in all (the drops' come first)."""
-    dropped = drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, eta,
-                               ap.events, 0)
+def autopilot_step(params, state, ints, points, leg_speed, events, t, eta, nu, dt, command,
+                   external):
+    """One step of the chain at t for the vessels of the autopilot tables given (ApTables'
+    fields, one by one: the world calls this every step from Python, and numba hands over
+    plain arrays in half the time of a named tuple): the leaders drop their breadcrumbs,
+    then control_step. Returns the number of events the drops made and the number in all
+    (the drops' come first)."""
+    dropped = drop_breadcrumbs(t, params, state, ints, points, leg_speed, eta, events, 0)
+    ap = ApTables(params, state, ints, points, leg_speed, events)
     return dropped, control_step(ap, eta, nu, dt, command, external, dropped)

@@ -5,7 +5,8 @@ unwrap -> Gaussian speed -> 3rd-order reference models -> scheduled PID heading 
 -> handlebar target and throttle per cent.
 
 `Autopilot` builds the parameter and state tables (fleet.autopilot.tables) from each vessel's
-plan; `control_step` runs the chain for all vessels on the state it is given.
+plan; `control_step` runs the chain for all vessels on the state it is given, into an
+actuator command; `autopilot_step` is the world's step of it (breadcrumbs first).
 """
 
 from __future__ import annotations
@@ -161,16 +162,6 @@ class Autopilot:
     @property
     def followers(self) -> np.ndarray:
         return np.flatnonzero(self.ints[ApInt.LEADER] >= 0)
-
-
-    def step(self, t: float, eta: np.ndarray, nu: np.ndarray, dt: float,
-             command: np.ndarray, external: np.ndarray | None = None) -> tuple[int, int]:
-        """One autopilot step at t on (true or estimated) eta, nu, into command (an
-        Actuation table); returns the events of the breadcrumbs dropped and all events
-        (autopilot_step). external: a mask of the vessels steered from outside (see
-        control_step)."""
-        return autopilot_step(*self.tables, t, eta, nu, dt, command,
-                              self.none_external if external is None else external)
 
 
 @njit(cache=True, inline="always")

@@ -124,12 +124,14 @@ def _pose_rows(eta, nu, world_vel, order, pos_col, angle_col, vel_col, angvel_co
 
 @njit(cache=True)
 def _read_back(rows, order, pos_col, angle_col, vel_col, angvel_col, eta, nu):
-    """Pose and velocity from pymunk's rows into eta, nu (body frame)."""
+    """Pose and velocity from pymunk's rows into eta, nu: each world velocity back to the
+    body frame with the heading it was written with (eta's, before it takes pymunk's new
+    angle), so that the frame's rotation, already in nu, is not counted again."""
     for j in range(rows.shape[0]):
         i = order[j]
-        psi = rows[j, angle_col]
-        eta[i, 0], eta[i, 1], eta[i, 2] = rows[j, pos_col], rows[j, pos_col + 1], psi
-        c, s = math.cos(psi), math.sin(psi)
+        c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
+        eta[i, 0], eta[i, 1], eta[i, 2] = rows[j, pos_col], rows[j, pos_col + 1], \
+            rows[j, angle_col]
         xd, yd = rows[j, vel_col], rows[j, vel_col + 1]
         nu[i, 0] = xd * c + yd * s
         nu[i, 1] = -xd * s + yd * c

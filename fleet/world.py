@@ -37,17 +37,22 @@ class BlowUp(RuntimeError):
 
 @njit(cache=True, parallel=True)
 def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, world_vel):
-    """Actuators, jet forces and hull dynamics; integrates nu; the world-frame velocity for
-    the pose step. Each vessel on its own: shared among the threads."""
+    """Actuators, jet forces and hull dynamics; integrates nu over the step (Heun's method,
+    the step's forces held: second order, so a hull spinning and sliding without damping
+    keeps its kinetic energy); the world-frame velocity R(psi) nu for the pose step. Each
+    vessel on its own: shared among the threads."""
     for i in prange(eta.shape[0]):
         tau_x, tau_y, tau_n = propulsion_step(prop_p, prop_s, i, dt, command)
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
         u_c = current_x * c + current_y * s
         v_c = -current_x * s + current_y * c
-        du, dv, dr = nu_dot(hull, i, nu[i, 0], nu[i, 1], nu[i, 2], u_c, v_c, tau_x, tau_y, tau_n)
-        nu[i, 0] += du * dt
-        nu[i, 1] += dv * dt
-        nu[i, 2] += dr * dt
+        u, v, r = nu[i, 0], nu[i, 1], nu[i, 2]
+        du, dv, dr = nu_dot(hull, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n)
+        du2, dv2, dr2 = nu_dot(hull, i, u + du * dt, v + dv * dt, r + dr * dt, u_c, v_c, tau_x,
+                               tau_y, tau_n)
+        nu[i, 0] = u + 0.5 * (du + du2) * dt
+        nu[i, 1] = v + 0.5 * (dv + dv2) * dt
+        nu[i, 2] = r + 0.5 * (dr + dr2) * dt
         world_vel[i, 0] = nu[i, 0] * c - nu[i, 1] * s
         world_vel[i, 1] = nu[i, 0] * s + nu[i, 1] * c
 
@@ -55,18 +60,15 @@ def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, w
 @njit(cache=True)
 def _drift(eta, nu, world_vel, dt, speed_limit):
     """The pose step pymunk takes for a body no contact touches (no forces, no damping:
-    p += v dt, angle += w dt), then nu in the body frame, as fleet.contact reads it back;
-    returns the first vessel whose state went bad (not finite, or beyond its speed limit),
-    or -1."""
+    p += v dt, angle += w dt): eta_dot = R(psi) nu, with nu as the hull integrated it (it
+    already holds the rotation of the body frame: projecting it onto the new heading would
+    count that rotation twice). Returns the first vessel whose state went bad (not finite, or
+    beyond its speed limit), or -1."""
     bad = -1
     for i in range(eta.shape[0]):
-        xd, yd = world_vel[i, 0], world_vel[i, 1]
-        eta[i, 0] += xd * dt
-        eta[i, 1] += yd * dt
+        eta[i, 0] += world_vel[i, 0] * dt
+        eta[i, 1] += world_vel[i, 1] * dt
         eta[i, 2] += nu[i, 2] * dt
-        c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
-        nu[i, 0] = xd * c + yd * s
-        nu[i, 1] = -xd * s + yd * c
         ok = (abs(nu[i, 0]) <= speed_limit[i] and abs(nu[i, 1]) <= speed_limit[i]
               and math.isfinite(eta[i, 0] + eta[i, 1] + eta[i, 2] + nu[i, 2]))
         if not ok and bad < 0:

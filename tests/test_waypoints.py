@@ -2,8 +2,10 @@
 
 import json
 
+import numpy as np
+import pyarrow.parquet as pq
 import pytest
-from conftest import run_in_memory, scenario
+from conftest import completed, run_in_memory, scenario
 
 from fleet.run import run_scenario
 
@@ -53,19 +55,26 @@ def test_unreachable_waypoint_is_missed_by_timeout_and_the_route_goes_on():
     assert m["waypoints_reached"] + m["waypoints_missed"] == 3
 
 
-def test_without_the_timeout_the_vessel_circles_until_it_gets_there(tmp_path):
-    with_timeout = run_scenario(scenario(UNREACHABLE.format(k=2.0)), tmp_path / "k")
-    without = run_scenario(scenario(UNREACHABLE.format(k="null")), tmp_path / "none")
+def test_without_the_timeout_the_vessel_circles_its_waypoint_for_ever(tmp_path):
+    """The thesis's reason for Eq. 3.4: held at 10 m/s, the boat's turning circle is wider
+    than the reach to a waypoint 10 m abeam, and it orbits it."""
+    with_timeout = completed(run_scenario(scenario(UNREACHABLE.format(k=2.0)), tmp_path / "k"))
+    without = completed(run_scenario(scenario(UNREACHABLE.format(k="null")),
+                                     tmp_path / "none"))
     m = without.metrics["vessels"]["rr"]
-    assert m["waypoints_missed"] == 0
-    assert m["waypoints_reached"] == 3
+    assert (m["waypoints_reached"], m["waypoints_missed"]) == (1, 0)  # stuck on the second
 
-    def route_done(folder):
+    def modes(folder):
         events = [json.loads(x) for x in (folder / "events.jsonl").read_text().splitlines()]
-        return next(e["t"] for e in events if e["type"] == "mode" and e["mode"] == "hold")
+        return [e["mode"] for e in events if e["type"] == "mode"]
 
+    assert modes(tmp_path / "none") == ["route"]  # never done
+    assert modes(tmp_path / "k") == ["route", "hold"]  # the timeout lets the route go on
     assert with_timeout.metrics["vessels"]["rr"]["waypoints_missed"] >= 1
-    assert route_done(tmp_path / "none") > route_done(tmp_path / "k") + 5.0
+    track = pq.read_table(tmp_path / "none" / "tracks.parquet")
+    t, x, y = (track.column(c).to_numpy() for c in ("t", "x", "y"))
+    late = t > 30
+    assert np.hypot(x[late] - 26, y[late] - 8).max() < 40  # circling it, not gone away
 
 
 def test_slip_radius_takes_a_waypoint_passed_just_outside_r_a(tmp_path):

@@ -236,13 +236,5 @@ class FirmwareBoard:
                 "steering_auto": int(o.get("steering_auto", 0)), "pot": int(o.get("pot", 0)),
                 "motor": motor, "motor_stop": stop}
 
-    @property
-    def handlebar_target_deg(self) -> float | None:
-        """The firmware's steering target where it reports one (the SITL does; the AVR's pins
-        show only the motor, which is what moves the handlebar either way)."""
-        if self.out.get("steering_auto") != "1":
-            return None
-        return float(self.out.get("target_deg", 0.0))
-
     def close(self) -> None:
         self.fw.close()

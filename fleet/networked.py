@@ -165,7 +165,7 @@ class NetworkedLoop:
         its followers (a GCS may send a boat to follow any of them)."""
         self.world = world
         self.origin = sc.origin_frame()
-        top = self.topology = Topology.of(vessels, sc.links, poll_every_egoboat)
+        top = Topology.of(vessels, sc.links, poll_every_egoboat)
         self.networked = np.array(top.networked, dtype=np.int64)
         self.board_vessels = np.array(top.boarded, dtype=np.int64)
         self.link_vessel = np.array(top.wifi, dtype=np.int64)

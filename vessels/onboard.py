@@ -344,7 +344,6 @@ class Boards:
     def __init__(self, roles: list[int], rngs: list[np.random.Generator],
                  sensors: SensorSettings, failsafe_timeout_s: float = FAILSAFE_MS / 1000.0):
         n = len(roles)
-        self.n = n
         self.sensors = Sensors(rngs, sensors)
         f = BoardFloat.zeros(n)
         f[BoardFloat.LAST_SET_NAV_T] = -math.inf

@@ -29,7 +29,7 @@ from numba import njit
 
 from fleet.autopilot.autopilot import Autopilot, VesselPlan, control_step
 from fleet.autopilot.follow import drop_breadcrumbs
-from fleet.autopilot.tuning import nomoto_params
+from fleet.autopilot.tuning import NOMOTO_SPEEDS, nomoto_params
 from fleet.estimation import EstimateField, Estimates, estimates, predict, take_fix
 from fleet.geo import Origin
 from links import arduino as A
@@ -343,7 +343,7 @@ class Controller:
         whose plans hold); leaders: (row, node, is an ego boat) of each tracked leader;
         start_eta: the rows' poses at t = 0, the controller's first estimate."""
         n, rows = len(boats), len(plans)
-        nomotos, steered = np.zeros((10, rows)), np.zeros(rows)
+        nomotos, steered = np.zeros((3 * NOMOTO_SPEEDS, rows)), np.zeros(rows)
         for b in boats:
             nomotos[:, b.row], steered[b.row] = nomoto_params(b.vtype), 1.0
         est = estimates(start_eta, nomotos, steered)

@@ -41,12 +41,12 @@ class Estimates(NamedTuple):
     eta: np.ndarray  # (rows, 3): x, y, psi
     nu: np.ndarray  # (rows, 3): u, v, r
     f: np.ndarray  # EstimateField
-    nomoto: np.ndarray  # (10, rows): fleet.autopilot.tuning.nomoto_params of a steered row
+    nomoto: np.ndarray  # (3 x NOMOTO_SPEEDS, rows): tuning.nomoto_params of a steered row
 
 
 def estimates(start_eta: np.ndarray, nomoto_params: np.ndarray,
               steered: np.ndarray) -> Estimates:
-    """Estimates starting at the rows' poses at rest; nomoto_params (10, rows) and steered
+    """Estimates starting at the rows' poses at rest; nomoto_params (3 x NOMOTO_SPEEDS, rows) and steered
     (rows,) for the controlled boats' rows."""
     eta = np.array(start_eta, dtype=np.float64)
     f = EstimateField.zeros(eta.shape[0])

@@ -20,7 +20,7 @@ from numba import njit, prange
 
 from fleet.contact import Contact, HullContacts
 from links.compiled import use_threads_for
-from vessels.catalog import VesselType, steady_thrust
+from vessels.catalog import VesselType
 from vessels.hull import hull_table, nu_dot
 from vessels.waterjet import Actuation, JetState, Propulsion, propulsion_step
 
@@ -42,11 +42,11 @@ def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, w
     keeps its kinetic energy); the world-frame velocity R(psi) nu for the pose step. Each
     vessel on its own: shared among the threads."""
     for i in prange(eta.shape[0]):
-        tau_x, tau_y, tau_n = propulsion_step(prop_p, prop_s, i, dt, command)
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
         u_c = current_x * c + current_y * s
         v_c = -current_x * s + current_y * c
         u, v, r = nu[i, 0], nu[i, 1], nu[i, 2]
+        tau_x, tau_y, tau_n = propulsion_step(prop_p, prop_s, i, dt, command, u - u_c)
         du, dv, dr = nu_dot(hull, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n)
         du2, dv2, dr2 = nu_dot(hull, i, u + du * dt, v + dv * dt, r + dr * dt, u_c, v_c, tau_x,
                                tau_y, tau_n)
@@ -111,13 +111,9 @@ class World:
         self.current = (float(current_ned[0]), float(current_ned[1]))
         self.hull = hull_table([t.model3 for t in types])
         self.prop = Propulsion.for_types(types)
-        # Start with the engine already delivering the thrust that holds the start speed.
-        self.prop.state[JetState.THRUST] = [
-            max(steady_thrust(*t.surge_damping, u), t.thrust_idle)
-            for t, u in zip(types, start[:, 3], strict=True)]
         if engine_on is not None:
             self.prop.state[JetState.ENGINE_ON] = engine_on
-            self.prop.state[JetState.THRUST] *= engine_on
+        self.prop.hold(types, start[:, 3])  # the start speed held by the engines that run
         self.speed_limit = SPEED_LIMIT_FACTOR * np.array([t.top_speed for t in types])
         self.world_vel = np.zeros((n, 2))  # NED velocity R(psi) nu, before the pose step
         self.contacts = HullContacts(types, self.eta)

@@ -16,7 +16,7 @@ def steady_speed(vt, throttle_pct: float, seconds: float = 200.0) -> float:
     command[Actuation.THROTTLE_PCT] = throttle_pct
     nu = np.zeros(3)
     for _ in range(int(seconds / 0.02)):
-        tau = propulsion_step(prop.params, prop.state, 0, 0.02, command)
+        tau = propulsion_step(prop.params, prop.state, 0, 0.02, command, nu[0])
         nu += np.array(nu_dot(hull, 0, *nu, 0.0, 0.0, *tau)) * 0.02
     return float(nu[0])
 

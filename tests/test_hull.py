@@ -3,8 +3,23 @@
 import numpy as np
 import pytest
 
-from vessels.catalog import RESCUERUNNER
-from vessels.hull import RHO_SEA, Model3DOF, coriolis_added_mass, hull_table, nu_dot
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vessels.catalog import EGOBOAT, RESCUERUNNER
+from vessels.hull import (
+    RHO_SEA,
+    Hull,
+    Model3DOF,
+    clarke_lift_derivatives,
+    coriolis_added_mass,
+    coriolis_rigid_body,
+    cross_flow_integrals,
+    fin_lift_derivatives,
+    hoerner_cross_flow_cd,
+    hull_table,
+    nu_dot,
+)
 
 M, L, B, T = 435.0, 3.6, 1.5, 0.3  # the Rescuerunner: mass with rider, length, beam, draft
 
@@ -43,23 +58,63 @@ def test_added_mass_coriolis_is_skew_symmetric():
     assert np.allclose(c_a, -c_a.T)
 
 
-@pytest.mark.parametrize("munk", [0.0, 1.0])
-def test_vectorised_coriolis_equals_six_dof_matrices(munk):
-    """The closed form the world steps equals C(nu) nu of Eq. 2.24 in surge, sway and yaw."""
+@pytest.mark.parametrize("share", [0.0, 0.5, 1.0])
+def test_vectorised_coriolis_equals_six_dof_matrices(share):
+    """The closed form the world steps equals C(nu) nu = (C_RB + f C_A)(nu) nu of Eq. 2.24 in
+    surge, sway and yaw, with f the share of C_A kept (0 in the catalog: cut whole)."""
     m6 = RESCUERUNNER.model6
     base = RESCUERUNNER.model3
-    m3 = Model3DOF(base.m_rb_diag, base.m_a_diag, base.damping, munk_factor=munk)
-    zero_damping = hull_table([m3])
-    zero_damping[5:11] = 0.0  # X_u ... N_rr
+    m3 = Model3DOF(base.m_rb_diag, base.m_a_diag, base.damping, added_coriolis=share)
+    no_damping = hull_table([m3])
+    no_damping[[Hull.X_U, Hull.X_UU, Hull.Y_V, Hull.N_R, Hull.Y_UV, Hull.Y_UR, Hull.N_UV,
+                Hull.N_UR, Hull.CROSS_FLOW]] = 0.0
     rng = np.random.default_rng(0)
     for _ in range(20):
         u, v, r = rng.normal(size=3) * (5.0, 1.0, 0.5)
         nu6 = np.array([u, v, 0, 0, 0, r])
-        c_nu = m6.coriolis(nu6) @ nu6
-        expected = -c_nu[[0, 1, 5]]
-        expected[2] = -(m6.m_a[1, 1] - m6.m_a[0, 0]) * u * v * munk  # Munk moment scaled
-        acc = np.array(nu_dot(zero_damping, 0, u, v, r, 0.0, 0.0, 0.0, 0.0, 0.0))
-        assert np.allclose(acc * m3.mass_diag, expected, rtol=1e-9, atol=1e-9)
+        c_nu = (coriolis_rigid_body(m6.m, m6.inertia, nu6)
+                + share * coriolis_added_mass(m6.m_a, nu6)) @ nu6
+        acc = np.array(nu_dot(no_damping, 0, u, v, r, 0.0, 0.0, 0.0, 0.0, 0.0))
+        assert np.allclose(acc * m3.mass_diag, -c_nu[[0, 1, 5]], rtol=1e-9, atol=1e-9)
+        assert np.dot(acc * m3.mass_diag, [u, v, r]) == pytest.approx(0.0, abs=1e-9)  # no work
+
+
+@settings(deadline=None)  # the first call compiles
+@given(v=st.floats(-5, 5), r=st.floats(-2, 2))
+def test_cross_flow_integrals_in_closed_form_equal_the_strip_sum(v, r):
+    """Fossen's strip sum of |v + x r| (v + x r) over the length, with 4000 strips."""
+    length = 3.6
+    x = (np.arange(4000) + 0.5) / 4000 * length - length / 2
+    g = v + x * r
+    dx = length / 4000
+    i0, i1 = cross_flow_integrals(v, r, length)
+    scale = (abs(v) + abs(r) * length) ** 2 * length + 1e-12  # below it: underflow
+    assert i0 == pytest.approx(np.sum(np.abs(g) * g) * dx, abs=1e-5 * scale)
+    assert i1 == pytest.approx(np.sum(x * np.abs(g) * g) * dx, abs=1e-5 * scale * length)
+
+
+def test_clarke_derivatives_by_hand():
+    """Clarke et al. (1983) for the Rescuerunner: S = pi (T/L)^2, B/T = 5, B/L = 5/12."""
+    cb = RESCUERUNNER.geometry.block_coefficient
+    assert cb == pytest.approx(435 / RHO_SEA / (L * B * T))
+    s = np.pi * (T / L) ** 2
+    y_v, y_r, n_v, n_r = clarke_lift_derivatives(L, B, T, cb)
+    assert y_v == pytest.approx(-s * (1 + 0.4 * cb * 5))
+    assert y_r == pytest.approx(-s * (-0.5 + 2.2 * 5 / 12 - 0.08 * 5))
+    assert n_v == pytest.approx(-s * (0.5 + 2.4 * T / L))
+    assert n_r == pytest.approx(-s * (0.25 + 0.039 * 5 - 0.56 * 5 / 12))
+    assert hoerner_cross_flow_cd(B, T) == pytest.approx(0.61, abs=0.01)  # B/2T = 2.5
+
+
+@pytest.mark.parametrize("vt", [RESCUERUNNER, EGOBOAT], ids=lambda t: t.name)
+def test_every_type_is_directionally_stable(vt):
+    """Clarke's criterion Y_v' (N_r' - m' x_G') - N_v' (Y_r' - m') > 0 with the stern fin."""
+    g = vt.geometry
+    y_v, y_r, n_v, n_r = clarke_lift_derivatives(g.length, g.beam, g.draft,
+                                                 g.block_coefficient) \
+        + fin_lift_derivatives(*vt.stern_fin, g.length)
+    m_prime = g.mass / (0.5 * RHO_SEA * g.length**3)
+    assert y_v * n_r - n_v * (y_r - m_prime) > 0
 
 
 def test_an_unpowered_hull_drifts_with_the_current():

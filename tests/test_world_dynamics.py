@@ -86,14 +86,30 @@ def test_steady_turns_both_ways_match_the_reference(vessel, throttle, side):
     assert math.copysign(1.0, states[-1, 5]) == side  # the yaw rate's sense: starboard +
 
 
-def test_the_rescuerunner_at_full_helm_turns_as_the_equations_say():
-    """The issue's figures: at 100 % and full handlebar a 5.6 m circle at 3.96 m/s, 22 deg
-    of drift (the world made 1.8 m at 1.30 m/s and 60 deg before the fix)."""
-    states, _, _ = drive("rescuerunner", 2.0, 6000, lambda k, s: (100.0, 30.0, 1.0))
+@pytest.mark.parametrize("vessel", ["rescuerunner", "egoboat"])
+def test_a_full_lock_turn_at_top_speed_keeps_planing(vessel):
+    """A planing hull's turn: from top speed at full helm it keeps most of its speed and turns
+    a circle several boat lengths across (before the cross-flow drag and speed-dependent
+    lift, the Rescuerunner slowed from 20.5 to 4 m/s in a circle of 1.5 lengths)."""
+    vt = CATALOG[vessel]
+    states, _, _ = drive(vessel, vt.top_speed, 6000, lambda k, s: (100.0, 30.0, 1.0))
     speed, diameter, drift = steady_turn(states)
-    assert speed == pytest.approx(3.96, abs=0.05)
-    assert diameter == pytest.approx(5.6, abs=0.2)
-    assert drift == pytest.approx(22.3, abs=0.5)
+    assert speed > 0.8 * vt.top_speed
+    assert diameter > 5 * vt.geometry.length
+    assert 0.5 < drift < 15.0
+
+
+@pytest.mark.parametrize("vessel", ["rescuerunner", "egoboat"])
+def test_with_the_helm_centred_a_disturbed_hull_runs_straight_again(vessel):
+    """Directional stability on the world: a yaw kick at full speed dies out."""
+    vt = CATALOG[vessel]
+    w = World([vt], np.array([[0.0, 0.0, 0.0, vt.top_speed]]), DT)
+    w.nu[0, 2] = 0.5
+    command = actuation(1, np.ones(1))
+    command[Actuation.THROTTLE_PCT] = 100.0
+    for _ in range(1500):
+        w.step(command)
+    assert abs(w.nu[0, 2]) < 1e-3
 
 
 def test_a_20_20_zig_zag_matches_the_reference():
@@ -137,15 +153,15 @@ def test_coast_down_with_the_engine_off_matches_the_reference():
     assert states[-1, 0] == pytest.approx(ref[-1, 0], rel=0.02)  # the distance run
 
 
-def test_without_damping_or_thrust_a_spinning_sliding_hull_keeps_its_energy():
+@pytest.mark.parametrize("share", [0.0, 1.0])
+def test_without_damping_or_thrust_a_spinning_sliding_hull_keeps_its_energy(share):
+    """C(nu) is skew-symmetric with C_A whole (share 1) or cut whole (0, the catalog's): the
+    Coriolis forces do no work, and the world's step keeps 1/2 nu^T M nu."""
     vt = CATALOG["rescuerunner"]
     w = World([vt], np.array([[0.0, 0.0, 0.0, 3.0]]), DT, engine_on=np.zeros(1))
-    for field in (Hull.X_U, Hull.Y_V, Hull.N_R, Hull.X_UU, Hull.Y_VV, Hull.N_RR):
-        w.hull[field] = 0.0
-    # The whole C(nu), Munk moment included, is skew-symmetric: what remains is conservative.
-    # (The catalog cuts only the Munk moment, one of C_A's four coupling entries: that model
-    # is not, and issue 12's hull work cuts all four.)
-    w.hull[Hull.MUNK] = 1.0
+    w.hull[[Hull.X_U, Hull.X_UU, Hull.Y_V, Hull.N_R, Hull.Y_UV, Hull.Y_UR, Hull.N_UV, Hull.N_UR,
+            Hull.CROSS_FLOW]] = 0.0
+    w.hull[Hull.C_A] = share
     w.nu[0] = (3.0, 1.0, 0.5)  # surging, sliding and spinning
     mass = w.hull[[Hull.M11, Hull.M22, Hull.M66], 0]
     energy = lambda: 0.5 * float(mass @ w.nu[0] ** 2)  # noqa: E731
@@ -159,4 +175,5 @@ def test_without_damping_or_thrust_a_spinning_sliding_hull_keeps_its_energy():
     assert w.prop.thrust[0] == 0.0
     assert energy() == pytest.approx(e0, rel=1e-3)
     # and the energy moved between the degrees of freedom all along
-    assert np.ptp(nus[:, 0]) > 3.0 and np.ptp(nus[:, 2]) > 1.0
+    assert np.ptp(nus[:, 0]) > 3.0
+    assert np.ptp(nus[:, 2]) > 1.0 if share else np.ptp(nus[:, 2]) == 0.0

@@ -2,15 +2,18 @@
 
 Each type states the facts it is built from (with the source) and derives the rest:
   - the 6-DOF matrices from the main dimensions (vessels.hull, thesis chapter 2);
-  - the surge damping and the jet thrust from the top speed at full throttle and the idle speed
-    at 0 % throttle, so that the model reproduces both by construction:
+  - the surge damping and the jet from the top speed at full throttle and the idle speed at
+    0 % throttle, so that the model reproduces both by construction:
         T_max  = eta_p P / U_max                     (propulsive efficiency eta_p, power P)
         X_uu   = (T_max - X_u U_max) / U_max^2        (steady state at full throttle)
         T_idle = X_u U_idle + X_uu U_idle^2           (steady state at idle)
     where X_u, the linear surge damping, is chosen from the low-speed coast-down time constant
-    (m + A11) / X_u.
-Sway and yaw damping are chosen per type (stated below) and give the turning circles listed in
-docs/vessels.md.
+    (m + A11) / X_u. The jet's thrust falls with speed (vessels.waterjet.jet_thrust): its
+    nozzle is sized so that the jet leaves at jet_speed_ratio x U_max at full throttle;
+  - the sway and yaw lift from Clarke's derivatives of the main dimensions plus a stern fin,
+    the cross-flow drag from Hoerner's section coefficient (vessels.hull.Damping3DOF).
+The turning circles, zig-zags, acceleration and coast-down that follow are measured on the
+world by `fleet manoeuvre` (docs/vessels.md).
 """
 
 from __future__ import annotations
@@ -19,19 +22,24 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from numba import njit
 
 from links.board_config import HANDLEBAR_RATE_MDEG_S, MDEG_PER_PULSE, STEERING_LIMIT_DEG
-from vessels.hull import Damping3DOF, HullGeometry, Model3DOF, Model6DOF
+from vessels.hull import (
+    RHO_SEA,
+    Damping3DOF,
+    HullGeometry,
+    Model3DOF,
+    Model6DOF,
+    clarke_lift_derivatives,
+    fin_lift_derivatives,
+    hoerner_cross_flow_cd,
+    lift_coefficients,
+    steady_thrust,
+)
+from vessels.waterjet import jet_speed_for, jet_thrust
 
 KNOT = 0.514444  # m/s
 HP = 745.7  # W
-
-
-@njit(cache=True)
-def steady_thrust(x_u, x_uu, u):
-    """Thrust that holds surge speed u against the surge damping: X_u u + X_uu u |u|."""
-    return x_u * u + x_uu * u * abs(u)
 
 
 @dataclass(frozen=True)
@@ -44,8 +52,9 @@ class VesselType:
     engine_power: float  # W
     propulsive_efficiency: float  # jet thrust x speed / shaft power at top speed
     coast_down_tau: float  # s, (m + A11) / X_u
-    sway_damping: tuple[float, float]  # Y_v [N s/m], Y_vv [N s^2/m^2]
-    yaw_damping: tuple[float, float]  # N_r [N m s], N_rr [N m s^2]
+    damping_at_rest: tuple[float, float]  # Y_v [N s/m], N_r [N m s]
+    stern_fin: tuple[float, float]  # area x lift slope [m^2/rad], metres aft of the CG
+    jet_speed_ratio: float  # jet speed / hull speed at full throttle and top speed
     jet_arm: float  # m, jet aft of the CG
     engine_tau: float  # s, engine and jet lag
     handlebar_max_deg: float
@@ -69,20 +78,48 @@ class VesselType:
 
     @property
     def thrust_max(self) -> float:
+        """Jet thrust at full throttle and top speed."""
         return self.propulsive_efficiency * self.engine_power / self.top_speed
 
     @property
     def thrust_idle(self) -> float:
+        """Jet thrust at 0 % throttle and idle speed."""
         return float(steady_thrust(*self.surge_damping, self.idle_speed))
+
+    @property
+    def jet_speed_max(self) -> float:
+        """m/s: the jet's speed at full throttle."""
+        return self.jet_speed_ratio * self.top_speed
+
+    @property
+    def jet_rho_area(self) -> float:
+        """rho A_n [kg/m^3 m^2] of the nozzle that gives T_max at top speed."""
+        v_j = self.jet_speed_max
+        return self.thrust_max / (v_j * (v_j - self.top_speed))
+
+    @property
+    def jet_speed_idle(self) -> float:
+        """m/s: the jet's speed at 0 % throttle (it holds the idle speed)."""
+        return float(jet_speed_for(self.jet_rho_area, self.thrust_idle, self.idle_speed))
+
+    @property
+    def bollard_pull(self) -> float:
+        """N: full-throttle thrust at rest."""
+        return float(jet_thrust(self.jet_rho_area, self.jet_speed_max, 0.0))
 
     @cached_property
     def model3(self) -> Model3DOF:
-        x_u, x_uu = self.surge_damping
+        g = self.geometry
+        primes = clarke_lift_derivatives(g.length, g.beam, g.draft, g.block_coefficient) \
+            + fin_lift_derivatives(*self.stern_fin, g.length)
         damping = Damping3DOF(
-            d_lin=(x_u, self.sway_damping[0], self.yaw_damping[0]),
-            d_quad=(x_uu, self.sway_damping[1], self.yaw_damping[1]),
+            surge=self.surge_damping,
+            at_rest=self.damping_at_rest,
+            lift=tuple(lift_coefficients(primes, g.length)),
+            cross_flow=0.5 * RHO_SEA * g.draft * hoerner_cross_flow_cd(g.beam, g.draft),
+            length=g.length,
         )
-        return Model3DOF.from_6dof(self.model6, damping, munk_factor=0.0)
+        return Model3DOF.from_6dof(self.model6, damping, added_coriolis=0.0)
 
     @property
     def contact_mass(self) -> float:
@@ -115,8 +152,9 @@ RESCUERUNNER = VesselType(
     engine_power=140 * HP,
     propulsive_efficiency=0.5,
     coast_down_tau=8.0,
-    sway_damping=(1500.0, 500.0),
-    yaw_damping=(500.0, 400.0),
+    damping_at_rest=(1500.0, 200.0),
+    stern_fin=(0.08, 1.5),
+    jet_speed_ratio=1.8,
     jet_arm=1.5,
     engine_tau=0.5,
     # The handlebar as its Arduino knows it (firmware/core/config.h, links.board_config).
@@ -127,12 +165,20 @@ RESCUERUNNER = VesselType(
     nozzle_ratio=0.8,
     planing_speed=9.0,
     sources=(
-        "thesis 6.1: length 3.6 m, beam 1.5 m, draft 0.3 m, about 350 kg, 140 hp, "
-        "top speed about 40 knots, idle speed about 2.1 m/s; rider 85 kg added here",
-        "thesis 6.2.1: the IR steering sensor resolves 0.66 degrees of handlebar per count",
-        "chosen here: propulsive efficiency 0.5 (typical of small water jets at speed), "
-        "8 s coast-down, jet 1.5 m aft of the CG, handlebar +/-30 deg at 45 deg/s, "
-        "nozzle 0.8 deg per handlebar deg, planing gains designed at 9 m/s",
+        "the Rescuerunner's published specifications (Rescuerunner AB, Swedish Sea Rescue "
+        "Society): length 3.6 m, beam 1.5 m, draft 0.3 m, about 350 kg, 140 hp, about 40 knots; "
+        "a rider of 85 kg added here",
+        "thesis 6.1: idle speed about 2.1 m/s (its v_min); thesis 6.2: the IR steering sensor "
+        "resolves 0.66 degrees of handlebar per count",
+        "Clarke, Gedling and Hine (1983): the sway-yaw lift derivatives; Hoerner (1965): the "
+        "cross-flow drag coefficient (vessels.hull)",
+        "chosen here: propulsive efficiency 0.5 (typical of small water jets at speed), the "
+        "jet leaving at 1.8 x the hull's speed at full throttle (a 72 mm nozzle, 5.7 kN bollard "
+        "pull), 8 s coast-down, sponsons and pump keel as a stern fin of 0.08 m^2/rad 1.5 m "
+        "aft (the least that keeps the hull directionally stable, as a jet ski runs straight "
+        "hands off), damping at rest 1500 N s/m and 200 N m s, jet 1.5 m aft of the CG, handlebar +/-30 deg at 45 deg/s "
+        "(firmware/core/config.h), nozzle 0.8 deg per handlebar deg, planing gains designed at "
+        "9 m/s",
     ),
 )
 
@@ -145,8 +191,9 @@ EGOBOAT = VesselType(
     engine_power=2 * 330e3,
     propulsive_efficiency=0.5,
     coast_down_tau=20.0,
-    sway_damping=(20000.0, 8000.0),
-    yaw_damping=(120000.0, 80000.0),
+    damping_at_rest=(20000.0, 60000.0),
+    stern_fin=(0.5, 5.0),
+    jet_speed_ratio=1.8,
     jet_arm=5.5,
     engine_tau=1.5,
     handlebar_max_deg=30.0,
@@ -157,7 +204,10 @@ EGOBOAT = VesselType(
     planing_speed=10.0,
     sources=(
         "chosen here, typical of 12 m twin water-jet rescue boats: 12 m, beam 4.2 m, "
-        "draft 0.8 m, 12 t loaded, 2 x 330 kW, 35 knots, idles at 3 m/s",
+        "draft 0.8 m, 12 t loaded, 2 x 330 kW, 35 knots, idles at 3 m/s; keel and skeg as a "
+        "stern fin of 0.5 m^2/rad 5 m aft, damping at rest 20 kN s/m and 60 kN m s",
+        "Clarke, Gedling and Hine (1983): the sway-yaw lift derivatives; Hoerner (1965): the "
+        "cross-flow drag coefficient (vessels.hull)",
         "its helm is a hydraulic nozzle servo: +/-30 deg at 20 deg/s, 0.1 deg resolution",
     ),
 )

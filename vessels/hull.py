@@ -120,6 +120,11 @@ class HullGeometry:
     gm_t: float = 0.5  # transverse metacentric height, m
     gm_l: float = 3.0  # longitudinal metacentric height, m
 
+    @property
+    def block_coefficient(self) -> float:
+        """C_B = displaced volume / (L B T), the volume from the mass."""
+        return self.mass / RHO_SEA / (self.length * self.beam * self.draft)
+
 
 @dataclass(frozen=True)
 class Model6DOF:
@@ -152,12 +157,68 @@ class Model6DOF:
         return coriolis_rigid_body(self.m, self.inertia, nu) + coriolis_added_mass(self.m_a, nu)
 
 
+# Hoerner's 2-D cross-flow drag coefficient of a ship section against half-beam over draft,
+# B/(2T) (Hoerner 1965, as digitised by Leite et al. 1998, Applied Ocean Research 20).
+HOERNER_B_2T = (0.0109, 0.1766, 0.3530, 0.4519, 0.4728, 0.4929, 0.4933, 0.5585, 0.6464, 0.8336,
+                0.9880, 1.3081, 1.6392, 1.8600, 2.3129, 2.6000, 3.0088, 3.4508, 3.7379, 4.0031)
+HOERNER_CD = (1.9661, 1.9657, 1.8976, 1.7872, 1.5837, 1.2786, 1.2108, 1.0836, 0.9986, 0.8796,
+              0.8284, 0.7599, 0.6914, 0.6571, 0.6307, 0.5962, 0.5868, 0.5859, 0.5599, 0.5593)
+
+
+def hoerner_cross_flow_cd(beam: float, draft: float) -> float:
+    """The section drag coefficient of the cross-flow drag integral (flat beyond the data)."""
+    return float(np.interp(beam / (2.0 * draft), HOERNER_B_2T, HOERNER_CD))
+
+
+def clarke_lift_derivatives(length: float, beam: float, draft: float,
+                            block_coefficient: float) -> np.ndarray:
+    """Linear sway-yaw derivatives (Y_v', Y_r', N_v', N_r') of Clarke, Gedling and Hine (1983,
+    Trans. RINA 125), the regression of rotating-arm and PMM tests quoted in Fossen (2011, 7.1).
+
+    Prime system: Y_v' = Y_v / (rho/2 L^2 U), Y_r' and N_v' over rho/2 L^3 U,
+    N_r' over rho/2 L^4 U. They are total hydrodynamic derivatives measured on towed models:
+    they hold the linearised added-mass Coriolis and Munk terms, so a model that uses them cuts
+    C_A's coupling (Model3DOF.added_coriolis = 0).
+    """
+    s = np.pi * (draft / length) ** 2
+    b_t, b_l = beam / draft, beam / length
+    return -s * np.array([1.0 + 0.4 * block_coefficient * b_t,
+                          -0.5 + 2.2 * b_l - 0.08 * b_t,
+                          0.5 + 2.4 * draft / length,
+                          0.25 + 0.039 * b_t - 0.56 * b_l])
+
+
+def fin_lift_derivatives(area_lift_slope: float, arm: float, length: float) -> np.ndarray:
+    """(Y_v', Y_r', N_v', N_r') of a fin of area A and lift slope C_L_alpha (their product in
+    m^2 per radian) `arm` metres aft of the CG: it meets the flow at -(v - arm r) / U, so
+    Y = -rho/2 A C_L_alpha U (v - arm r) and N = -arm Y."""
+    k = area_lift_slope
+    return np.array([-k / length**2, k * arm / length**3, k * arm / length**3,
+                     -k * arm**2 / length**4])
+
+
+def lift_coefficients(primes: np.ndarray, length: float, rho: float = RHO_SEA) -> np.ndarray:
+    """Dimensional (Y_uv [kg/m], Y_ur [kg], N_uv [kg], N_ur [kg m]) of prime derivatives: the
+    force and moment per unit speed, Y = |u| (Y_uv v + Y_ur r), N = |u| (N_uv v + N_ur r)."""
+    q = 0.5 * rho
+    return primes * np.array([q * length**2, q * length**3, q * length**3, q * length**4])
+
+
 @dataclass(frozen=True)
 class Damping3DOF:
-    """Linear plus quadratic damping: D(nu_r) nu_r = d_lin * nu_r + d_quad * |nu_r| * nu_r."""
+    """Surge resistance, sway-yaw damping and lift (relative velocities u_r, v_r, r):
+        X = -X_u u_r - X_uu |u_r| u_r
+        Y = -Y_v v_r + |u_r| (Y_uv v_r + Y_ur r) - (rho/2 T C_d) int |v_r + x r| (v_r + x r) dx
+        N = -N_r r + |u_r| (N_uv v_r + N_ur r) - (rho/2 T C_d) int x |v_r + x r| (v_r + x r) dx
+    The lift terms grow with speed (Clarke's derivatives, a stern fin); the integrals over the
+    length are Fossen's cross-flow drag (2011, 6.4), evaluated in closed form for a uniform
+    section; Y_v and N_r are what damps the hull at rest."""
 
-    d_lin: tuple[float, float, float]  # X_u [N s/m], Y_v [N s/m], N_r [N m s]
-    d_quad: tuple[float, float, float]  # X_uu [N s^2/m^2], Y_vv, N_rr [N m s^2]
+    surge: tuple[float, float]  # X_u [N s/m], X_uu [N s^2/m^2]
+    at_rest: tuple[float, float]  # Y_v [N s/m], N_r [N m s]
+    lift: tuple[float, float, float, float]  # Y_uv [kg/m], Y_ur [kg], N_uv [kg], N_ur [kg m]
+    cross_flow: float  # rho/2 T C_d [kg/m^2]
+    length: float  # m, of the cross-flow integral
 
 
 @dataclass(frozen=True)
@@ -165,25 +226,27 @@ class Model3DOF:
     """Coefficients of the surge-sway-yaw model, selected from a Model6DOF.
 
     mass_diag = diag of (M_RB + M_A) at DOFs (0, 1, 5); m_rb_diag and m_a_diag the two parts.
-    munk_factor scales the yaw moment (A22 - A11) u v of C_A. Without the hull's lift terms
-    (N_v, Y_r) that moment makes a slender hull directionally unstable; Fossen's Otter model
-    (PythonVehicleSimulator) drops it for the same reason. The catalog sets it per type.
+    added_coriolis is the share of C_A(nu_r) nu_r kept: 1 all of it, 0 none. It scales all
+    four of C_A's surge/sway-yaw entries together, so C(nu) stays skew-symmetric and the
+    Coriolis forces do no work. Damping3DOF's lift derivatives, measured on towed models, hold
+    the linearised added-mass terms already: the catalog cuts C_A (0), as Fossen's Otter model
+    (PythonVehicleSimulator) does.
     """
 
     m_rb_diag: np.ndarray
     m_a_diag: np.ndarray
     damping: Damping3DOF
-    munk_factor: float = 0.0
+    added_coriolis: float = 0.0
 
     @classmethod
     def from_6dof(cls, model: Model6DOF, damping: Damping3DOF,
-                  munk_factor: float = 0.0) -> Model3DOF:
+                  added_coriolis: float = 0.0) -> Model3DOF:
         idx = np.array(DOF3)
         return cls(
             m_rb_diag=np.diag(model.m_rb)[idx].copy(),
             m_a_diag=np.diag(model.m_a)[idx].copy(),
             damping=damping,
-            munk_factor=munk_factor,
+            added_coriolis=added_coriolis,
         )
 
     @property
@@ -200,24 +263,55 @@ class Hull(Fields):
     A11 = "kg", "surge added mass"
     A22 = "kg", "sway added mass"
     X_U = "N s/m", "linear surge damping"
-    Y_V = "N s/m", "linear sway damping"
-    N_R = "N m s", "linear yaw damping"
     X_UU = "N s^2/m^2", "quadratic surge damping"
-    Y_VV = "N s^2/m^2", "quadratic sway damping"
-    N_RR = "N m s^2", "quadratic yaw damping"
-    MUNK = "-", "share of the Munk moment (A22 - A11) u v kept"
+    Y_V = "N s/m", "sway damping at rest"
+    N_R = "N m s", "yaw damping at rest"
+    Y_UV = "kg/m", "sway lift per speed and sway velocity (Clarke, stern fin)"
+    Y_UR = "kg", "sway lift per speed and yaw rate"
+    N_UV = "kg", "yaw moment per speed and sway velocity"
+    N_UR = "kg m", "yaw moment per speed and yaw rate"
+    CROSS_FLOW = "kg/m^2", "rho/2 T C_d: the cross-flow drag's section factor"
+    LENGTH = "m", "length of the cross-flow integral"
+    C_A = "-", "share of the added-mass Coriolis C_A(nu_r) nu_r kept"
 
 
 def hull_table(models: list[Model3DOF]) -> np.ndarray:
     """The Model3DOF coefficients of N vessels as a Hull table."""
     t = Hull.zeros(len(models))
     for i, m in enumerate(models):
+        d = m.damping
         t[[Hull.M11, Hull.M22, Hull.M66], i] = m.mass_diag
         t[[Hull.A11, Hull.A22], i] = m.m_a_diag[:2]
-        t[[Hull.X_U, Hull.Y_V, Hull.N_R], i] = m.damping.d_lin
-        t[[Hull.X_UU, Hull.Y_VV, Hull.N_RR], i] = m.damping.d_quad
-        t[Hull.MUNK, i] = m.munk_factor
+        t[[Hull.X_U, Hull.X_UU], i] = d.surge
+        t[[Hull.Y_V, Hull.N_R], i] = d.at_rest
+        t[[Hull.Y_UV, Hull.Y_UR, Hull.N_UV, Hull.N_UR], i] = d.lift
+        t[[Hull.CROSS_FLOW, Hull.LENGTH], i] = d.cross_flow, d.length
+        t[Hull.C_A, i] = m.added_coriolis
     return t
+
+
+@njit(cache=True)
+def steady_thrust(x_u, x_uu, u):
+    """Thrust that holds surge speed u against the surge damping: X_u u + X_uu u |u|."""
+    return x_u * u + x_uu * u * abs(u)
+
+
+@njit(cache=True, inline="always")
+def cross_flow_integrals(v, r, length):
+    """int |g| g dx and int x |g| g dx over x in [-L/2, L/2], g = v + x r, in closed form.
+
+    Where g keeps its sign along the hull, |g| g = +-g^2 is a polynomial; where it changes sign
+    the integral splits at g = 0, and |r| L / 2 > |v| keeps 1/r bounded there."""
+    h = 0.5 * length
+    bow, stern = v + r * h, v - r * h
+    if bow * stern >= 0.0:
+        s = 1.0 if bow + stern >= 0.0 else -1.0
+        return (s * (v * v * length + r * r * length * length * length / 12.0),
+                s * v * r * length * length * length / 6.0)
+    s = 1.0 if bow > 0.0 else -1.0
+    cubes = bow * bow * bow + stern * stern * stern
+    quartics = bow * bow * bow * bow + stern * stern * stern * stern
+    return s * cubes / (3.0 * r), s * (0.25 * quartics - v * cubes / 3.0) / (r * r)
 
 
 @njit(cache=True, inline="always")
@@ -229,13 +323,20 @@ def nu_dot(h, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n):
     M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau, and nu_dot = nu_r_dot + d(nu_c)/dt, where
     the current turns in the body frame: d(nu_c)/dt = (r v_c, -r u_c, 0).
     C(nu) nu for diagonal M, restricted to (u, v, r), is
-    [-(m + A22) v r, (m + A11) u r, (A22 - A11) u v] (Eqs. 2.18, 2.23, w = p = q = 0); the
-    last term is scaled by the type's Munk factor.
+    [-(m + f A22) v r, (m + f A11) u r, f (A22 - A11) u v] (Eqs. 2.18, 2.23, w = p = q = 0),
+    f the share of C_A kept; damping and lift as Damping3DOF says.
     """
     u_r = u - u_c
     v_r = v - v_c
-    fx = tau_x - h[Hull.X_U, i] * u_r - h[Hull.X_UU, i] * abs(u_r) * u_r + h[Hull.M22, i] * v_r * r
-    fy = tau_y - h[Hull.Y_V, i] * v_r - h[Hull.Y_VV, i] * abs(v_r) * v_r - h[Hull.M11, i] * u_r * r
-    fn = (tau_n - h[Hull.N_R, i] * r - h[Hull.N_RR, i] * abs(r) * r
-          - h[Hull.MUNK, i] * (h[Hull.A22, i] - h[Hull.A11, i]) * u_r * v_r)
+    speed = abs(u_r)
+    f = h[Hull.C_A, i]
+    m = h[Hull.M11, i] - h[Hull.A11, i]
+    y_cf, n_cf = cross_flow_integrals(v_r, r, h[Hull.LENGTH, i])
+    cf = h[Hull.CROSS_FLOW, i]
+    fx = (tau_x - h[Hull.X_U, i] * u_r - h[Hull.X_UU, i] * speed * u_r
+          + (m + f * h[Hull.A22, i]) * v_r * r)
+    fy = (tau_y - (m + f * h[Hull.A11, i]) * u_r * r - h[Hull.Y_V, i] * v_r
+          + speed * (h[Hull.Y_UV, i] * v_r + h[Hull.Y_UR, i] * r) - cf * y_cf)
+    fn = (tau_n - f * (h[Hull.A22, i] - h[Hull.A11, i]) * u_r * v_r - h[Hull.N_R, i] * r
+          + speed * (h[Hull.N_UV, i] * v_r + h[Hull.N_UR, i] * r) - cf * n_cf)
     return (fx / h[Hull.M11, i] + r * v_c, fy / h[Hull.M22, i] - r * u_c, fn / h[Hull.M66, i])

@@ -1,7 +1,9 @@
 """Water jet, handlebar steering motor and digital throttle of one vessel, compiled.
 
 The chain a Rescuerunner's autopilot drives (thesis 3.5, 6.2.1, appendix B):
-    throttle % -> digital potentiometer byte -> engine (first-order lag) -> jet thrust
+    throttle % -> digital potentiometer byte -> engine and pump (first-order lag) -> jet speed
+    -> thrust by momentum: the flow through the nozzle leaves at the jet speed and entered at
+       the hull's speed through the water, so thrust falls as the hull speeds up
     handlebar target -> bang-bang motor with IR pulse counter -> handlebar -> nozzle angle
     thrust and nozzle angle -> surge and sway force and yaw moment about the CG.
 Parameters and states of N vessels live in field-major tables, table[FIELD, vessel].
@@ -10,6 +12,7 @@ Parameters and states of N vessels live in field-major tables, table[FIELD, vess
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -21,7 +24,10 @@ from links.board_config import (
     POT_E4_OHM_PER_PCT,
 )
 from links.table import Fields
-from vessels.catalog import VesselType
+from vessels.hull import steady_thrust
+
+if TYPE_CHECKING:  # the catalog sizes its jets with this module's momentum theory
+    from vessels.catalog import VesselType
 
 
 class Actuation(Fields):
@@ -40,9 +46,10 @@ class Actuation(Fields):
 class JetParam(Fields):
     """Engine, jet and handlebar-motor parameters, one column per vessel."""
 
-    T_IDLE = "N", "jet thrust at 0 % throttle, engine running"
-    T_SPAN = "N", "jet thrust from 0 % to 100 % throttle"
-    ENGINE_TAU = "s", "engine and jet lag (first order)"
+    JET_IDLE = "m/s", "jet speed at 0 % throttle, engine running"
+    JET_SPAN = "m/s", "jet speed from 0 % to 100 % throttle (pump speed linear in throttle)"
+    RHO_AREA = "kg/m", "rho A_n: water density times nozzle area"
+    ENGINE_TAU = "s", "engine and pump lag (first order)"
     JET_ARM = "m", "jet aft of the CG"
     BAR_MAX = "rad", "handlebar stop"
     BAR_RATE = "rad/s", "handlebar motor slew rate"
@@ -54,7 +61,8 @@ class JetParam(Fields):
 class JetState(Fields):
     """Engine, jet and handlebar state, one column per vessel."""
 
-    THRUST = "N", "jet thrust"
+    JET_SPEED = "m/s", "speed of the jet leaving the nozzle, relative to the hull"
+    THRUST = "N", "jet thrust in the last step"
     HANDLEBAR = "rad", "true handlebar angle, + = starboard"
     PULSE_COUNT = "counts", "handlebar angle in IR pulses, signed, 0 = centre"
     IR_PULSES = "counts", "IR pulses since power-up: the sensor counts turns, not direction"
@@ -73,7 +81,7 @@ def throttle_pct_to_pot_byte(throttle_pct):
 
 @njit(cache=True)
 def pot_byte_to_throttle_pct(pot_byte):
-    """The throttle the engine sees for a potentiometer byte: the inverse mapping, clipped
+    """The commanded throttle a potentiometer byte stands for: the inverse mapping, clipped
     (throttle_pct_to_pot_byte gives the byte back exactly)."""
     pct = (POT_E4_OHM_PER_BYTE * pot_byte + POT_E4_OHM_OFFSET - POT_E4_OHM_IDLE) \
         / POT_E4_OHM_PER_PCT
@@ -81,9 +89,35 @@ def pot_byte_to_throttle_pct(pot_byte):
 
 
 @njit(cache=True)
-def quantise_throttle_pct(throttle_pct):
-    """What reaches the engine of a commanded throttle: ~117 steps between idle and full."""
-    return pot_byte_to_throttle_pct(throttle_pct_to_pot_byte(throttle_pct))
+def engine_throttle_pct(throttle_pct):
+    """What the engine makes of a commanded throttle: its potentiometer byte, between the byte
+    the Arduino writes at 0 % (idle) and at 100 % (full), in 116 steps. The top byte is full
+    throttle: appendix B's mapping truncates 100 % to byte 142, which is 99.15 % of its ohms,
+    and the engine is calibrated to the throttle's travel as the potentiometer gives it."""
+    idle, full = throttle_pct_to_pot_byte(0.0), throttle_pct_to_pot_byte(100.0)
+    return 100.0 * (throttle_pct_to_pot_byte(throttle_pct) - idle) / (full - idle)
+
+
+@njit(cache=True)
+def jet_thrust(rho_area, jet_speed, u):
+    """Momentum thrust of a water jet, T = rho A_n V_j (V_j - u): the flow rho A_n V_j leaves
+    the nozzle at V_j and entered at the hull's speed through the water u. At rest it is the
+    bollard pull; with the pump slower than the hull it is the intake's drag."""
+    return rho_area * jet_speed * (jet_speed - u)
+
+
+@njit(cache=True)
+def jet_speed_for(rho_area, thrust, u):
+    """The jet speed V_j > u whose thrust at hull speed u is `thrust` (jet_thrust's root)."""
+    return 0.5 * (u + math.sqrt(u * u + 4.0 * thrust / rho_area))
+
+
+@njit(cache=True)
+def throttle_for_speed(x_u, x_uu, rho_area, jet_idle, jet_span, u):
+    """The engine throttle % whose steady thrust holds surge speed u against the surge damping
+    X_u, X_uu (outside 0..100 when u is beyond idle or top speed)."""
+    return 100.0 * (jet_speed_for(rho_area, steady_thrust(x_u, x_uu, u), u) - jet_idle) \
+        / jet_span
 
 
 @njit(cache=True)
@@ -100,19 +134,21 @@ def jet_forces(thrust, nozzle, jet_arm):
 
 
 @njit(cache=True, inline="always")
-def propulsion_step(p, s, i, dt, command):
+def propulsion_step(p, s, i, dt, command, u_r):
     """Advance vessel i's engine and handlebar motor by dt under its column of command (an
-    Actuation table); returns its jet forces (X, Y, N)."""
+    Actuation table), the hull at surge speed u_r through the water; returns its jet forces
+    (X, Y, N)."""
     throttle_pct, handlebar_target = command[Actuation.THROTTLE_PCT, i], \
         command[Actuation.HELM_RAD, i]
     motor_cmd = command[Actuation.MOTOR, i]
     s[JetState.ENGINE_ON, i] = command[Actuation.ENGINE, i]
-    thrust_cmd = p[JetParam.T_IDLE, i] \
-        + p[JetParam.T_SPAN, i] * quantise_throttle_pct(throttle_pct) / 100.0
+    jet_cmd = p[JetParam.JET_IDLE, i] \
+        + p[JetParam.JET_SPAN, i] * engine_throttle_pct(throttle_pct) / 100.0
     if s[JetState.ENGINE_ON, i] == 0.0:
-        thrust_cmd = 0.0
+        jet_cmd = 0.0
     lag = min(dt / p[JetParam.ENGINE_TAU, i], 1.0)
-    s[JetState.THRUST, i] += (thrust_cmd - s[JetState.THRUST, i]) * lag
+    s[JetState.JET_SPEED, i] += (jet_cmd - s[JetState.JET_SPEED, i]) * lag
+    s[JetState.THRUST, i] = jet_thrust(p[JetParam.RHO_AREA, i], s[JetState.JET_SPEED, i], u_r)
 
     # Bang-bang to the target within the deadband, as the firmware does: it knows the
     # handlebar only through the pulse count, never the true angle.
@@ -149,20 +185,31 @@ class Propulsion:
         self.state = JetState.zeros(self.params.shape[1])
         self.state[JetState.ENGINE_ON] = 1.0
 
+    def hold(self, types: list[VesselType], u: np.ndarray) -> None:
+        """Set the running engines' jets to the speed that holds surge speed u (at least
+        idle), as if they had been running so."""
+        for i, (t, u_i) in enumerate(zip(types, u, strict=True)):
+            if self.state[JetState.ENGINE_ON, i]:
+                thrust = steady_thrust(*t.surge_damping, u_i)
+                v_j = max(jet_speed_for(t.jet_rho_area, thrust, u_i), t.jet_speed_idle)
+                self.state[JetState.JET_SPEED, i] = v_j
+                self.state[JetState.THRUST, i] = jet_thrust(t.jet_rho_area, v_j, u_i)
+
     @classmethod
     def for_types(cls, types: list[VesselType]) -> Propulsion:
         """The propulsion of vessels of the given catalog types, engines running."""
         p = JetParam.zeros(len(types))
         for i, t in enumerate(types):
-            p[:, i] = [t.thrust_idle, t.thrust_max - t.thrust_idle, t.engine_tau, t.jet_arm,
+            p[:, i] = [t.jet_speed_idle, t.jet_speed_max - t.jet_speed_idle, t.jet_rho_area,
+                       t.engine_tau, t.jet_arm,
                        np.radians(t.handlebar_max_deg), np.radians(t.handlebar_rate_deg_s),
                        np.degrees(1.0) / t.deg_per_count, t.deadband_counts, t.nozzle_ratio]
         return cls(p)
 
-    def step(self, dt: float, command: np.ndarray) -> np.ndarray:
-        """Advance every vessel under command (an Actuation table; a Python-level loop, for
-        tests and tools); returns tau (N, 3)."""
-        return np.array([propulsion_step(self.params, self.state, i, dt, command)
+    def step(self, dt: float, command: np.ndarray, u_r: np.ndarray) -> np.ndarray:
+        """Advance every vessel under command (an Actuation table), hulls at surge speeds u_r
+        through the water (a Python-level loop, for tests and tools); returns tau (N, 3)."""
+        return np.array([propulsion_step(self.params, self.state, i, dt, command, u_r[i])
                          for i in range(self.params.shape[1])])
 
     @property

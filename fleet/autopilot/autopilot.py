@@ -27,8 +27,8 @@ from fleet.autopilot.tables import ApEvent, ApInt, ApMode, ApParam, ApState, Eve
 from fleet.autopilot.tuning import heading_gains, speed_gains
 from fleet.autopilot.waypoints import NO_SWITCH, append, switch
 from links.compiled import hypot
-from vessels.catalog import VesselType, steady_thrust
-from vessels.waterjet import Actuation
+from vessels.catalog import VesselType
+from vessels.waterjet import Actuation, throttle_for_speed
 
 BREADCRUMB_CAPACITY = 256
 TURN_RAMP_START = math.radians(15.0)  # heading error where the turn throttle starts to apply
@@ -89,7 +89,8 @@ def _param_column(plan: VesselPlan) -> dict[int, float]:
         ApParam.KI_S0: sg[0].ki, ApParam.KI_S1: sg[1].ki,
         ApParam.U_DISPLACEMENT: x.displacement_speed_mps, ApParam.U_PLANING: planing,
         ApParam.X_U: t.surge_damping[0], ApParam.X_UU: t.surge_damping[1],
-        ApParam.THRUST_IDLE: t.thrust_idle, ApParam.THRUST_SPAN: t.thrust_max - t.thrust_idle,
+        ApParam.JET_IDLE: t.jet_speed_idle, ApParam.JET_SPAN: t.jet_speed_max - t.jet_speed_idle,
+        ApParam.JET_RHO_AREA: t.jet_rho_area,
     }
     if plan.course is not None:
         col |= {ApParam.COURSE_HEADING: plan.course[0], ApParam.COURSE_SPEED: plan.course[1]}
@@ -265,8 +266,8 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
             p[ApParam.KP_H0, i], p[ApParam.KP_H1, i], p[ApParam.KI_H0, i], p[ApParam.KI_H1, i],
             p[ApParam.KD_H0, i], p[ApParam.KD_H1, i], -bar_max, bar_max, dt, 0.0)
         # Speed feed-forward: the throttle whose steady thrust holds the reference speed.
-        ff = 100.0 * (steady_thrust(p[ApParam.X_U, i], p[ApParam.X_UU, i], u_ref)
-                      - p[ApParam.THRUST_IDLE, i]) / p[ApParam.THRUST_SPAN, i]
+        ff = throttle_for_speed(p[ApParam.X_U, i], p[ApParam.X_UU, i], p[ApParam.JET_RHO_AREA, i],
+                                p[ApParam.JET_IDLE, i], p[ApParam.JET_SPAN, i], u_ref)
         throttle, s[ApState.INT_SPEED, i] = pid_step(
             u_ref - u, 0.0, s[ApState.INT_SPEED, i], blend, p[ApParam.KP_S0, i],
             p[ApParam.KP_S1, i], p[ApParam.KI_S0, i], p[ApParam.KI_S1, i], 0.0, 0.0, 0.0, 100.0,

@@ -1,10 +1,12 @@
-"""Controller gains from the vessel model (thesis 3.4, Eqs. 3.26-3.32).
+"""Controller gains from the vessel as the world steps it (thesis 3.4, Eqs. 3.26-3.32).
 
-Heading: the first-order Nomoto model r / delta = K / (1 + T s) (Eq. 3.26) of the linearised
-sway-yaw dynamics at a surge speed u0, then pole placement with m = T / K (Eq. 3.28):
+Heading: the first-order Nomoto model r / delta = K / (1 + T s) (Eq. 3.26), identified from a
+handlebar step the world itself runs at a surge speed u0 (the thesis's MSS model gave it by
+linearisation; here the world's own hull, jet and handlebar servo answer), then pole
+placement with m = T / K (Eq. 3.28):
     w_n = w_b / sqrt(1 - 2 zeta^2 + sqrt(4 zeta^4 - 4 zeta^2 + 2))     (Eq. 3.29)
     K_p = m w_n^2,  K_i = w_n K_p / 10,  K_d = 2 m zeta w_n - 1 / K     (Eqs. 3.30-3.32)
-Speed: the same pole placement one order lower, on the linearised surge model
+Speed: the same pole placement one order lower, on the surge model linearised at u0,
 m_u u_dot + d_u u = throttle (per cent): K_p = 2 zeta w_n m_u - d_u, K_i = w_n^2 m_u, and the
 throttle that holds the desired speed at steady state as feed-forward.
 Gains are computed at a displacement speed and a planing speed; the autopilot schedules
@@ -13,12 +15,22 @@ between the two sets (gain scheduling, end of thesis 3.4).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from numba import njit
 
-from vessels.catalog import VesselType, steady_thrust
+from vessels.catalog import VesselType
+from vessels.hull import steady_thrust
+from vessels.waterjet import Actuation, jet_speed_for, throttle_for_speed
+
+IDENTIFY_DT = 0.02  # s, the world's step in the identification runs
+SETTLE_S = 20.0  # straight run before the step
+STEP_S = 20.0  # response recorded after the step
+STEP_HANDLEBAR_DEG = 6.0  # small enough to stay linear, ten IR counts
+NOMOTO_SPEEDS = 6  # points of a type's identified table, idle to top speed
 
 
 def natural_frequency(omega_b: float, zeta: float) -> float:
@@ -26,41 +38,65 @@ def natural_frequency(omega_b: float, zeta: float) -> float:
     return omega_b / np.sqrt(1 - 2 * zeta**2 + np.sqrt(4 * zeta**4 - 4 * zeta**2 + 2))
 
 
+def first_order_fit(r: np.ndarray, delta: np.ndarray, dt: float) -> tuple[float, float]:
+    """(K, T) of r_dot = (K delta - r) / T by least squares on its exact discretisation
+    r[k+1] = a r[k] + b delta[k], a = exp(-dt / T), b = K (1 - a)."""
+    design = np.column_stack([r[:-1], delta[:-1]])
+    (a, b), *_ = np.linalg.lstsq(design, r[1:], rcond=None)
+    return float(b / (1.0 - a)), float(-dt / math.log(a))
+
+
+@cache
+def identify_nomoto(vt: VesselType, u0: float) -> tuple[float, float]:
+    """(K [1/s per rad of handlebar], T [s]) of vessel type vt at surge speed u0, from the world:
+    a straight run at the throttle that holds u0, then a handlebar step to starboard; the
+    first-order model fitted to the yaw rate that answers the handlebar the servo gave."""
+    from fleet.world import World, actuation  # the world steps vessels the autopilot tunes
+
+    world = World([vt], np.array([[0.0, 0.0, 0.0, u0]]), IDENTIFY_DT)
+    command = actuation(1, np.ones(1))
+    command[Actuation.THROTTLE_PCT] = min(max(throttle_for_speed(
+        *vt.surge_damping, vt.jet_rho_area, vt.jet_speed_idle,
+        vt.jet_speed_max - vt.jet_speed_idle, u0), 0.0), 100.0)
+    for _ in range(round(SETTLE_S / IDENTIFY_DT)):
+        world.step(command)
+    command[Actuation.HELM_RAD] = math.radians(STEP_HANDLEBAR_DEG)
+    steps = round(STEP_S / IDENTIFY_DT)
+    r, delta = np.empty(steps + 1), np.empty(steps + 1)
+    r[0], delta[0] = world.nu[0, 2], world.prop.handlebar[0]
+    for k in range(steps):
+        world.step(command)
+        r[k + 1], delta[k + 1] = world.nu[0, 2], world.prop.handlebar[0]
+    return first_order_fit(r, delta, IDENTIFY_DT)
+
+
+def nomoto_speeds(vt: VesselType) -> np.ndarray:
+    """The surge speeds of a type's identified table: idle to top speed."""
+    return np.linspace(vt.idle_speed, vt.top_speed, NOMOTO_SPEEDS)
+
+
 def nomoto_params(vt: VesselType) -> np.ndarray:
-    """What `nomoto` needs of a vessel type: m11, m22, m66, Y_v, N_r, the Munk factor times
-    the added-mass difference, the surge damping X_u and X_uu, the nozzle ratio, the jet arm."""
-    m = vt.model3
-    munk = m.munk_factor * (m.m_a_diag[1] - m.m_a_diag[0])
-    return np.array([*m.mass_diag, m.damping.d_lin[1], m.damping.d_lin[2], munk,
-                     *vt.surge_damping, vt.nozzle_ratio, vt.jet_arm], dtype=np.float64)
+    """What `nomoto` needs of a vessel type: its identified table, speeds then K then T."""
+    speeds = nomoto_speeds(vt)
+    kt = np.array([identify_nomoto(vt, float(u)) for u in speeds])
+    return np.concatenate([speeds, kt[:, 0], kt[:, 1]])
 
 
 @njit(cache=True, inline="always")
 def nomoto(q, u0):
-    """(K [1/s per rad of handlebar], T [s]) of the linearised sway-yaw model at surge speed u0,
-    q from nomoto_params.
-
-    x = (v, r), delta = handlebar angle; the jet gives Y = -T0 n delta, N = l T0 n delta
-    (n = nozzle ratio). With r / delta = K (1 + T3 s) / ((1 + T1 s)(1 + T2 s)) the first-order
-    equivalent is T = T1 + T2 - T3 (Fossen 2011, 7.1).
-    """
-    m11, m22, m66, y_v, n_r, munk, x_u, x_uu, nozzle, jet_arm = q[0], q[1], q[2], q[3], q[4], \
-        q[5], q[6], q[7], q[8], q[9]
-    t0 = steady_thrust(x_u, x_uu, u0) * nozzle
-    a11, a12 = -y_v / m22, -m11 * u0 / m22
-    a21, a22 = -munk * u0 / m66, -n_r / m66
-    b1, b2 = -t0 / m22, jet_arm * t0 / m66
-    det = a11 * a22 - a12 * a21
-    trace = a11 + a22
-    num0 = a21 * b1 - a11 * b2
-    gain = num0 / det
-    t3 = b2 / num0
-    return gain, -trace / det - t3
+    """(K, T) at surge speed u0, interpolated in q from nomoto_params (held beyond its ends)."""
+    n = q.shape[0] // 3
+    j = 0
+    while j < n - 2 and u0 > q[j + 1]:
+        j += 1
+    w = min(max((u0 - q[j]) / (q[j + 1] - q[j]), 0.0), 1.0)
+    return (q[n + j] + w * (q[n + j + 1] - q[n + j]),
+            q[2 * n + j] + w * (q[2 * n + j + 1] - q[2 * n + j]))
 
 
 def nomoto_first_order(vt: VesselType, u0: float) -> tuple[float, float]:
-    """`nomoto` of a vessel type."""
-    return nomoto(nomoto_params(vt), float(u0))
+    """(K, T) of a vessel type at surge speed u0, identified on the world."""
+    return identify_nomoto(vt, float(u0))
 
 
 @dataclass(frozen=True)
@@ -79,9 +115,13 @@ def heading_gains(vt: VesselType, u0: float, omega_b: float, zeta: float) -> Gai
 
 
 def speed_gains(vt: VesselType, u0: float, omega_b: float, zeta: float) -> Gains:
+    """On the surge model linearised at u0: the hull's resistance and the jet's thrust, which
+    falls with speed (dT/du = -rho A_n V_j) and grows with throttle through the jet speed."""
     x_u, x_uu = vt.surge_damping
-    span_per_pct = (vt.thrust_max - vt.thrust_idle) / 100.0
-    m_u = vt.model3.mass_diag[0] / span_per_pct
-    d_u = (x_u + 2 * x_uu * u0) / span_per_pct
+    rho_area = vt.jet_rho_area
+    v_j = jet_speed_for(rho_area, steady_thrust(x_u, x_uu, u0), u0)
+    thrust_per_pct = rho_area * (2 * v_j - u0) * (vt.jet_speed_max - vt.jet_speed_idle) / 100.0
+    m_u = vt.model3.mass_diag[0] / thrust_per_pct
+    d_u = (x_u + 2 * x_uu * u0 + rho_area * v_j) / thrust_per_pct
     w = natural_frequency(omega_b, zeta)
     return Gains(kp=max(2 * zeta * w * m_u - d_u, 0.0), ki=w**2 * m_u, kd=0.0)

@@ -83,6 +83,7 @@ thesis: $(STAMP)
 # docs/tables.md from the tables' declarations (a test checks it is current).
 docs: $(STAMP)
 	$(BIN)/python -m fleet.tables_doc > docs/tables.md
+	$(BIN)/python -m fleet.manoeuvre docs/vessels.md
 
 bench: $(STAMP)
 	$(BIN)/python bench/world_scaling.py

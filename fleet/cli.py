@@ -1,4 +1,4 @@
-"""The `fleet` command: run, serve, validate, thesis, sweep."""
+"""The `fleet` command: run, serve, validate, thesis, manoeuvre, sweep."""
 
 from __future__ import annotations
 
@@ -131,6 +131,16 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return status
 
 
+def cmd_manoeuvre(args: argparse.Namespace) -> int:
+    from fleet.manoeuvre import run_manoeuvres
+
+    out = Path(args.out) if args.out else default_out_dir("manoeuvre")
+    results = run_manoeuvres(out, [args.vessel] if args.vessel else None)
+    names = ", ".join(r["vessel"] for r in results)
+    print(f"standard manoeuvres of {names}: {out / 'manoeuvres.json'}, {out / 'manoeuvres.md'}")
+    return EXIT_OK
+
+
 def cmd_thesis(args: argparse.Namespace) -> int:
     from fleet.thesis import run_thesis
 
@@ -209,6 +219,14 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=_count, default=2, help="LocalCluster worker processes")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=cmd_sweep)
+
+    from vessels.catalog import CATALOG
+
+    mn = sub.add_parser("manoeuvre", help="the IMO standard manoeuvres of the vessel types, run "
+                        "on the world: turning circles, zig-zags, acceleration, coast-down")
+    mn.add_argument("--vessel", choices=sorted(CATALOG), help="one type (default: all)")
+    mn.add_argument("--out", help="output folder (default runs/manoeuvre-TIMESTAMP)")
+    mn.set_defaults(func=cmd_manoeuvre)
 
     th = sub.add_parser("thesis", help="run the twelve simulation tests of thesis Table 6.1")
     th.add_argument("--out", help="output folder (default runs/thesis-TIMESTAMP)")

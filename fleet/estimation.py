@@ -46,8 +46,8 @@ class Estimates(NamedTuple):
 
 def estimates(start_eta: np.ndarray, nomoto_params: np.ndarray,
               steered: np.ndarray) -> Estimates:
-    """Estimates starting at the rows' poses at rest; nomoto_params (3 x NOMOTO_SPEEDS, rows) and steered
-    (rows,) for the controlled boats' rows."""
+    """Estimates starting at the rows' poses at rest; nomoto_params (3 x NOMOTO_SPEEDS, rows)
+    and steered (rows,) for the controlled boats' rows."""
     eta = np.array(start_eta, dtype=np.float64)
     f = EstimateField.zeros(eta.shape[0])
     f[EstimateField.STEERED] = steered

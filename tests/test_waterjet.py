@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from fleet.world import actuation
+from vessels.catalog import CATALOG
 from vessels.waterjet import (
     Actuation,
     JetParam,
@@ -15,7 +16,6 @@ from vessels.waterjet import (
     pot_byte_to_throttle_pct,
     throttle_pct_to_pot_byte,
 )
-from vessels.catalog import CATALOG
 
 
 def test_potentiometer_mapping_of_appendix_b():

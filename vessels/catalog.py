@@ -176,9 +176,9 @@ RESCUERUNNER = VesselType(
         "jet leaving at 1.8 x the hull's speed at full throttle (a 72 mm nozzle, 5.7 kN bollard "
         "pull), 8 s coast-down, sponsons and pump keel as a stern fin of 0.08 m^2/rad 1.5 m "
         "aft (the least that keeps the hull directionally stable, as a jet ski runs straight "
-        "hands off), damping at rest 1500 N s/m and 200 N m s, jet 1.5 m aft of the CG, handlebar +/-30 deg at 45 deg/s "
-        "(firmware/core/config.h), nozzle 0.8 deg per handlebar deg, planing gains designed at "
-        "9 m/s",
+        "hands off), damping at rest 1500 N s/m and 200 N m s, jet 1.5 m aft of the CG, "
+        "handlebar +/-30 deg at 45 deg/s (firmware/core/config.h), nozzle 0.8 deg per "
+        "handlebar deg, planing gains designed at 9 m/s",
     ),
 )
 

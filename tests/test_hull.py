@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vessels.catalog import EGOBOAT, RESCUERUNNER
+from vessels.catalog import RESCUERUNNER
 from vessels.hull import (
     RHO_SEA,
     Hull,
@@ -14,7 +14,6 @@ from vessels.hull import (
     coriolis_added_mass,
     coriolis_rigid_body,
     cross_flow_integrals,
-    fin_lift_derivatives,
     hoerner_cross_flow_cd,
     hull_table,
     nu_dot,
@@ -66,7 +65,8 @@ def test_vectorised_coriolis_equals_six_dof_matrices(share):
     m3 = Model3DOF(base.m_rb_diag, base.m_a_diag, base.damping, added_coriolis=share)
     no_damping = hull_table([m3])
     no_damping[[Hull.X_U, Hull.X_UU, Hull.Y_V, Hull.N_R, Hull.Y_UV, Hull.Y_UR, Hull.N_UV,
-                Hull.N_UR, Hull.CROSS_FLOW]] = 0.0
+                Hull.N_UR, Hull.FIN_Y_UV, Hull.FIN_Y_UR, Hull.FIN_N_UV, Hull.FIN_N_UR,
+                Hull.CROSS_FLOW]] = 0.0
     rng = np.random.default_rng(0)
     for _ in range(20):
         u, v, r = rng.normal(size=3) * (5.0, 1.0, 0.5)
@@ -103,17 +103,6 @@ def test_clarke_derivatives_by_hand():
     assert n_v == pytest.approx(-s * (0.5 + 2.4 * T / L))
     assert n_r == pytest.approx(-s * (0.25 + 0.039 * 5 - 0.56 * 5 / 12))
     assert hoerner_cross_flow_cd(B, T) == pytest.approx(0.61, abs=0.01)  # B/2T = 2.5
-
-
-@pytest.mark.parametrize("vt", [RESCUERUNNER, EGOBOAT], ids=lambda t: t.name)
-def test_every_type_is_directionally_stable(vt):
-    """Clarke's criterion Y_v' (N_r' - m' x_G') - N_v' (Y_r' - m') > 0 with the stern fin."""
-    g = vt.geometry
-    y_v, y_r, n_v, n_r = clarke_lift_derivatives(g.length, g.beam, g.draft,
-                                                 g.block_coefficient) \
-        + fin_lift_derivatives(*vt.stern_fin, g.length)
-    m_prime = g.mass / (0.5 * RHO_SEA * g.length**3)
-    assert y_v * n_r - n_v * (y_r - m_prime) > 0
 
 
 def test_an_unpowered_hull_drifts_with_the_current():

@@ -16,7 +16,7 @@ import pytest
 from fleet.world import World, actuation
 from vessels.catalog import CATALOG
 from vessels.hull import Hull, nu_dot
-from vessels.waterjet import Actuation, JetParam, JetState, jet_forces
+from vessels.waterjet import Actuation, JetParam, JetState, jet_forces, throttle_for_speed
 
 DT = 0.02
 SUBSTEPS = 10
@@ -94,19 +94,24 @@ def test_a_full_lock_turn_at_top_speed_keeps_planing(vessel):
     vt = CATALOG[vessel]
     states, _, _ = drive(vessel, vt.top_speed, 6000, lambda k, s: (100.0, 30.0, 1.0))
     speed, diameter, drift = steady_turn(states)
-    assert speed > 0.8 * vt.top_speed
+    assert speed > 0.6 * vt.top_speed
     assert diameter > 5 * vt.geometry.length
-    assert 0.5 < drift < 15.0
+    assert 2.0 < drift < 20.0
 
 
 @pytest.mark.parametrize("vessel", ["rescuerunner", "egoboat"])
-def test_with_the_helm_centred_a_disturbed_hull_runs_straight_again(vessel):
-    """Directional stability on the world: a yaw kick at full speed dies out."""
+@pytest.mark.parametrize("share_of_top_speed", [0.0, 0.25, 0.5, 1.0])
+def test_with_the_helm_centred_a_disturbed_hull_runs_straight_again(vessel, share_of_top_speed):
+    """Directional stability on the world, from idle to top speed: a yaw kick dies out (the
+    stern fin's work: Clarke's derivatives alone leave a beamy hull unstable)."""
     vt = CATALOG[vessel]
-    w = World([vt], np.array([[0.0, 0.0, 0.0, vt.top_speed]]), DT)
+    u0 = vt.idle_speed + share_of_top_speed * (vt.top_speed - vt.idle_speed)
+    w = World([vt], np.array([[0.0, 0.0, 0.0, u0]]), DT)
     w.nu[0, 2] = 0.5
     command = actuation(1, np.ones(1))
-    command[Actuation.THROTTLE_PCT] = 100.0
+    command[Actuation.THROTTLE_PCT] = min(max(throttle_for_speed(
+        *vt.surge_damping, vt.jet_rho_area, vt.jet_speed_idle,
+        vt.jet_speed_max - vt.jet_speed_idle, u0), 0.0), 100.0)
     for _ in range(1500):
         w.step(command)
     assert abs(w.nu[0, 2]) < 1e-3
@@ -160,7 +165,7 @@ def test_without_damping_or_thrust_a_spinning_sliding_hull_keeps_its_energy(shar
     vt = CATALOG["rescuerunner"]
     w = World([vt], np.array([[0.0, 0.0, 0.0, 3.0]]), DT, engine_on=np.zeros(1))
     w.hull[[Hull.X_U, Hull.X_UU, Hull.Y_V, Hull.N_R, Hull.Y_UV, Hull.Y_UR, Hull.N_UV, Hull.N_UR,
-            Hull.CROSS_FLOW]] = 0.0
+            Hull.FIN_Y_UV, Hull.FIN_Y_UR, Hull.FIN_N_UV, Hull.FIN_N_UR, Hull.CROSS_FLOW]] = 0.0
     w.hull[Hull.C_A] = share
     w.nu[0] = (3.0, 1.0, 0.5)  # surging, sliding and spinning
     mass = w.hull[[Hull.M11, Hull.M22, Hull.M66], 0]

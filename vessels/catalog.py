@@ -11,13 +11,15 @@ Each type states the facts it is built from (with the source) and derives the re
     (m + A11) / X_u. The jet's thrust falls with speed (vessels.waterjet.jet_thrust): its
     nozzle is sized so that the jet leaves at jet_speed_ratio x U_max at full throttle;
   - the sway and yaw lift from Clarke's derivatives of the main dimensions plus a stern fin,
-    the cross-flow drag from Hoerner's section coefficient (vessels.hull.Damping3DOF).
+    the cross-flow drag from Hoerner's section coefficient, both falling with the running
+    draft as the hull planes (vessels.hull.Damping3DOF).
 The turning circles, zig-zags, acceleration and coast-down that follow are measured on the
 world by `fleet manoeuvre` (docs/vessels.md).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -27,6 +29,7 @@ from links.board_config import HANDLEBAR_RATE_MDEG_S, MDEG_PER_PULSE, STEERING_L
 from vessels.hull import (
     RHO_SEA,
     Damping3DOF,
+    G,
     HullGeometry,
     Model3DOF,
     Model6DOF,
@@ -55,6 +58,7 @@ class VesselType:
     damping_at_rest: tuple[float, float]  # Y_v [N s/m], N_r [N m s]
     stern_fin: tuple[float, float]  # area x lift slope [m^2/rad], metres aft of the CG
     jet_speed_ratio: float  # jet speed / hull speed at full throttle and top speed
+    planing_draft: float  # running draft when planing / draft at rest
     jet_arm: float  # m, jet aft of the CG
     engine_tau: float  # s, engine and jet lag
     handlebar_max_deg: float
@@ -110,14 +114,17 @@ class VesselType:
     @cached_property
     def model3(self) -> Model3DOF:
         g = self.geometry
-        primes = clarke_lift_derivatives(g.length, g.beam, g.draft, g.block_coefficient) \
-            + fin_lift_derivatives(*self.stern_fin, g.length)
+        hull = clarke_lift_derivatives(g.length, g.beam, g.draft, g.block_coefficient)
+        fin = fin_lift_derivatives(*self.stern_fin, g.length)
         damping = Damping3DOF(
             surge=self.surge_damping,
             at_rest=self.damping_at_rest,
-            lift=tuple(lift_coefficients(primes, g.length)),
+            lift=tuple(lift_coefficients(hull, g.length)),
+            fin=tuple(lift_coefficients(fin, g.length)),
             cross_flow=0.5 * RHO_SEA * g.draft * hoerner_cross_flow_cd(g.beam, g.draft),
             length=g.length,
+            froude_per_speed=1.0 / math.sqrt(G * (g.mass / RHO_SEA) ** (1 / 3)),
+            planing_draft=self.planing_draft,
         )
         return Model3DOF.from_6dof(self.model6, damping, added_coriolis=0.0)
 
@@ -153,8 +160,9 @@ RESCUERUNNER = VesselType(
     propulsive_efficiency=0.5,
     coast_down_tau=8.0,
     damping_at_rest=(1500.0, 200.0),
-    stern_fin=(0.08, 1.5),
+    stern_fin=(0.04, 1.5),
     jet_speed_ratio=1.8,
+    planing_draft=0.4,
     jet_arm=1.5,
     engine_tau=0.5,
     # The handlebar as its Arduino knows it (firmware/core/config.h, links.board_config).
@@ -174,9 +182,9 @@ RESCUERUNNER = VesselType(
         "cross-flow drag coefficient (vessels.hull)",
         "chosen here: propulsive efficiency 0.5 (typical of small water jets at speed), the "
         "jet leaving at 1.8 x the hull's speed at full throttle (a 72 mm nozzle, 5.7 kN bollard "
-        "pull), 8 s coast-down, sponsons and pump keel as a stern fin of 0.08 m^2/rad 1.5 m "
-        "aft (the least that keeps the hull directionally stable, as a jet ski runs straight "
-        "hands off), damping at rest 1500 N s/m and 200 N m s, jet 1.5 m aft of the CG, "
+        "pull), 8 s coast-down, sponsons and pump keel as a stern fin of 0.04 m^2/rad 1.5 m "
+        "aft (it runs straight hands off at every speed), running draft 0.4 of the draft at "
+        "rest when planing, damping at rest 1500 N s/m and 200 N m s, jet 1.5 m aft of the CG, "
         "handlebar +/-30 deg at 45 deg/s (firmware/core/config.h), nozzle 0.8 deg per "
         "handlebar deg, planing gains designed at 9 m/s",
     ),
@@ -192,8 +200,9 @@ EGOBOAT = VesselType(
     propulsive_efficiency=0.5,
     coast_down_tau=20.0,
     damping_at_rest=(20000.0, 60000.0),
-    stern_fin=(0.5, 5.0),
+    stern_fin=(0.3, 5.0),
     jet_speed_ratio=1.8,
+    planing_draft=0.5,
     jet_arm=5.5,
     engine_tau=1.5,
     handlebar_max_deg=30.0,
@@ -205,7 +214,8 @@ EGOBOAT = VesselType(
     sources=(
         "chosen here, typical of 12 m twin water-jet rescue boats: 12 m, beam 4.2 m, "
         "draft 0.8 m, 12 t loaded, 2 x 330 kW, 35 knots, idles at 3 m/s; keel and skeg as a "
-        "stern fin of 0.5 m^2/rad 5 m aft, damping at rest 20 kN s/m and 60 kN m s",
+        "stern fin of 0.3 m^2/rad 5 m aft, running draft 0.5 when planing, damping at rest "
+        "20 kN s/m and 60 kN m s",
         "Clarke, Gedling and Hine (1983): the sway-yaw lift derivatives; Hoerner (1965): the "
         "cross-flow drag coefficient (vessels.hull)",
         "its helm is a hydraulic nozzle servo: +/-30 deg at 20 deg/s, 0.1 deg resolution",

@@ -208,17 +208,26 @@ def lift_coefficients(primes: np.ndarray, length: float, rho: float = RHO_SEA) -
 class Damping3DOF:
     """Surge resistance, sway-yaw damping and lift (relative velocities u_r, v_r, r):
         X = -X_u u_r - X_uu |u_r| u_r
-        Y = -Y_v v_r + |u_r| (Y_uv v_r + Y_ur r) - (rho/2 T C_d) int |v_r + x r| (v_r + x r) dx
-        N = -N_r r + |u_r| (N_uv v_r + N_ur r) - (rho/2 T C_d) int x |v_r + x r| (v_r + x r) dx
+        Y = -Y_v v_r + |u_r| (Y_uv v_r + Y_ur r) + Y_fin - (rho/2 T C_d) int |g| g dx
+        N = -N_r r + |u_r| (N_uv v_r + N_ur r) + N_fin - (rho/2 T C_d) int x |g| g dx
+    with g = v_r + x r the cross-flow at x along the length, and the fin's lift of the same
+    form as the hull's.
     The lift terms grow with speed (Clarke's derivatives, a stern fin); the integrals over the
     length are Fossen's cross-flow drag (2011, 6.4), evaluated in closed form for a uniform
-    section; Y_v and N_r are what damps the hull at rest."""
+    section; Y_v and N_r are what damps the hull at rest. A planing hull rises as it speeds
+    up: between the volumetric Froude numbers 1 (displacement) and 3 (planing) its running
+    draft falls linearly to planing_draft of the draft at rest, and with it the hull's lift
+    (as the draft squared, Clarke's pi (T/L)^2) and its cross-flow drag (as the draft); the
+    stern fin stays wetted."""
 
     surge: tuple[float, float]  # X_u [N s/m], X_uu [N s^2/m^2]
     at_rest: tuple[float, float]  # Y_v [N s/m], N_r [N m s]
     lift: tuple[float, float, float, float]  # Y_uv [kg/m], Y_ur [kg], N_uv [kg], N_ur [kg m]
+    fin: tuple[float, float, float, float]  # the stern fin's, the same four
     cross_flow: float  # rho/2 T C_d [kg/m^2]
     length: float  # m, of the cross-flow integral
+    froude_per_speed: float  # s/m: 1 / sqrt(g V^(1/3))
+    planing_draft: float = 1.0  # running draft planing / draft at rest
 
 
 @dataclass(frozen=True)
@@ -270,8 +279,14 @@ class Hull(Fields):
     Y_UR = "kg", "sway lift per speed and yaw rate"
     N_UV = "kg", "yaw moment per speed and sway velocity"
     N_UR = "kg m", "yaw moment per speed and yaw rate"
+    FIN_Y_UV = "kg/m", "the stern fin's sway lift per speed and sway velocity"
+    FIN_Y_UR = "kg", "the stern fin's sway lift per speed and yaw rate"
+    FIN_N_UV = "kg", "the stern fin's yaw moment per speed and sway velocity"
+    FIN_N_UR = "kg m", "the stern fin's yaw moment per speed and yaw rate"
     CROSS_FLOW = "kg/m^2", "rho/2 T C_d: the cross-flow drag's section factor"
     LENGTH = "m", "length of the cross-flow integral"
+    FROUDE_PER_SPEED = "s/m", "1 / sqrt(g V^(1/3)): the volumetric Froude number per m/s"
+    PLANING_DRAFT = "-", "running draft when planing, as a share of the draft at rest"
     C_A = "-", "share of the added-mass Coriolis C_A(nu_r) nu_r kept"
 
 
@@ -285,7 +300,9 @@ def hull_table(models: list[Model3DOF]) -> np.ndarray:
         t[[Hull.X_U, Hull.X_UU], i] = d.surge
         t[[Hull.Y_V, Hull.N_R], i] = d.at_rest
         t[[Hull.Y_UV, Hull.Y_UR, Hull.N_UV, Hull.N_UR], i] = d.lift
+        t[[Hull.FIN_Y_UV, Hull.FIN_Y_UR, Hull.FIN_N_UV, Hull.FIN_N_UR], i] = d.fin
         t[[Hull.CROSS_FLOW, Hull.LENGTH], i] = d.cross_flow, d.length
+        t[[Hull.FROUDE_PER_SPEED, Hull.PLANING_DRAFT], i] = d.froude_per_speed, d.planing_draft
         t[Hull.C_A, i] = m.added_coriolis
     return t
 
@@ -332,11 +349,16 @@ def nu_dot(h, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n):
     f = h[Hull.C_A, i]
     m = h[Hull.M11, i] - h[Hull.A11, i]
     y_cf, n_cf = cross_flow_integrals(v_r, r, h[Hull.LENGTH, i])
-    cf = h[Hull.CROSS_FLOW, i]
+    rise = min(max(0.5 * (speed * h[Hull.FROUDE_PER_SPEED, i] - 1.0), 0.0), 1.0)
+    wet = 1.0 - (1.0 - h[Hull.PLANING_DRAFT, i]) * rise  # running draft / draft at rest
+    cf = h[Hull.CROSS_FLOW, i] * wet
+    hull_lift = speed * wet * wet
     fx = (tau_x - h[Hull.X_U, i] * u_r - h[Hull.X_UU, i] * speed * u_r
           + (m + f * h[Hull.A22, i]) * v_r * r)
     fy = (tau_y - (m + f * h[Hull.A11, i]) * u_r * r - h[Hull.Y_V, i] * v_r
-          + speed * (h[Hull.Y_UV, i] * v_r + h[Hull.Y_UR, i] * r) - cf * y_cf)
+          + hull_lift * (h[Hull.Y_UV, i] * v_r + h[Hull.Y_UR, i] * r)
+          + speed * (h[Hull.FIN_Y_UV, i] * v_r + h[Hull.FIN_Y_UR, i] * r) - cf * y_cf)
     fn = (tau_n - f * (h[Hull.A22, i] - h[Hull.A11, i]) * u_r * v_r - h[Hull.N_R, i] * r
-          + speed * (h[Hull.N_UV, i] * v_r + h[Hull.N_UR, i] * r) - cf * n_cf)
+          + hull_lift * (h[Hull.N_UV, i] * v_r + h[Hull.N_UR, i] * r)
+          + speed * (h[Hull.FIN_N_UV, i] * v_r + h[Hull.FIN_N_UR, i] * r) - cf * n_cf)
     return (fx / h[Hull.M11, i] + r * v_c, fy / h[Hull.M22, i] - r * u_c, fn / h[Hull.M66, i])

@@ -24,7 +24,7 @@ from links.network import LogField
 from links.table import Fields
 
 TRACK_FIELDS = ("x", "y", "psi", "u", "v", "r", "sog", "throttle", "steering",
-                "active_waypoint", "desired_speed")
+                "active_waypoint", "desired_speed", "z", "phi", "theta", "wave_elevation")
 CHUNK_SAMPLES = 256
 
 

@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.tables import MODE_NAMES, ApEvent, ApState
+from fleet.environment import build_sea
 from fleet.firmware import FirmwareError
 from fleet.geo import Origin
 from fleet.loop import Loop, StepOutcome
@@ -59,7 +60,10 @@ def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None,
              for v in vessels]
     engine_on = np.array([v.start.engine_running if v.start.engine_running is not None
                           else v.control_loop != "networked" for v in vessels], dtype=float)
-    world = World(types, start, sc.dt, current_ned(sc.environment), engine_on)
+    six_dof = np.array([(v.dynamics or CATALOG[v.type].dynamics) == "6dof" for v in vessels],
+                       dtype=bool)
+    world = World(types, start, sc.dt, current_ned(sc.environment), engine_on,
+                  build_sea(sc.environment, sc.seed), six_dof)
     return world, Autopilot(plans, world.eta, world.nu, mission_capacity), engine_on
 
 
@@ -147,6 +151,8 @@ class Run:
             "u": w.nu[:, 0], "v": w.nu[:, 1], "r": w.nu[:, 2], "sog": w.sog,
             "throttle": cmd[Actuation.THROTTLE_PCT], "steering": np.degrees(w.prop.handlebar),
             "active_waypoint": ap.active, "desired_speed": desired,
+            "z": w.vert[:, 0], "phi": w.vert[:, 1], "theta": w.vert[:, 2],
+            "wave_elevation": w.wave_elevation(),
         })
 
     # -- the loop -----------------------------------------------------------------------------
@@ -182,9 +188,9 @@ class Run:
             bar.update(k - bar.n)
         except BlowUp as exc:
             status = "failed"
-            error = (f"numerical blow-up: vessel {self.ids[exc.vessel]} at t={exc.t:.2f} s: "
-                     f"{exc.what}")
-            self.events.emit(exc.t, "blow_up", self.ids[exc.vessel], detail=exc.what)
+            error = f"{exc.kind}: vessel {self.ids[exc.vessel]} at t={exc.t:.2f} s: {exc.what}"
+            self.events.emit(exc.t, "blow_up" if exc.kind == "numerical blow-up" else "capsize",
+                             self.ids[exc.vessel], detail=exc.what)
         except FirmwareError as exc:
             status, error = "failed", f"firmware at t={w.t:.2f} s: {exc}"
         except KeyboardInterrupt:

@@ -86,8 +86,43 @@ class Current(Strict):
     direction_deg: float = Field(0.0, description="direction the water flows toward, from north")
 
 
+class Wind(Strict):
+    speed_mps: float = Field(0.0, ge=0, le=60, description="mean wind speed at 10 m")
+    direction_deg: float = Field(0.0, description="where the wind comes from, from north (as "
+                                 "weather reports and ArduPilot's SIM_WIND_DIR give it)")
+    gusts: Literal["npd", "none"] = Field(
+        "npd", description="npd: gusts along the mean wind from the NPD (Froya) spectrum of "
+        "ISO 19901-1; none: a steady wind")
+    components: int = Field(64, ge=1, le=1000, description="sinusoids the gusts are summed of")
+
+
+class Waves(Strict):
+    significant_height_m: float = Field(0.0, ge=0, le=20, description="H_s; 0: calm water")
+    peak_period_s: float = Field(6.0, ge=1, le=30, description="T_p of the spectrum")
+    direction_deg: float = Field(0.0, description="where the waves come from, from north")
+    spectrum: Literal["jonswap", "pierson_moskowitz"] = "jonswap"
+    gamma: float = Field(3.3, ge=1, le=10, description="JONSWAP peak enhancement")
+    spreading_s: float | None = Field(
+        10.0, ge=0.5, le=100, description="cos-2s directional spreading exponent (larger is "
+        "narrower); null: long-crested")
+    components: int = Field(32, ge=1, le=500, description="wave components (one direction "
+                            "each)")
+
+    @model_validator(mode="after")
+    def _can_stand(self) -> Waves:
+        wavelength = 9.81 * self.peak_period_s**2 / (2 * math.pi)
+        if self.significant_height_m > wavelength / 7:
+            raise ValueError(
+                f"waves of {self.significant_height_m:g} m at a {self.peak_period_s:g} s peak "
+                f"period would break: H_s must stay below 1/7 of the peak wavelength "
+                f"({wavelength:.1f} m)")
+        return self
+
+
 class Environment(Strict):
     current: Current = Current()
+    wind: Wind = Wind()
+    waves: Waves = Waves()
 
 
 class VesselConfig(Strict):
@@ -107,6 +142,9 @@ class VesselConfig(Strict):
     sysid: int | None = Field(
         None, ge=1, le=254, description="its MAVLink system id in fleet serve (default: its "
         "position in the vessel list, from 1)")
+    dynamics: Literal["3dof", "6dof"] | None = Field(
+        None, description="6dof: it heaves, rolls and pitches too (default: its type's, "
+        "3dof for both types)")
 
     @field_validator("type")
     @classmethod

@@ -3,9 +3,11 @@
 `World.step(command)` takes one actuator command per vessel (an `Actuation` table, from the
 ideal autopilot or from the boards; fleet.loop says who) and, for every vessel at once:
     propulsion (throttle pot, engine lag, handlebar motor) -> jet forces
+    (+ wind and the waves' mean drift, fleet.environment)
     -> hull nu_dot (Fossen 3-DOF, current) -> integrate nu
     -> pose: pymunk integrates it and resolves hull contacts when two hulls may touch within
-       the step (fleet.contact), otherwise the world takes the same pose step itself.
+       the step (fleet.contact), otherwise the world takes the same pose step itself
+    -> heave, roll and pitch of the 6-DOF vessels, toward the wave surface at their CG.
 Nothing outside the world writes its arrays. The per-vessel arithmetic runs in compiled loops
 (numba) over the arrays: a Python-level step costs a handful of calls whatever the fleet size.
 Frames: local NED, x north, y east, psi clockwise from north.
@@ -19,34 +21,75 @@ import numpy as np
 from numba import njit, prange
 
 from fleet.contact import Contact, HullContacts
-from links.compiled import use_threads_for
+from fleet.environment import RHO_AIR, Sea, calm_sea, elevations, mean_drift_per_width, wave_at
+from links.compiled import hypot, use_threads_for
+from links.table import Fields
 from vessels.catalog import VesselType
-from vessels.hull import hull_table, nu_dot
+from vessels.hull import Vertical, hull_table, nu_dot, vertical_step
 from vessels.waterjet import Actuation, JetState, Propulsion, propulsion_step
 
 SPEED_LIMIT_FACTOR = 3.0  # a speed beyond this many times the type's top speed is a blow-up
+CAPSIZE_ROLL_RAD = math.radians(90.0)
+CAPSIZE_PITCH_RAD = math.radians(60.0)
 
 
 class BlowUp(RuntimeError):
-    """The integration diverged; names the first vessel and the time."""
+    """The integration diverged, or a vessel capsized; names the first vessel and the time."""
 
-    def __init__(self, vessel: int, t: float, what: str):
+    def __init__(self, vessel: int, t: float, what: str, kind: str = "numerical blow-up"):
         super().__init__(what)
-        self.vessel, self.t, self.what = vessel, t, what
+        self.vessel, self.t, self.what, self.kind = vessel, t, what, kind
+
+
+class SeaParam(Fields):
+    """What wind and waves do to each vessel's hull in the horizontal plane."""
+
+    WIND_X = "kg/m", "rho_a/2 c_x A_F: X = -WIND_X V_rw u_rw"
+    WIND_Y = "kg/m", "rho_a/2 c_y A_L: Y = -WIND_Y V_rw v_rw"
+    WIND_N = "kg", "rho_a c_n A_L L: N = -WIND_N u_rw v_rw"
+    DRIFT = "N/m", "the waves' mean drift force per metre of width across them"
+    LENGTH = "m", "the width across waves from abeam"
+    BEAM = "m", "the width across waves from ahead"
+
+
+def sea_params(types: list[VesselType], sea: Sea) -> np.ndarray:
+    t = SeaParam.zeros(len(types))
+    for i, vt in enumerate(types):
+        (front, side), (c_x, c_y, c_n) = vt.windage, vt.wind_coefficients
+        g = vt.geometry
+        t[:, i] = [0.5 * RHO_AIR * c_x * front, 0.5 * RHO_AIR * c_y * side,
+                   RHO_AIR * c_n * side * g.length, mean_drift_per_width(sea, g.draft),
+                   g.length, g.beam]
+    return t
 
 
 @njit(cache=True, parallel=True)
-def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, world_vel):
-    """Actuators, jet forces and hull dynamics; integrates nu over the step (Heun's method,
-    the step's forces held: second order, so a hull spinning and sliding without damping
-    keeps its kinetic energy); the world-frame velocity R(psi) nu for the pose step. Each
-    vessel on its own: shared among the threads."""
+def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, world_vel,
+             sea_p, wind_x, wind_y, drift_x, drift_y, sea_on):
+    """Actuators, jet forces, wind and wave drift (when sea_on), hull dynamics; integrates nu
+    over the step (Heun's method, the step's forces held: second order, so a hull spinning
+    and sliding without damping keeps its kinetic energy); the world-frame velocity
+    R(psi) nu for the pose step. Each vessel on its own: shared among the threads."""
     for i in prange(eta.shape[0]):
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
         u_c = current_x * c + current_y * s
         v_c = -current_x * s + current_y * c
         u, v, r = nu[i, 0], nu[i, 1], nu[i, 2]
         tau_x, tau_y, tau_n = propulsion_step(prop_p, prop_s, i, dt, command, u - u_c)
+        if sea_on:
+            # wind on the relative air velocity (Fossen 2011, 8.1), in the body frame
+            u_rw = u - (wind_x * c + wind_y * s)
+            v_rw = v - (-wind_x * s + wind_y * c)
+            speed_rw = hypot(u_rw, v_rw)
+            tau_x -= sea_p[SeaParam.WIND_X, i] * speed_rw * u_rw
+            tau_y -= sea_p[SeaParam.WIND_Y, i] * speed_rw * v_rw
+            tau_n -= sea_p[SeaParam.WIND_N, i] * u_rw * v_rw
+            # the waves' mean drift, along their run, on the hull's width across them
+            fx, fy = drift_x * c + drift_y * s, -drift_x * s + drift_y * c
+            push = sea_p[SeaParam.DRIFT, i] * (sea_p[SeaParam.LENGTH, i] * abs(fy)
+                                               + sea_p[SeaParam.BEAM, i] * abs(fx))
+            tau_x += push * fx
+            tau_y += push * fy
         du, dv, dr = nu_dot(hull, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n)
         du2, dv2, dr2 = nu_dot(hull, i, u + du * dt, v + dv * dt, r + dr * dt, u_c, v_c, tau_x,
                                tau_y, tau_n)
@@ -76,6 +119,27 @@ def _drift(eta, nu, world_vel, dt, speed_limit):
     return bad
 
 
+@njit(cache=True, parallel=True)
+def _vertical(eta, nu, vert_p, vert, waves, t, dt):
+    """Heave, roll and pitch of the 6-DOF vessels toward the wave surface at their CG;
+    returns the first that capsized, or -1."""
+    n = eta.shape[0]
+    capsized = np.full(n, False)
+    for i in prange(n):
+        if vert_p[Vertical.SIX_DOF, i] == 0.0:
+            continue
+        zeta, sx, sy = wave_at(waves, eta[i, 0], eta[i, 1], t)
+        c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
+        vertical_step(vert_p, i, vert, dt, zeta, sx * c + sy * s, -sx * s + sy * c,
+                      nu[i, 0], nu[i, 2])
+        capsized[i] = not (abs(vert[i, 1]) < CAPSIZE_ROLL_RAD
+                           and abs(vert[i, 2]) < CAPSIZE_PITCH_RAD)
+    for i in range(n):
+        if capsized[i]:
+            return i
+    return -1
+
+
 @njit(cache=True)
 def _first_bad(eta, nu, speed_limit):
     """The first vessel whose state is not finite or beyond its speed limit, or -1."""
@@ -98,9 +162,11 @@ def actuation(n: int, engine_on: np.ndarray) -> np.ndarray:
 class World:
     def __init__(self, types: list[VesselType], start: np.ndarray, dt: float,
                  current_ned: tuple[float, float] = (0.0, 0.0),
-                 engine_on: np.ndarray | None = None):
+                 engine_on: np.ndarray | None = None, sea: Sea | None = None,
+                 six_dof: np.ndarray | None = None):
         """start is (N, 4): x, y, psi, u (surge speed) at t = 0; engine_on: which engines run
-        at t = 0 (all by default)."""
+        at t = 0 (all by default); sea: wind and waves (calm by default); six_dof: which
+        vessels move in heave, roll and pitch (by default those whose type says 6dof)."""
         n = len(types)
         use_threads_for(n)
         self.n, self.dt, self.t, self.steps = n, dt, 0.0, 0
@@ -117,6 +183,22 @@ class World:
         self.speed_limit = SPEED_LIMIT_FACTOR * np.array([t.top_speed for t in types])
         self.world_vel = np.zeros((n, 2))  # NED velocity R(psi) nu, before the pose step
         self.contacts = HullContacts(types, self.eta)
+        self.sea = sea or calm_sea()
+        self.sea_p = sea_params(types, self.sea)
+        if six_dof is None:
+            six_dof = np.array([t.dynamics == "6dof" for t in types], dtype=bool)
+        self.vert_p = np.column_stack([t.vertical(bool(d)) for t, d in
+                                       zip(types, six_dof, strict=True)]) if n \
+            else Vertical.zeros(0)
+        self.any_six_dof = bool(np.any(six_dof))
+        self.vert = np.zeros((n, 6))  # z, phi, theta, w, p, q of the 6-DOF vessels
+        self._elevation = np.zeros(n)
+
+    def wave_elevation(self) -> np.ndarray:
+        """The surface elevation at each vessel now (m, up)."""
+        if self.sea.waves.shape[1]:
+            elevations(self.sea.waves, self.eta, self.t, self._elevation)
+        return self._elevation
 
     @property
     def sog(self) -> np.ndarray:
@@ -124,9 +206,12 @@ class World:
 
     def step(self, command: np.ndarray) -> list[Contact]:
         """Advance dt under command (an Actuation table); returns the new hull contacts."""
-        dt = self.dt
+        dt, sea = self.dt, self.sea
+        wind_x, wind_y = sea.wind_ned(self.t)
+        drift_x, drift_y = sea.wave_heading
         _physics(self.eta, self.nu, self.hull, self.prop.params, self.prop.state, command,
-                 self.current[0], self.current[1], dt, self.world_vel)
+                 self.current[0], self.current[1], dt, self.world_vel, self.sea_p, wind_x,
+                 wind_y, drift_x, drift_y, not sea.calm)
         if self.contacts.may_touch(self.eta, self.world_vel, dt):
             contacts = self.contacts.step(self.eta, self.nu, self.world_vel, dt)
             bad = _first_bad(self.eta, self.nu, self.speed_limit)
@@ -134,8 +219,16 @@ class World:
             contacts = []
             bad = _drift(self.eta, self.nu, self.world_vel, dt, self.speed_limit)
             self.contacts.current = False
+        capsized = -1
+        if self.any_six_dof:
+            capsized = _vertical(self.eta, self.nu, self.vert_p, self.vert, sea.waves, self.t,
+                                 dt)
         self.steps += 1
         self.t = self.steps * dt
+        if capsized >= 0 and bad < 0:
+            roll, pitch = np.degrees(self.vert[capsized, 1:3])
+            raise BlowUp(capsized, self.t, f"roll {roll:.0f} deg, pitch {pitch:.0f} deg",
+                         kind="capsized")
         if bad >= 0:
             speed = float(np.abs(self.nu[bad, :2]).max())
             raise BlowUp(bad, self.t, f"speed {speed:.3g} m/s, limit "

@@ -38,6 +38,7 @@ from vessels.hull import (
     hoerner_cross_flow_cd,
     lift_coefficients,
     steady_thrust,
+    vertical_column,
 )
 from vessels.waterjet import jet_speed_for, jet_thrust
 
@@ -67,6 +68,13 @@ class VesselType:
     deadband_counts: float
     nozzle_ratio: float  # nozzle angle per handlebar angle
     planing_speed: float  # m/s, operating point of the autopilot's planing gain set
+    windage: tuple[float, float]  # m^2 above the water: frontal, lateral (rider included)
+    # Wind coefficients c_x, c_y, c_n (Fossen 2011, 8.1: X = -q A_F c_x cos(gamma),
+    # Y = q A_L c_y sin(gamma), N = q A_L L c_n sin(2 gamma), q = rho_a V_rw^2 / 2)
+    wind_coefficients: tuple[float, float, float]
+    bank: float  # share of the coordinated-turn heel atan(u r / g) it leans into a turn
+    vertical_damping: tuple[float, float, float]  # damping ratios of heave, roll, pitch
+    dynamics: str = "3dof"  # "6dof": heave, roll and pitch too
     sources: tuple[str, ...] = field(default=())
 
     @cached_property
@@ -128,6 +136,10 @@ class VesselType:
         )
         return Model3DOF.from_6dof(self.model6, damping, added_coriolis=0.0)
 
+    def vertical(self, six_dof: bool) -> np.ndarray:
+        """The type's column of a vessels.hull.Vertical table."""
+        return vertical_column(self.model6, self.vertical_damping, self.bank, six_dof)
+
     @property
     def contact_mass(self) -> float:
         """Mass pymunk uses in hull contacts: rigid body plus the mean surge/sway added mass."""
@@ -172,6 +184,10 @@ RESCUERUNNER = VesselType(
     deadband_counts=1.0,
     nozzle_ratio=0.8,
     planing_speed=9.0,
+    windage=(0.9, 1.6),
+    wind_coefficients=(0.7, 0.8, 0.1),
+    bank=0.7,
+    vertical_damping=(0.3, 0.1, 0.3),
     sources=(
         "the Rescuerunner's published specifications (Rescuerunner AB, Swedish Sea Rescue "
         "Society): length 3.6 m, beam 1.5 m, draft 0.3 m, about 350 kg, 140 hp, about 40 knots; "
@@ -187,6 +203,10 @@ RESCUERUNNER = VesselType(
         "rest when planing, damping at rest 1500 N s/m and 200 N m s, jet 1.5 m aft of the CG, "
         "handlebar +/-30 deg at 45 deg/s (firmware/core/config.h), nozzle 0.8 deg per "
         "handlebar deg, planing gains designed at 9 m/s",
+        "chosen here: windage 0.9 m^2 frontal and 1.6 m^2 lateral with a seated rider, wind "
+        "coefficients 0.7, 0.8, 0.1 (within Fossen 2011's ranges 0.5-0.9, 0.7-0.95, "
+        "0.05-0.2); a 6-DOF jet ski leans 0.7 of the coordinated-turn heel into a turn (its "
+        "rider); damping ratios 0.3, 0.1, 0.3 in heave, roll and pitch",
     ),
 )
 
@@ -211,6 +231,10 @@ EGOBOAT = VesselType(
     deadband_counts=2.0,
     nozzle_ratio=1.0,
     planing_speed=10.0,
+    windage=(9.0, 28.0),
+    wind_coefficients=(0.7, 0.8, 0.1),
+    bank=0.3,
+    vertical_damping=(0.3, 0.1, 0.3),
     sources=(
         "chosen here, typical of 12 m twin water-jet rescue boats: 12 m, beam 4.2 m, "
         "draft 0.8 m, 12 t loaded, 2 x 330 kW, 35 knots, idles at 3 m/s; keel and skeg as a "
@@ -219,6 +243,9 @@ EGOBOAT = VesselType(
         "Clarke, Gedling and Hine (1983): the sway-yaw lift derivatives; Hoerner (1965): the "
         "cross-flow drag coefficient (vessels.hull)",
         "its helm is a hydraulic nozzle servo: +/-30 deg at 20 deg/s, 0.1 deg resolution",
+        "chosen here: windage 9 m^2 frontal, 28 m^2 lateral, wind coefficients 0.7, 0.8, 0.1; "
+        "it leans 0.3 of the coordinated-turn heel into a turn (a deep-V hull); damping ratios "
+        "0.3, 0.1, 0.3 in heave, roll and pitch",
     ),
 )
 

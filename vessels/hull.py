@@ -14,6 +14,7 @@ test checks the closed form against the 6-DOF matrices.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -362,3 +363,54 @@ def nu_dot(h, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n):
           + hull_lift * (h[Hull.N_UV, i] * v_r + h[Hull.N_UR, i] * r)
           + speed * (h[Hull.FIN_N_UV, i] * v_r + h[Hull.FIN_N_UR, i] * r) - cf * n_cf)
     return (fx / h[Hull.M11, i] + r * v_c, fy / h[Hull.M22, i] - r * u_c, fn / h[Hull.M66, i])
+
+
+class Vertical(Fields):
+    """Heave, roll and pitch of the 6-DOF vessels (thesis Eq. 2.10 in DOFs 3-5, uncoupled, with
+    the restoring matrix of Eq. 2.43), one column per vessel. The restoring acts toward the
+    local wave surface (a long-wave approximation: the hull follows the surface's height and
+    slope at its CG), and the boat leans into a turn."""
+
+    SIX_DOF = "0/1", "the vessel moves in heave, roll and pitch"
+    M33 = "kg", "m + A33: heave mass"
+    M44 = "kg m^2", "I_xx + A44: roll inertia"
+    M55 = "kg m^2", "I_yy + A55: pitch inertia"
+    C33 = "N/m", "rho g A_wp: heave restoring"
+    C44 = "N m/rad", "rho g V GM_T: roll restoring"
+    C55 = "N m/rad", "rho g V GM_L: pitch restoring"
+    B33 = "N s/m", "heave damping"
+    B44 = "N m s/rad", "roll damping"
+    B55 = "N m s/rad", "pitch damping"
+    BANK = "-", "share of the coordinated-turn heel atan(u r / g) it leans into a turn"
+
+
+def vertical_column(model: Model6DOF, damping_ratios: tuple[float, float, float],
+                    bank: float, six_dof: bool) -> np.ndarray:
+    """A Vertical column: masses and restoring from the 6-DOF matrices, damping
+    B = 2 zeta sqrt(M C) from the damping ratios of heave, roll and pitch."""
+    col = np.zeros(len(Vertical))
+    m = np.diag(model.mass_matrix)[2:5]
+    c = np.diag(model.g)[2:5]
+    col[Vertical.SIX_DOF] = float(six_dof)
+    col[[Vertical.M33, Vertical.M44, Vertical.M55]] = m
+    col[[Vertical.C33, Vertical.C44, Vertical.C55]] = c
+    col[[Vertical.B33, Vertical.B44, Vertical.B55]] = 2 * np.array(damping_ratios) \
+        * np.sqrt(m * c)
+    col[Vertical.BANK] = bank
+    return col
+
+
+@njit(cache=True, inline="always")
+def vertical_step(vp, i, s, dt, zeta, slope_forward, slope_starboard, u, r):
+    """Advance vessel i's heave, roll and pitch state s[i] = (z, phi, theta, w, p, q) by dt
+    (semi-implicit Euler: it keeps an undamped oscillator's energy). z is down, phi starboard
+    down, theta bow up: the surface zeta above the CG pulls the hull up to -zeta, a surface
+    rising to starboard rolls it to port, one rising ahead lifts the bow."""
+    heel = vp[Vertical.BANK, i] * math.atan(u * r / G)
+    targets = (-zeta, heel - slope_starboard, slope_forward)
+    for d in range(3):
+        m = vp[Vertical.M33 + d, i]
+        acc = (vp[Vertical.C33 + d, i] * (targets[d] - s[i, d])
+               - vp[Vertical.B33 + d, i] * s[i, 3 + d]) / m
+        s[i, 3 + d] += acc * dt
+        s[i, d] += s[i, 3 + d] * dt

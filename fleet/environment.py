@@ -168,6 +168,50 @@ def wave_at(w, x, y, t):
     return zeta, sx, sy
 
 
+RESYNC_STEPS = 256  # a vessel's phasors are computed afresh this often (and on a long jump)
+_C6, _C12, _C20, _C30, _C42, _C56, _C72 = (1 / 6, 1 / 12, 1 / 20, 1 / 30, 1 / 42, 1 / 56,
+                                           1 / 72)
+
+
+@njit(cache=True, inline="always")
+def _rotated(c, s, d):
+    """(cos, sin) of a + d from those of a, for |d| <= 1: Taylor to d^9, whose error (below
+    3e-7 at 1 rad) is below double precision under 0.1 rad, a step's usual turn."""
+    d2 = d * d  # the Horner factors are 1/(2*1), 1/(4*3), ... as products, not divisions
+    cd = 1.0 - d2 * 0.5 * (1.0 - d2 * _C12 * (1.0 - d2 * _C30 * (1.0 - d2 * _C56)))
+    sd = d * (1.0 - d2 * _C6 * (1.0 - d2 * _C20 * (1.0 - d2 * _C42 * (1.0 - d2 * _C72))))
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@njit(cache=True, inline="always")
+def wave_following(w, phasor, last, i, x, y, t):
+    """wave_at for vessel i, which moves with the world: the cosine and sine of each
+    component's phase at its last (x, y, t) are kept (phasor[0 and 1, i, j], last[i] =
+    x, y, t, steps since computed afresh) and turned by the phase change since, a rotation
+    five times cheaper than a sine and a cosine; afresh every RESYNC_STEPS steps and at the
+    first call (last[i, 3] < 0), and a component that would turn by more than 1 rad."""
+    dx, dy, dt = x - last[i, 0], y - last[i, 1], t - last[i, 2]
+    afresh = last[i, 3] < 0.0 or last[i, 3] >= RESYNC_STEPS
+    zeta = sx = sy = 0.0
+    for j in range(w.shape[1]):
+        turn = (w[WaveComponent.OMEGA, j] * dt - w[WaveComponent.K_X, j] * dx
+                - w[WaveComponent.K_Y, j] * dy)
+        if afresh or abs(turn) > 1.0:
+            arg = (w[WaveComponent.OMEGA, j] * t - w[WaveComponent.K_X, j] * x
+                   - w[WaveComponent.K_Y, j] * y + w[WaveComponent.PHASE, j])
+            c, s = math.cos(arg), math.sin(arg)
+        else:
+            c, s = _rotated(phasor[0, i, j], phasor[1, i, j], turn)
+        phasor[0, i, j], phasor[1, i, j] = c, s
+        a = w[WaveComponent.AMP, j]
+        zeta += a * c
+        sx += w[WaveComponent.K_X, j] * a * s
+        sy += w[WaveComponent.K_Y, j] * a * s
+    last[i, 0], last[i, 1], last[i, 2] = x, y, t
+    last[i, 3] = 0.0 if afresh else last[i, 3] + 1.0
+    return zeta, sx, sy
+
+
 @njit(cache=True)
 def elevations(w, eta, t, out):
     """The surface elevation at every vessel's position (the tracks' wave_elevation)."""

@@ -21,7 +21,14 @@ import numpy as np
 from numba import njit, prange
 
 from fleet.contact import Contact, HullContacts
-from fleet.environment import RHO_AIR, Sea, calm_sea, elevations, mean_drift_per_width, wave_at
+from fleet.environment import (
+    RHO_AIR,
+    Sea,
+    calm_sea,
+    elevations,
+    mean_drift_per_width,
+    wave_following,
+)
 from links.compiled import hypot, use_threads_for
 from links.table import Fields
 from vessels.catalog import VesselType
@@ -52,6 +59,16 @@ class SeaParam(Fields):
     BEAM = "m", "the width across waves from ahead"
 
 
+class SeaNow(Fields):
+    """The sea of this step, the same for every vessel (one column)."""
+
+    ON = "0/1", "wind or waves"
+    WIND_X = "m/s", "the air's velocity, north"
+    WIND_Y = "m/s", "the air's velocity, east"
+    DRIFT_X = "-", "the waves' run, north component of the unit vector"
+    DRIFT_Y = "-", "the waves' run, east component"
+
+
 def sea_params(types: list[VesselType], sea: Sea) -> np.ndarray:
     t = SeaParam.zeros(len(types))
     for i, vt in enumerate(types):
@@ -65,11 +82,15 @@ def sea_params(types: list[VesselType], sea: Sea) -> np.ndarray:
 
 @njit(cache=True, parallel=True)
 def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, world_vel,
-             sea_p, wind_x, wind_y, drift_x, drift_y, sea_on):
-    """Actuators, jet forces, wind and wave drift (when sea_on), hull dynamics; integrates nu
+             sea_p, sea_now):
+    """Actuators, jet forces, wind and wave drift (sea_now, a SeaNow row), hull dynamics;
+    integrates nu
     over the step (Heun's method, the step's forces held: second order, so a hull spinning
     and sliding without damping keeps its kinetic energy); the world-frame velocity
     R(psi) nu for the pose step. Each vessel on its own: shared among the threads."""
+    sea_on = sea_now[SeaNow.ON] != 0.0
+    wind_x, wind_y = sea_now[SeaNow.WIND_X], sea_now[SeaNow.WIND_Y]
+    drift_x, drift_y = sea_now[SeaNow.DRIFT_X], sea_now[SeaNow.DRIFT_Y]
     for i in prange(eta.shape[0]):
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
         u_c = current_x * c + current_y * s
@@ -120,15 +141,15 @@ def _drift(eta, nu, world_vel, dt, speed_limit):
 
 
 @njit(cache=True, parallel=True)
-def _vertical(eta, nu, vert_p, vert, waves, t, dt):
-    """Heave, roll and pitch of the 6-DOF vessels toward the wave surface at their CG;
-    returns the first that capsized, or -1."""
+def _vertical(eta, nu, vert_p, vert, waves, phasor, last, t, dt):
+    """Heave, roll and pitch of the 6-DOF vessels toward the wave surface at their CG at
+    time t (fleet.environment.wave_following); returns the first that capsized, or -1."""
     n = eta.shape[0]
     capsized = np.full(n, False)
     for i in prange(n):
         if vert_p[Vertical.SIX_DOF, i] == 0.0:
             continue
-        zeta, sx, sy = wave_at(waves, eta[i, 0], eta[i, 1], t)
+        zeta, sx, sy = wave_following(waves, phasor, last, i, eta[i, 0], eta[i, 1], t)
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
         vertical_step(vert_p, i, vert, dt, zeta, sx * c + sy * s, -sx * s + sy * c,
                       nu[i, 0], nu[i, 2])
@@ -185,6 +206,9 @@ class World:
         self.contacts = HullContacts(types, self.eta)
         self.sea = sea or calm_sea()
         self.sea_p = sea_params(types, self.sea)
+        self.sea_now = SeaNow.zeros(1)[:, 0]
+        self.sea_now[SeaNow.ON] = not self.sea.calm
+        self.sea_now[[SeaNow.DRIFT_X, SeaNow.DRIFT_Y]] = self.sea.wave_heading
         if six_dof is None:
             six_dof = np.array([t.dynamics == "6dof" for t in types], dtype=bool)
         self.vert_p = np.column_stack([t.vertical(bool(d)) for t, d in
@@ -192,6 +216,8 @@ class World:
             else Vertical.zeros(0)
         self.any_six_dof = bool(np.any(six_dof))
         self.vert = np.zeros((n, 6))  # z, phi, theta, w, p, q of the 6-DOF vessels
+        self._phasor = np.zeros((2, n, self.sea.waves.shape[1]))  # their waves' phases
+        self._last = np.full((n, 4), -1.0)
         self._elevation = np.zeros(n)
 
     def wave_elevation(self) -> np.ndarray:
@@ -207,11 +233,11 @@ class World:
     def step(self, command: np.ndarray) -> list[Contact]:
         """Advance dt under command (an Actuation table); returns the new hull contacts."""
         dt, sea = self.dt, self.sea
-        wind_x, wind_y = sea.wind_ned(self.t)
-        drift_x, drift_y = sea.wave_heading
+        if self.sea_now[SeaNow.ON]:
+            self.sea_now[SeaNow.WIND_X], self.sea_now[SeaNow.WIND_Y] = sea.wind_ned(self.t)
         _physics(self.eta, self.nu, self.hull, self.prop.params, self.prop.state, command,
-                 self.current[0], self.current[1], dt, self.world_vel, self.sea_p, wind_x,
-                 wind_y, drift_x, drift_y, not sea.calm)
+                 self.current[0], self.current[1], dt, self.world_vel, self.sea_p,
+                 self.sea_now)
         if self.contacts.may_touch(self.eta, self.world_vel, dt):
             contacts = self.contacts.step(self.eta, self.nu, self.world_vel, dt)
             bad = _first_bad(self.eta, self.nu, self.speed_limit)
@@ -219,12 +245,12 @@ class World:
             contacts = []
             bad = _drift(self.eta, self.nu, self.world_vel, dt, self.speed_limit)
             self.contacts.current = False
-        capsized = -1
-        if self.any_six_dof:
-            capsized = _vertical(self.eta, self.nu, self.vert_p, self.vert, sea.waves, self.t,
-                                 dt)
         self.steps += 1
         self.t = self.steps * dt
+        capsized = -1
+        if self.any_six_dof:
+            capsized = _vertical(self.eta, self.nu, self.vert_p, self.vert, sea.waves,
+                                 self._phasor, self._last, self.t, dt)
         if capsized >= 0 and bad < 0:
             roll, pitch = np.degrees(self.vert[capsized, 1:3])
             raise BlowUp(capsized, self.t, f"roll {roll:.0f} deg, pitch {pitch:.0f} deg",

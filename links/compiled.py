@@ -35,6 +35,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
 import numba
@@ -84,3 +85,14 @@ def use_threads_for(vessels: int) -> None:
     """The threads a world of this many vessels steps on (numba's setting is per thread)."""
     n = numba.config.NUMBA_NUM_THREADS if vessels >= PARALLEL_MIN_VESSELS else 1
     numba.set_num_threads(min(n, _thread_cap or n))
+
+
+@contextmanager
+def threads_kept():
+    """Leaves numba's thread count as it found it: for a small world stepped on the side
+    (the autopilot's identification runs), which would set it for its own size."""
+    threads = numba.get_num_threads()
+    try:
+        yield
+    finally:
+        numba.set_num_threads(threads)

@@ -22,6 +22,7 @@ from functools import cache
 import numpy as np
 from numba import njit
 
+from links.compiled import threads_kept
 from vessels.catalog import VesselType
 from vessels.hull import steady_thrust
 from vessels.waterjet import Actuation, jet_speed_for, throttle_for_speed
@@ -53,20 +54,21 @@ def identify_nomoto(vt: VesselType, u0: float) -> tuple[float, float]:
     first-order model fitted to the yaw rate that answers the handlebar the servo gave."""
     from fleet.world import World, actuation  # the world steps vessels the autopilot tunes
 
-    world = World([vt], np.array([[0.0, 0.0, 0.0, u0]]), IDENTIFY_DT)
-    command = actuation(1, np.ones(1))
-    command[Actuation.THROTTLE_PCT] = min(max(throttle_for_speed(
-        *vt.surge_damping, vt.jet_rho_area, vt.jet_speed_idle,
-        vt.jet_speed_max - vt.jet_speed_idle, u0), 0.0), 100.0)
-    for _ in range(round(SETTLE_S / IDENTIFY_DT)):
-        world.step(command)
-    command[Actuation.HELM_RAD] = math.radians(STEP_HANDLEBAR_DEG)
-    steps = round(STEP_S / IDENTIFY_DT)
-    r, delta = np.empty(steps + 1), np.empty(steps + 1)
-    r[0], delta[0] = world.nu[0, 2], world.prop.handlebar[0]
-    for k in range(steps):
-        world.step(command)
-        r[k + 1], delta[k + 1] = world.nu[0, 2], world.prop.handlebar[0]
+    with threads_kept():  # the caller's world keeps its threads
+        world = World([vt], np.array([[0.0, 0.0, 0.0, u0]]), IDENTIFY_DT)
+        command = actuation(1, np.ones(1))
+        command[Actuation.THROTTLE_PCT] = min(max(throttle_for_speed(
+            *vt.surge_damping, vt.jet_rho_area, vt.jet_speed_idle,
+            vt.jet_speed_max - vt.jet_speed_idle, u0), 0.0), 100.0)
+        for _ in range(round(SETTLE_S / IDENTIFY_DT)):
+            world.step(command)
+        command[Actuation.HELM_RAD] = math.radians(STEP_HANDLEBAR_DEG)
+        steps = round(STEP_S / IDENTIFY_DT)
+        r, delta = np.empty(steps + 1), np.empty(steps + 1)
+        r[0], delta[0] = world.nu[0, 2], world.prop.handlebar[0]
+        for k in range(steps):
+            world.step(command)
+            r[k + 1], delta[k + 1] = world.nu[0, 2], world.prop.handlebar[0]
     return first_order_fit(r, delta, IDENTIFY_DT)
 
 

@@ -22,12 +22,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 
 from links.table import Fields
 from vessels.hull import RHO_SEA, G
+
+if TYPE_CHECKING:  # the catalog's types are only read here
+    from vessels.catalog import VesselType
 
 RHO_AIR = 1.225  # kg/m^3
 WAVE_BAND = (0.5, 3.5)  # component frequencies, in units of the peak frequency
@@ -230,3 +234,35 @@ def mean_drift_per_width(sea: Sea, draft: float) -> float:
     k = np.hypot(w[WaveComponent.K_X], w[WaveComponent.K_Y])
     share = (1.0 - np.exp(-2.0 * k * draft)) ** 2
     return float(np.sum(0.5 * RHO_SEA * G * w[WaveComponent.AMP] ** 2 * share))
+
+
+class SeaParam(Fields):
+    """What wind and waves do to each vessel's hull in the horizontal plane."""
+
+    WIND_X = "kg/m", "rho_a/2 c_x A_F: X = -WIND_X V_rw u_rw"
+    WIND_Y = "kg/m", "rho_a/2 c_y A_L: Y = -WIND_Y V_rw v_rw"
+    WIND_N = "kg", "rho_a c_n A_L L: N = -WIND_N u_rw v_rw"
+    DRIFT = "N/m", "the waves' mean drift force per metre of width across them"
+    LENGTH = "m", "the width across waves from abeam"
+    BEAM = "m", "the width across waves from ahead"
+
+
+class SeaNow(Fields):
+    """The sea of this step, the same for every vessel (one column)."""
+
+    ON = "0/1", "wind or waves"
+    WIND_X = "m/s", "the air's velocity, north"
+    WIND_Y = "m/s", "the air's velocity, east"
+    DRIFT_X = "-", "the waves' run, north component of the unit vector"
+    DRIFT_Y = "-", "the waves' run, east component"
+
+
+def sea_params(types: list[VesselType], sea: Sea) -> np.ndarray:
+    t = SeaParam.zeros(len(types))
+    for i, vt in enumerate(types):
+        (front, side), (c_x, c_y, c_n) = vt.windage, vt.wind_coefficients
+        g = vt.geometry
+        t[:, i] = [0.5 * RHO_AIR * c_x * front, 0.5 * RHO_AIR * c_y * side,
+                   RHO_AIR * c_n * side * g.length, mean_drift_per_width(sea, g.draft),
+                   g.length, g.beam]
+    return t

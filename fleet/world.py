@@ -22,15 +22,15 @@ from numba import njit, prange
 
 from fleet.contact import Contact, HullContacts
 from fleet.environment import (
-    RHO_AIR,
     Sea,
+    SeaNow,
+    SeaParam,
     calm_sea,
     elevations,
-    mean_drift_per_width,
+    sea_params,
     wave_following,
 )
 from links.compiled import hypot, use_threads_for
-from links.table import Fields
 from vessels.catalog import VesselType
 from vessels.hull import Vertical, hull_table, nu_dot, vertical_step
 from vessels.waterjet import Actuation, JetState, Propulsion, propulsion_step
@@ -48,46 +48,13 @@ class BlowUp(RuntimeError):
         self.vessel, self.t, self.what, self.kind = vessel, t, what, kind
 
 
-class SeaParam(Fields):
-    """What wind and waves do to each vessel's hull in the horizontal plane."""
-
-    WIND_X = "kg/m", "rho_a/2 c_x A_F: X = -WIND_X V_rw u_rw"
-    WIND_Y = "kg/m", "rho_a/2 c_y A_L: Y = -WIND_Y V_rw v_rw"
-    WIND_N = "kg", "rho_a c_n A_L L: N = -WIND_N u_rw v_rw"
-    DRIFT = "N/m", "the waves' mean drift force per metre of width across them"
-    LENGTH = "m", "the width across waves from abeam"
-    BEAM = "m", "the width across waves from ahead"
-
-
-class SeaNow(Fields):
-    """The sea of this step, the same for every vessel (one column)."""
-
-    ON = "0/1", "wind or waves"
-    WIND_X = "m/s", "the air's velocity, north"
-    WIND_Y = "m/s", "the air's velocity, east"
-    DRIFT_X = "-", "the waves' run, north component of the unit vector"
-    DRIFT_Y = "-", "the waves' run, east component"
-
-
-def sea_params(types: list[VesselType], sea: Sea) -> np.ndarray:
-    t = SeaParam.zeros(len(types))
-    for i, vt in enumerate(types):
-        (front, side), (c_x, c_y, c_n) = vt.windage, vt.wind_coefficients
-        g = vt.geometry
-        t[:, i] = [0.5 * RHO_AIR * c_x * front, 0.5 * RHO_AIR * c_y * side,
-                   RHO_AIR * c_n * side * g.length, mean_drift_per_width(sea, g.draft),
-                   g.length, g.beam]
-    return t
-
-
 @njit(cache=True, parallel=True)
 def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, world_vel,
              sea_p, sea_now):
-    """Actuators, jet forces, wind and wave drift (sea_now, a SeaNow row), hull dynamics;
-    integrates nu
-    over the step (Heun's method, the step's forces held: second order, so a hull spinning
-    and sliding without damping keeps its kinetic energy); the world-frame velocity
-    R(psi) nu for the pose step. Each vessel on its own: shared among the threads."""
+    """Actuators, jet forces, wind and wave drift (sea_now, a SeaNow column), hull dynamics;
+    integrates nu over the step (Heun's method, the step's forces held: second order, so a
+    hull spinning and sliding without damping keeps its kinetic energy); the world-frame
+    velocity R(psi) nu for the pose step. Each vessel on its own: shared among the threads."""
     sea_on = sea_now[SeaNow.ON] != 0.0
     wind_x, wind_y = sea_now[SeaNow.WIND_X], sea_now[SeaNow.WIND_Y]
     drift_x, drift_y = sea_now[SeaNow.DRIFT_X], sea_now[SeaNow.DRIFT_Y]

@@ -23,8 +23,10 @@ def steady_speed(vt, throttle_pct: float, seconds: float = 200.0) -> float:
 
 @pytest.mark.parametrize("name", sorted(CATALOG))
 def test_full_throttle_reaches_top_speed(name):
+    """All of it: the top potentiometer byte is full throttle (it was 99.15 %, 20.47 m/s of
+    the Rescuerunner's 20.58)."""
     vt = CATALOG[name]
-    assert steady_speed(vt, 100.0) == pytest.approx(vt.top_speed, rel=0.02)
+    assert steady_speed(vt, 100.0) == pytest.approx(vt.top_speed, rel=1e-4)
 
 
 @pytest.mark.parametrize("name", sorted(CATALOG))

@@ -28,3 +28,12 @@ def test_networked_runs_are_deterministic(tmp_path):
     other = sc.model_copy(update={"seed": sc.seed + 1})
     completed(run_scenario(other, tmp_path / "c", duration=40.0, plots=False))
     assert digest(tmp_path / "a" / "links.parquet") != digest(tmp_path / "c" / "links.parquet")
+
+
+def test_wind_waves_and_six_dof_runs_are_deterministic(tmp_path):
+    """The sea is drawn from the seed: the same seed, the same waves, gusts and motions."""
+    sc = load_scenario(ROOT / "scenarios" / "rough_sea.yaml")
+    twice(sc, tmp_path, 40.0, ("tracks.parquet", "events.jsonl", "metrics.json"))
+    other = sc.model_copy(update={"seed": sc.seed + 1})
+    completed(run_scenario(other, tmp_path / "c", duration=40.0, plots=False))
+    assert digest(tmp_path / "a" / "tracks.parquet") != digest(tmp_path / "c" / "tracks.parquet")

@@ -38,6 +38,7 @@ from vessels.waterjet import Actuation, JetState, Propulsion, propulsion_step
 SPEED_LIMIT_FACTOR = 3.0  # a speed beyond this many times the type's top speed is a blow-up
 CAPSIZE_ROLL_RAD = math.radians(90.0)
 CAPSIZE_PITCH_RAD = math.radians(60.0)
+HEAVE_LIMIT_M = 100.0  # a heave beyond this has left the water numerically
 
 
 class BlowUp(RuntimeError):
@@ -121,7 +122,8 @@ def _vertical(eta, nu, vert_p, vert, waves, phasor, last, t, dt):
         vertical_step(vert_p, i, vert, dt, zeta, sx * c + sy * s, -sx * s + sy * c,
                       nu[i, 0], nu[i, 2])
         capsized[i] = not (abs(vert[i, 1]) < CAPSIZE_ROLL_RAD
-                           and abs(vert[i, 2]) < CAPSIZE_PITCH_RAD)
+                           and abs(vert[i, 2]) < CAPSIZE_PITCH_RAD
+                           and abs(vert[i, 0]) < HEAVE_LIMIT_M)  # NaN included
     for i in range(n):
         if capsized[i]:
             return i
@@ -220,8 +222,8 @@ class World:
                                  self._phasor, self._last, self.t, dt)
         if capsized >= 0 and bad < 0:
             roll, pitch = np.degrees(self.vert[capsized, 1:3])
-            raise BlowUp(capsized, self.t, f"roll {roll:.0f} deg, pitch {pitch:.0f} deg",
-                         kind="capsized")
+            raise BlowUp(capsized, self.t, f"roll {roll:.0f} deg, pitch {pitch:.0f} deg, "
+                         f"heave {self.vert[capsized, 0]:.3g} m", kind="capsized")
         if bad >= 0:
             speed = float(np.abs(self.nu[bad, :2]).max())
             raise BlowUp(bad, self.t, f"speed {speed:.3g} m/s, limit "

@@ -1,5 +1,6 @@
 """Wind, waves and 6-DOF motions, stepped by the world and read from a run's tracks."""
 
+import json
 import math
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 from conftest import completed, scenario
 
 from fleet.environment import GUST_BAND_HZ, build_sea, npd
-from fleet.run import run_scenario
+from fleet.run import Run, run_scenario
 from fleet.scenario import Environment, ScenarioError, parse_scenario
 from fleet.world import BlowUp, World, actuation
 from vessels.catalog import CATALOG, RESCUERUNNER
@@ -173,3 +174,15 @@ def test_wind_over_60_mps_is_a_located_error():
                        "wind.yaml")
     assert exc.value.problems == [
         "wind.yaml:4: environment.wind.speed_mps: Input should be less than or equal to 60"]
+
+
+def test_a_run_whose_vessel_capsizes_stops_and_keeps_its_outputs(tmp_path):
+    run = Run(scenario(drifting(dynamics="6dof", duration=30)), tmp_path)
+    run.world.vert[0, 1], run.world.vert[0, 4] = math.radians(80.0), 5.0  # a breaking crest
+    result = run.execute(30.0)
+    assert result.status == "failed"
+    assert result.error.startswith("capsized: vessel rr at t=0.")
+    events = [json.loads(line) for line in (tmp_path / "events.jsonl").read_text().splitlines()]
+    assert [e["type"] for e in events if e["type"] == "capsize"] == ["capsize"]
+    assert json.loads((tmp_path / "metrics.json").read_text())["status"] == "failed"
+    assert pq.read_table(tmp_path / "tracks.parquet").num_rows > 0

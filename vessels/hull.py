@@ -314,6 +314,9 @@ def steady_thrust(x_u, x_uu, u):
     return x_u * u + x_uu * u * abs(u)
 
 
+_SIXTH, _TWELFTH, _THIRD = 1.0 / 6.0, 1.0 / 12.0, 1.0 / 3.0  # products, not divisions
+
+
 @njit(cache=True, inline="always")
 def cross_flow_integrals(v, r, length):
     """int |g| g dx and int x |g| g dx over x in [-L/2, L/2], g = v + x r, in closed form.
@@ -322,14 +325,15 @@ def cross_flow_integrals(v, r, length):
     the integral splits at g = 0, and |r| L / 2 > |v| keeps 1/r bounded there."""
     h = 0.5 * length
     bow, stern = v + r * h, v - r * h
-    if bow * stern >= 0.0:
-        s = 1.0 if bow + stern >= 0.0 else -1.0
-        return (s * (v * v * length + r * r * length * length * length / 12.0),
-                s * v * r * length * length * length / 6.0)
-    s = 1.0 if bow > 0.0 else -1.0
+    if bow * stern >= 0.0:  # v carries the sign
+        l3 = length * length * length
+        return (math.copysign(v * v * length + r * r * l3 * _TWELFTH, v),
+                abs(v) * r * l3 * _SIXTH)
+    s = math.copysign(1.0, bow)
+    inv_r = 1.0 / r
     cubes = bow * bow * bow + stern * stern * stern
     quartics = bow * bow * bow * bow + stern * stern * stern * stern
-    return s * cubes / (3.0 * r), s * (0.25 * quartics - v * cubes / 3.0) / (r * r)
+    return s * cubes * _THIRD * inv_r, s * (0.25 * quartics - v * cubes * _THIRD) * inv_r * inv_r
 
 
 @njit(cache=True, inline="always")

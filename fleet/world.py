@@ -39,6 +39,8 @@ SPEED_LIMIT_FACTOR = 3.0  # a speed beyond this many times the type's top speed 
 CAPSIZE_ROLL_RAD = math.radians(90.0)
 CAPSIZE_PITCH_RAD = math.radians(60.0)
 HEAVE_LIMIT_M = 100.0  # a heave beyond this has left the water numerically
+SURFACE_EVERY_STEPS = 2  # the wave surface under a 6-DOF vessel, sampled at 25 Hz at dt 0.02:
+# its natural periods are 1.9 s and more, and the waves' own 1 s and more
 
 
 class BlowUp(RuntimeError):
@@ -109,15 +111,20 @@ def _drift(eta, nu, world_vel, dt, speed_limit):
 
 
 @njit(cache=True, parallel=True)
-def _vertical(eta, nu, vert_p, vert, waves, phasor, last, t, dt):
-    """Heave, roll and pitch of the 6-DOF vessels toward the wave surface at their CG at
-    time t (fleet.environment.wave_following); returns the first that capsized, or -1."""
+def _vertical(eta, nu, vert_p, vert, waves, phasor, last, surface, sample, t, dt):
+    """Heave, roll and pitch of the 6-DOF vessels toward the wave surface at their CG,
+    surface[i] = (zeta, d zeta/dx, d zeta/dy), sampled afresh at time t when `sample`
+    (fleet.environment.wave_following) and held between; returns the first vessel that
+    capsized, or -1."""
     n = eta.shape[0]
     capsized = np.full(n, False)
     for i in prange(n):
         if vert_p[Vertical.SIX_DOF, i] == 0.0:
             continue
-        zeta, sx, sy = wave_following(waves, phasor, last, i, eta[i, 0], eta[i, 1], t)
+        if sample:
+            surface[i, 0], surface[i, 1], surface[i, 2] = wave_following(
+                waves, phasor, last, i, eta[i, 0], eta[i, 1], t)
+        zeta, sx, sy = surface[i, 0], surface[i, 1], surface[i, 2]
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
         vertical_step(vert_p, i, vert, dt, zeta, sx * c + sy * s, -sx * s + sy * c,
                       nu[i, 0], nu[i, 2])
@@ -187,6 +194,7 @@ class World:
         self.vert = np.zeros((n, 6))  # z, phi, theta, w, p, q of the 6-DOF vessels
         self._phasor = np.zeros((2, n, self.sea.waves.shape[1]))  # their waves' phases
         self._last = np.full((n, 4), -1.0)
+        self._surface = np.zeros((n, 3))  # the surface under each, as last sampled
         self._elevation = np.zeros(n)
 
     def wave_elevation(self) -> np.ndarray:
@@ -219,7 +227,8 @@ class World:
         capsized = -1
         if self.any_six_dof:
             capsized = _vertical(self.eta, self.nu, self.vert_p, self.vert, sea.waves,
-                                 self._phasor, self._last, self.t, dt)
+                                 self._phasor, self._last, self._surface,
+                                 self.steps % SURFACE_EVERY_STEPS == 1, self.t, dt)
         if capsized >= 0 and bad < 0:
             roll, pitch = np.degrees(self.vert[capsized, 1:3])
             raise BlowUp(capsized, self.t, f"roll {roll:.0f} deg, pitch {pitch:.0f} deg, "

@@ -135,7 +135,11 @@ def cmd_manoeuvre(args: argparse.Namespace) -> int:
     from fleet.manoeuvre import run_manoeuvres
 
     out = Path(args.out) if args.out else default_out_dir("manoeuvre")
-    results = run_manoeuvres(out, [args.vessel] if args.vessel else None)
+    try:
+        results = run_manoeuvres(out, [args.vessel] if args.vessel else None)
+    except OSError as exc:
+        print(f"fleet manoeuvre: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     names = ", ".join(r["vessel"] for r in results)
     print(f"standard manoeuvres of {names}: {out / 'manoeuvres.json'}, {out / 'manoeuvres.md'}")
     return EXIT_OK

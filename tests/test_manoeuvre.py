@@ -85,3 +85,10 @@ def test_one_type_and_a_bad_type(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "fleet.cli", "manoeuvre", "--vessel", "yacht"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "invalid choice: 'yacht'" in bad.stderr
+    a_file = tmp_path / "manoeuvres.json"  # a file where the folder should go
+    bad = subprocess.run([sys.executable, "-m", "fleet.cli", "manoeuvre", "--vessel",
+                          "rescuerunner", "--out", str(a_file)],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2, bad.stderr
+    assert bad.stderr.startswith(f"fleet manoeuvre: cannot write {a_file}")
+    assert "Traceback" not in bad.stderr

@@ -206,7 +206,8 @@ RESCUERUNNER = VesselType(
         "chosen here: windage 0.9 m^2 frontal and 1.6 m^2 lateral with a seated rider, wind "
         "coefficients 0.7, 0.8, 0.1 (within Fossen 2011's ranges 0.5-0.9, 0.7-0.95, "
         "0.05-0.2); a 6-DOF jet ski leans 0.7 of the coordinated-turn heel into a turn (its "
-        "rider); damping ratios 0.3, 0.1, 0.3 in heave, roll and pitch",
+        "rider); damping ratios 0.3, 0.1, 0.3 in heave, roll and pitch; metacentric heights "
+        "GM_T 0.5 m and GM_L 3.0 m (vessels.hull.HullGeometry's defaults)",
     ),
 )
 
@@ -245,7 +246,7 @@ EGOBOAT = VesselType(
         "its helm is a hydraulic nozzle servo: +/-30 deg at 20 deg/s, 0.1 deg resolution",
         "chosen here: windage 9 m^2 frontal, 28 m^2 lateral, wind coefficients 0.7, 0.8, 0.1; "
         "it leans 0.3 of the coordinated-turn heel into a turn (a deep-V hull); damping ratios "
-        "0.3, 0.1, 0.3 in heave, roll and pitch",
+        "0.3, 0.1, 0.3 in heave, roll and pitch; GM_T 1.2 m, GM_L 15 m",
     ),
 )
 

@@ -88,14 +88,18 @@ def pot_byte_to_throttle_pct(pot_byte):
     return min(max(pct, 0.0), 100.0)
 
 
+POT_BYTE_IDLE = throttle_pct_to_pot_byte(0.0)  # 26
+POT_BYTE_FULL = throttle_pct_to_pot_byte(100.0)  # 142
+_PCT_PER_POT_BYTE = 100.0 / (POT_BYTE_FULL - POT_BYTE_IDLE)
+
+
 @njit(cache=True)
 def engine_throttle_pct(throttle_pct):
     """What the engine makes of a commanded throttle: its potentiometer byte, between the byte
     the Arduino writes at 0 % (idle) and at 100 % (full), in 116 steps. The top byte is full
     throttle: appendix B's mapping truncates 100 % to byte 142, which is 99.15 % of its ohms,
     and the engine is calibrated to the throttle's travel as the potentiometer gives it."""
-    idle, full = throttle_pct_to_pot_byte(0.0), throttle_pct_to_pot_byte(100.0)
-    return 100.0 * (throttle_pct_to_pot_byte(throttle_pct) - idle) / (full - idle)
+    return (throttle_pct_to_pot_byte(throttle_pct) - POT_BYTE_IDLE) * _PCT_PER_POT_BYTE
 
 
 @njit(cache=True)

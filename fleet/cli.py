@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 import time
 import typing
@@ -241,6 +242,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # Ctrl-C (SIGINT) stops every command, even one started where SIGINT is ignored (a
+    # background job of a non-interactive shell: a script's `fleet serve ... &`, a CI job),
+    # where Python would otherwise leave it ignored and `kill -INT` would do nothing.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return args.func(args)
     except ScenarioError as exc:

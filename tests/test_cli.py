@@ -1,8 +1,10 @@
 """`fleet run` as a user runs it: the run folder, bad arguments, a blow-up keeps its outputs."""
 
 import json
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -78,3 +80,30 @@ vessels:
     events = [json.loads(x) for x in (tmp_path / "events.jsonl").read_text().splitlines()]
     assert events[-1]["type"] == "blow_up" and events[-1]["vessel"] == "wild"
     assert pq.read_table(tmp_path / "tracks.parquet").num_rows > 0
+
+
+def test_ctrl_c_stops_serve_even_when_it_was_started_with_sigint_ignored(tmp_path):
+    """A background job of a non-interactive shell (`fleet serve ... &` in a script, a CI job)
+    starts with SIGINT ignored; Ctrl-C (kill -INT) must still stop it and leave its outputs."""
+    from serving import FLEET, free_tcp_base, free_udp_port
+
+    path = tmp_path / "serve.yaml"
+    path.write_text((ROOT / "scenarios" / "serve.yaml").read_text()
+                    + f"\nmavlink: {{tcp_base_port: {free_tcp_base(4)}}}\n")
+    proc = subprocess.Popen(
+        [FLEET, "serve", str(path), "--out", str(tmp_path / "run"), "--gcs",
+         f"127.0.0.1:{free_udp_port()}"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        while not (line := proc.stdout.readline()).startswith("serving"):
+            assert line, "fleet serve did not start"
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, out
+    assert "interrupted" in out
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "interrupted"

@@ -22,6 +22,7 @@ from functools import cache
 import numpy as np
 from numba import njit
 
+from fleet.world import World, actuation
 from links.compiled import threads_kept
 from vessels.catalog import VesselType
 from vessels.hull import steady_thrust
@@ -52,8 +53,6 @@ def identify_nomoto(vt: VesselType, u0: float) -> tuple[float, float]:
     """(K [1/s per rad of handlebar], T [s]) of vessel type vt at surge speed u0, from the world:
     a straight run at the throttle that holds u0, then a handlebar step to starboard; the
     first-order model fitted to the yaw rate that answers the handlebar the servo gave."""
-    from fleet.world import World, actuation  # the world steps vessels the autopilot tunes
-
     with threads_kept():  # the caller's world keeps its threads
         world = World([vt], np.array([[0.0, 0.0, 0.0, u0]]), IDENTIFY_DT)
         command = actuation(1, np.ones(1))

@@ -58,7 +58,7 @@ class GustComponent(Fields):
     PHASE = "rad", "phase"
 
 
-def jonswap(omega: np.ndarray, hs: float, tp: float, gamma: float) -> np.ndarray:
+def jonswap(omega: np.ndarray, tp: float, gamma: float) -> np.ndarray:
     """S(w) [m^2 s] up to its level alpha (the caller scales the variance to H_s)."""
     wp = 2 * math.pi / tp
     sigma = np.where(omega <= wp, 0.07, 0.09)
@@ -123,8 +123,7 @@ def build_sea(env, seed: int) -> Sea:
         edges = wp * np.linspace(*WAVE_BAND, n + 1)
         omega = edges[:-1] + rng.random(n) * np.diff(edges)
         gamma = 1.0 if waves.spectrum == "pierson_moskowitz" else waves.gamma
-        amp = np.sqrt(2 * jonswap(omega, waves.significant_height_m, waves.peak_period_s,
-                                  gamma) * np.diff(edges))
+        amp = np.sqrt(2 * jonswap(omega, waves.peak_period_s, gamma) * np.diff(edges))
         amp *= waves.significant_height_m / 4 / math.sqrt(0.5 * np.sum(amp**2))
         theta = math.radians(waves.direction_deg) + math.pi \
             + _spread(rng, n, waves.spreading_s)

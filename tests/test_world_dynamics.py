@@ -8,6 +8,7 @@ within 2 %. It once counted the body frame's rotation twice (the velocity projec
 new heading after nu_dot had already turned it) and turned every boat three times too tight.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -15,7 +16,7 @@ import pytest
 
 from fleet.world import World, actuation
 from vessels.catalog import CATALOG
-from vessels.hull import Hull, nu_dot
+from vessels.hull import Hull, hull_table, nu_dot
 from vessels.waterjet import Actuation, JetParam, JetState, jet_forces, throttle_for_speed
 
 DT = 0.02
@@ -166,7 +167,8 @@ def test_without_damping_or_thrust_a_spinning_sliding_hull_keeps_its_energy(shar
     w = World([vt], np.array([[0.0, 0.0, 0.0, 3.0]]), DT, engine_on=np.zeros(1))
     w.hull[[Hull.X_U, Hull.X_UU, Hull.Y_V, Hull.N_R, Hull.Y_UV, Hull.Y_UR, Hull.N_UV, Hull.N_UR,
             Hull.FIN_Y_UV, Hull.FIN_Y_UR, Hull.FIN_N_UV, Hull.FIN_N_UR, Hull.CROSS_FLOW]] = 0.0
-    w.hull[Hull.C_A] = share
+    kept = hull_table([dataclasses.replace(vt.model3, added_coriolis=share)])
+    w.hull[[Hull.COR_X, Hull.COR_Y, Hull.COR_N]] = kept[[Hull.COR_X, Hull.COR_Y, Hull.COR_N]]
     w.nu[0] = (3.0, 1.0, 0.5)  # surging, sliding and spinning
     mass = w.hull[[Hull.M11, Hull.M22, Hull.M66], 0]
     energy = lambda: 0.5 * float(mass @ w.nu[0] ** 2)  # noqa: E731

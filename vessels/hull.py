@@ -270,8 +270,9 @@ class Hull(Fields):
     M11 = "kg", "m + A11: surge mass"
     M22 = "kg", "m + A22: sway mass"
     M66 = "kg m^2", "I_zz + A66: yaw inertia"
-    A11 = "kg", "surge added mass"
-    A22 = "kg", "sway added mass"
+    COR_X = "kg", "m + f A22: the Coriolis surge force per v_r r (f: the share of C_A kept)"
+    COR_Y = "kg", "m + f A11: the centripetal sway force per u_r r"
+    COR_N = "kg", "f (A22 - A11): the Munk moment per u_r v_r"
     X_U = "N s/m", "linear surge damping"
     X_UU = "N s^2/m^2", "quadratic surge damping"
     Y_V = "N s/m", "sway damping at rest"
@@ -288,7 +289,6 @@ class Hull(Fields):
     LENGTH = "m", "length of the cross-flow integral"
     FROUDE_PER_SPEED = "s/m", "1 / sqrt(g V^(1/3)): the volumetric Froude number per m/s"
     PLANING_DRAFT = "-", "running draft when planing, as a share of the draft at rest"
-    C_A = "-", "share of the added-mass Coriolis C_A(nu_r) nu_r kept"
 
 
 def hull_table(models: list[Model3DOF]) -> np.ndarray:
@@ -297,14 +297,15 @@ def hull_table(models: list[Model3DOF]) -> np.ndarray:
     for i, m in enumerate(models):
         d = m.damping
         t[[Hull.M11, Hull.M22, Hull.M66], i] = m.mass_diag
-        t[[Hull.A11, Hull.A22], i] = m.m_a_diag[:2]
+        (m_rb, _, _), (a11, a22, _), f = m.m_rb_diag, m.m_a_diag, m.added_coriolis
+        t[[Hull.COR_X, Hull.COR_Y, Hull.COR_N], i] = m_rb + f * a22, m_rb + f * a11, \
+            f * (a22 - a11)
         t[[Hull.X_U, Hull.X_UU], i] = d.surge
         t[[Hull.Y_V, Hull.N_R], i] = d.at_rest
         t[[Hull.Y_UV, Hull.Y_UR, Hull.N_UV, Hull.N_UR], i] = d.lift
         t[[Hull.FIN_Y_UV, Hull.FIN_Y_UR, Hull.FIN_N_UV, Hull.FIN_N_UR], i] = d.fin
         t[[Hull.CROSS_FLOW, Hull.LENGTH], i] = d.cross_flow, d.length
         t[[Hull.FROUDE_PER_SPEED, Hull.PLANING_DRAFT], i] = d.froude_per_speed, d.planing_draft
-        t[Hull.C_A, i] = m.added_coriolis
     return t
 
 
@@ -351,19 +352,17 @@ def nu_dot(h, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n):
     u_r = u - u_c
     v_r = v - v_c
     speed = abs(u_r)
-    f = h[Hull.C_A, i]
-    m = h[Hull.M11, i] - h[Hull.A11, i]
     y_cf, n_cf = cross_flow_integrals(v_r, r, h[Hull.LENGTH, i])
     rise = min(max(0.5 * (speed * h[Hull.FROUDE_PER_SPEED, i] - 1.0), 0.0), 1.0)
     wet = 1.0 - (1.0 - h[Hull.PLANING_DRAFT, i]) * rise  # running draft / draft at rest
     cf = h[Hull.CROSS_FLOW, i] * wet
     hull_lift = speed * wet * wet
     fx = (tau_x - h[Hull.X_U, i] * u_r - h[Hull.X_UU, i] * speed * u_r
-          + (m + f * h[Hull.A22, i]) * v_r * r)
-    fy = (tau_y - (m + f * h[Hull.A11, i]) * u_r * r - h[Hull.Y_V, i] * v_r
+          + h[Hull.COR_X, i] * v_r * r)
+    fy = (tau_y - h[Hull.COR_Y, i] * u_r * r - h[Hull.Y_V, i] * v_r
           + hull_lift * (h[Hull.Y_UV, i] * v_r + h[Hull.Y_UR, i] * r)
           + speed * (h[Hull.FIN_Y_UV, i] * v_r + h[Hull.FIN_Y_UR, i] * r) - cf * y_cf)
-    fn = (tau_n - f * (h[Hull.A22, i] - h[Hull.A11, i]) * u_r * v_r - h[Hull.N_R, i] * r
+    fn = (tau_n - h[Hull.COR_N, i] * u_r * v_r - h[Hull.N_R, i] * r
           + hull_lift * (h[Hull.N_UV, i] * v_r + h[Hull.N_UR, i] * r)
           + speed * (h[Hull.FIN_N_UV, i] * v_r + h[Hull.FIN_N_UR, i] * r) - cf * n_cf)
     return (fx / h[Hull.M11, i] + r * v_c, fy / h[Hull.M22, i] - r * u_c, fn / h[Hull.M66, i])

@@ -119,9 +119,10 @@ def test_a_six_dof_jet_ski_leans_into_a_turn_and_moves_in_waves(tmp_path):
     turning = tr["r"] > 0.2
     assert turning.sum() > 10
     assert np.median(tr["phi"][turning]) > 0  # to starboard in starboard turns
-    calm = completed(run_scenario(scenario(text.replace("significant_height_m: 1.0",
-                                                        "significant_height_m: 0")), None))
-    assert calm.status == "completed"
+    calm = tmp_path / "calm"
+    completed(run_scenario(scenario(text.replace("significant_height_m: 1.0",
+                                                 "significant_height_m: 0")), calm))
+    assert np.ptp(tracks(calm)["z"]) == 0.0  # no waves, no heave: it is the waves that move it
 
 
 def test_in_calm_water_the_heel_is_the_banked_turns():

@@ -16,7 +16,7 @@ from fleet.autopilot.tuning import (
 )
 from fleet.world import World, actuation
 from vessels.catalog import CATALOG, RESCUERUNNER
-from vessels.waterjet import Actuation, throttle_for_speed
+from vessels.waterjet import Actuation
 
 
 def test_the_fit_recovers_a_first_order_system():
@@ -39,9 +39,7 @@ def test_the_identified_model_predicts_the_worlds_turn(name):
     k, t = nomoto_first_order(vt, u0)
     w = World([vt], np.array([[0.0, 0.0, 0.0, u0]]), 0.02)
     command = actuation(1, np.ones(1))
-    command[Actuation.THROTTLE_PCT] = throttle_for_speed(
-        *vt.surge_damping, vt.jet_rho_area, vt.jet_speed_idle,
-        vt.jet_speed_max - vt.jet_speed_idle, u0)
+    command[Actuation.THROTTLE_PCT] = vt.throttle_holding(u0)
     for _ in range(500):
         w.step(command)
     command[Actuation.HELM_RAD] = math.radians(-10.0)

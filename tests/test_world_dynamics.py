@@ -17,7 +17,7 @@ import pytest
 from fleet.world import World, actuation
 from vessels.catalog import CATALOG
 from vessels.hull import Hull, hull_table, nu_dot
-from vessels.waterjet import Actuation, JetParam, JetState, jet_forces, throttle_for_speed
+from vessels.waterjet import Actuation, JetParam, JetState, jet_forces
 
 DT = 0.02
 SUBSTEPS = 10
@@ -110,9 +110,7 @@ def test_with_the_helm_centred_a_disturbed_hull_runs_straight_again(vessel, shar
     w = World([vt], np.array([[0.0, 0.0, 0.0, u0]]), DT)
     w.nu[0, 2] = 0.5
     command = actuation(1, np.ones(1))
-    command[Actuation.THROTTLE_PCT] = min(max(throttle_for_speed(
-        *vt.surge_damping, vt.jet_rho_area, vt.jet_speed_idle,
-        vt.jet_speed_max - vt.jet_speed_idle, u0), 0.0), 100.0)
+    command[Actuation.THROTTLE_PCT] = vt.throttle_holding(u0)
     for _ in range(1500):
         w.step(command)
     assert abs(w.nu[0, 2]) < 1e-3

@@ -40,7 +40,7 @@ from vessels.hull import (
     steady_thrust,
     vertical_column,
 )
-from vessels.waterjet import jet_speed_for, jet_thrust
+from vessels.waterjet import jet_speed_for, jet_thrust, throttle_for_speed
 
 KNOT = 0.514444  # m/s
 HP = 745.7  # W
@@ -113,6 +113,12 @@ class VesselType:
     def jet_speed_idle(self) -> float:
         """m/s: the jet's speed at 0 % throttle (it holds the idle speed)."""
         return float(jet_speed_for(self.jet_rho_area, self.thrust_idle, self.idle_speed))
+
+    def throttle_holding(self, u: float) -> float:
+        """The throttle % (0..100) whose jet holds surge speed u in calm water."""
+        pct = throttle_for_speed(*self.surge_damping, self.jet_rho_area, self.jet_speed_idle,
+                                 self.jet_speed_max - self.jet_speed_idle, u)
+        return min(max(float(pct), 0.0), 100.0)
 
     @property
     def bollard_pull(self) -> float:

@@ -26,7 +26,7 @@ from fleet.world import World, actuation
 from links.compiled import threads_kept
 from vessels.catalog import VesselType
 from vessels.hull import steady_thrust
-from vessels.waterjet import Actuation, jet_speed_for, throttle_for_speed
+from vessels.waterjet import Actuation, jet_speed_for
 
 IDENTIFY_DT = 0.02  # s, the world's step in the identification runs
 SETTLE_S = 20.0  # straight run before the step
@@ -56,9 +56,7 @@ def identify_nomoto(vt: VesselType, u0: float) -> tuple[float, float]:
     with threads_kept():  # the caller's world keeps its threads
         world = World([vt], np.array([[0.0, 0.0, 0.0, u0]]), IDENTIFY_DT)
         command = actuation(1, np.ones(1))
-        command[Actuation.THROTTLE_PCT] = min(max(throttle_for_speed(
-            *vt.surge_damping, vt.jet_rho_area, vt.jet_speed_idle,
-            vt.jet_speed_max - vt.jet_speed_idle, u0), 0.0), 100.0)
+        command[Actuation.THROTTLE_PCT] = vt.throttle_holding(u0)
         for _ in range(round(SETTLE_S / IDENTIFY_DT)):
             world.step(command)
         command[Actuation.HELM_RAD] = math.radians(STEP_HANDLEBAR_DEG)

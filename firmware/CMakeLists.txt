@@ -5,7 +5,7 @@
 cmake_minimum_required(VERSION 3.16)
 project(fleet_firmware CXX C)
 
-set(CORE_SOURCES core/protocol.cpp core/nmea.cpp core/boards.cpp)
+set(CORE_SOURCES core/protocol.cpp core/nmea.cpp core/compass.cpp core/boards.cpp)
 option(FLEET_FUZZ "build the libFuzzer targets (clang)" OFF)
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")  # AVR
@@ -27,6 +27,7 @@ else()  # host
   target_compile_options(fleet_core PRIVATE ${WARNINGS} -std=c++11)
 
   add_executable(sitl host/sitl.cpp)
+  target_include_directories(sitl PRIVATE host)
   target_link_libraries(sitl fleet_core)
   target_compile_options(sitl PRIVATE ${WARNINGS})
 

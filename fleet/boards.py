@@ -34,16 +34,19 @@ from fleet.geo import Origin, ned_to_geodetic
 from fleet.world import World
 from links.compiled import hypot
 from links.network import QueueInt, QueueTime, SimNetwork, net_pop, net_release, net_send
+from vessels.compass import CompassState
+from vessels.imu import Imu, Truth, imu_truth
 from vessels.onboard import (
-    FAILSAFE_ACTIVE,
+    ROLE_RR,
+    BoardInt,
     BoardPin,
     Boards,
-    board_event,
     board_handle,
     board_next_due,
+    board_report,
     board_step,
 )
-from vessels.sensors import SensorSettings
+from vessels.sensors import BoardSensors, SensorSettings
 from vessels.waterjet import Actuation, pot_byte_to_throttle_pct
 
 
@@ -56,6 +59,9 @@ class BoardSet(Protocol):
         """The step's deliveries (to the boards and the controller host), the boards' steps,
         the controller's tick, and the pins into command."""
     def take_events(self) -> list[tuple[float, str, int, dict]]: ...  # (t, type, board, fields)
+    def headings(self) -> np.ndarray:
+        """Per board: (the IMU's heading, the GPS course) in degrees as it would answer them
+        now, (2, boards); NaN where it has none or does not say."""
     def close(self) -> None: ...
 
 
@@ -100,11 +106,14 @@ def _deliver(t, net, radio, bt, ctl, vessels, ir_pulses, due_t):
 
 
 @njit(cache=True, inline="always")
-def _step(t, bt, vessels, eta, world_vel, ir_pulses, plane, due_t):
-    """Every board with something due by t, on its vessel's true pose and IR pulses;
-    failsafe events recorded in board order."""
+def _step(t, bt, vessels, plant, ir_pulses, plane, due_t):
+    """Every board with something due by t, on its vessel's true state and IR pulses;
+    events recorded in board order."""
     n = bt.i.shape[1]
     fired = np.full(n, np.nan)
+    dropped = np.full(n, -1)
+    truth = np.zeros(9)  # a vessels.imu.Truth row
+    eta, world_vel = plant.eta, plant.world_vel
     for k in range(n):
         if due_t[k] > t + 1e-9:
             continue
@@ -112,20 +121,21 @@ def _step(t, bt, vessels, eta, world_vel, ir_pulses, plane, due_t):
         lat, lon = ned_to_geodetic(plane, eta[i, 0], eta[i, 1])
         cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
         sog = hypot(world_vel[i, 0], world_vel[i, 1])
-        fired[k] = board_step(bt, k, t, lat, lon, sog, cog, eta[i, 2], int(ir_pulses[i]))
+        imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
+        fired[k], dropped[k] = board_step(bt, k, t, lat, lon, sog, cog, truth,
+                                          int(ir_pulses[i]))
         due_t[k] = board_next_due(bt, k, t)
     for k in range(n):
-        if not math.isnan(fired[k]):
-            board_event(bt, t, FAILSAFE_ACTIVE, k, fired[k])
+        board_report(bt, t, k, fired[k], dropped[k])
 
 
 @njit(cache=True)
-def _exchange(t, net, radio, bt, ctl, ap, vessels, outputs, eta, world_vel, ir_pulses, plane,
+def _exchange(t, net, radio, bt, ctl, ap, vessels, outputs, plant, ir_pulses, plane,
               due_t, command):
     """The model's whole exchange of a step in one compiled call (the tables are handed to
     compiled code once a step)."""
     _deliver(t, net, radio, bt, ctl, vessels, ir_pulses, due_t)
-    _step(t, bt, vessels, eta, world_vel, ir_pulses, plane, due_t)
+    _step(t, bt, vessels, plant, ir_pulses, plane, due_t)
     controller_tick(ctl, ap, net, radio, t)
     wire(bt.pins, outputs, command)
 
@@ -135,8 +145,9 @@ class ModelBoards:
 
     def __init__(self, roles: list[int], vessels: np.ndarray, outputs: np.ndarray,
                  rngs: list[np.random.Generator], sensors: SensorSettings,
-                 failsafe_timeout_s: float, origin: Origin, radio):
-        self.table = Boards(roles, rngs, sensors, failsafe_timeout_s)
+                 failsafe_timeout_s: float, origin: Origin, radio,
+                 imu_faults: dict[int, tuple[int, float, float]] | None = None):
+        self.table = Boards(roles, rngs, sensors, failsafe_timeout_s, imu_faults)
         self.pins = self.table.pins
         self.vessels, self.outputs, self.origin, self.radio = vessels, outputs, origin, radio
         self.due_t = np.zeros(len(roles))  # each board's next fix, timer or motor step
@@ -145,12 +156,18 @@ class ModelBoards:
                  command: np.ndarray) -> None:
         self.table.refill()
         _exchange(t, net.tables, self.radio.tables, self.table.tables, controller.tables,
-                  controller.autopilot.tables, self.vessels, self.outputs, world.eta,
-                  world.world_vel, world.prop.ir_pulses, self.origin.plane, self.due_t,
-                  command)
+                  controller.autopilot.tables, self.vessels, self.outputs, world.plant,
+                  world.prop.ir_pulses, self.origin.plane, self.due_t, command)
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         return self.table.take_events()
+
+    def headings(self) -> np.ndarray:
+        i = self.table.i
+        imu = np.where(self.table.compass[CompassState.HEADING_DEG] >= 0,
+                       i[BoardInt.IMU_DEG], np.nan)
+        return np.array([np.where(i[BoardInt.ROLE] == ROLE_RR, imu, np.nan),
+                         i[BoardInt.COURSE_DEG]], dtype=np.float64)
 
     def close(self) -> None:
         pass
@@ -162,12 +179,19 @@ class FirmwareBoards:
 
     def __init__(self, kind: str, roles: list[str], vessels: np.ndarray, outputs: np.ndarray,
                  rngs: list[np.random.Generator], sensors: SensorSettings,
-                 failsafe_timeout_s: float, origin: Origin, radio):
+                 failsafe_timeout_s: float, origin: Origin, radio,
+                 imu_faults: dict[int, tuple[int, float, float]] | None = None,
+                 calibrations=None):
+        """calibrations(imu): the boards' constants by board, fitted on the boards' sticks
+        (a vessels.imu.Imu of them all, as the model's boards have); none: uncalibrated."""
         self.vessels, self.outputs, self.origin, self.radio = vessels, outputs, origin, radio
         self.boards: list[FirmwareBoard] = []
+        imu = Imu(list(rngs), sensors.imu, sensors.field_ned_nt, imu_faults)
+        cals = calibrations(imu) if calibrations is not None else {}
         try:
-            for role, rng in zip(roles, rngs, strict=True):
-                self.boards.append(FirmwareBoard(kind, role, rng, sensors, failsafe_timeout_s))
+            for k, (role, rng) in enumerate(zip(roles, rngs, strict=True)):
+                self.boards.append(FirmwareBoard(kind, role, BoardSensors(rng, sensors, imu, k),
+                                                 failsafe_timeout_s, cals.get(k)))
         except BaseException:
             self.close()
             raise
@@ -178,7 +202,7 @@ class FirmwareBoards:
     def exchange(self, t: float, net: SimNetwork, controller: Controller, world: World,
                  command: np.ndarray) -> None:
         self._deliver(t, net, controller.tables, world.prop.ir_pulses)
-        self._step(t, world.eta, world.world_vel, world.prop.ir_pulses)
+        self._step(t, world.plant, world.prop.ir_pulses)
         controller_tick(controller.tables, controller.autopilot.tables, net.tables,
                         self.radio.tables, t)
         wire(self.pins, self.outputs, command)
@@ -205,8 +229,9 @@ class FirmwareBoards:
                 net_send(tables, self.radio.tables, at, dst, src,
                          np.frombuffer(reply, dtype=np.uint8), len(reply))
 
-    def _step(self, t: float, eta: np.ndarray, world_vel: np.ndarray,
-              ir_pulses: np.ndarray) -> None:
+    def _step(self, t: float, plant, ir_pulses: np.ndarray) -> None:
+        eta, world_vel = plant.eta, plant.world_vel
+        truth = np.zeros(len(Truth))
         due = np.flatnonzero(self.due_t <= t + 1e-9)
         idx = self.vessels[due]
         lat, lon = self.origin.to_geodetic(eta[idx, 0], eta[idx, 1])
@@ -214,8 +239,9 @@ class FirmwareBoards:
         sog = np.hypot(world_vel[idx, 0], world_vel[idx, 1])
         for j, (k, i) in enumerate(zip(due.tolist(), idx.tolist(), strict=True)):
             b = self.boards[k]
-            b.step(t, float(lat[j]), float(lon[j]), float(sog[j]), float(cog[j]),
-                   float(eta[i, 2]), int(ir_pulses[i]))
+            imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
+            b.step(t, float(lat[j]), float(lon[j]), float(sog[j]), float(cog[j]), truth,
+                   int(ir_pulses[i]))
             self._read_pins(k)
             self.due_t[k] = b.next_due_t()
             self.events += [(et, kind, k, f) for et, kind, f in b.events]
@@ -227,6 +253,12 @@ class FirmwareBoards:
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         out, self.events = self.events, []
         return out
+
+    def headings(self) -> np.ndarray:
+        """The SITL's outputs say its heading; the AVR's pins do not (NaN)."""
+        imu = [float(b.out.get("heading_deg", -1)) for b in self.boards]
+        course = [float(b.sensors.fix.course_deg) for b in self.boards]
+        return np.array([[h if h >= 0 else np.nan for h in imu], course])
 
     def close(self) -> None:
         for b in self.boards:

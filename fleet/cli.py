@@ -1,4 +1,4 @@
-"""The `fleet` command: run, serve, validate, thesis, manoeuvre, sweep."""
+"""The `fleet` command: run, serve, validate, thesis, manoeuvre, calibrate, sweep."""
 
 from __future__ import annotations
 
@@ -146,6 +146,21 @@ def cmd_manoeuvre(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from fleet.calibrate import calibrate_scenario
+
+    sc = load_scenario(args.scenario)
+    out = Path(args.out) if args.out else default_out_dir(f"calibrate-{sc.name}")
+    try:
+        doc = calibrate_scenario(sc, out, args.vessel, args.method)
+    except OSError as exc:
+        print(f"fleet calibrate: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"{len(doc['vessels'])} IMU sticks calibrated ({', '.join(doc['vessels'])}): "
+          f"{out / 'calibration.json'}")
+    return EXIT_OK
+
+
 def cmd_thesis(args: argparse.Namespace) -> int:
     from fleet.thesis import run_thesis
 
@@ -232,6 +247,16 @@ def build_parser() -> argparse.ArgumentParser:
     mn.add_argument("--vessel", choices=sorted(CATALOG), help="one type (default: all)")
     mn.add_argument("--out", help="output folder (default runs/manoeuvre-TIMESTAMP)")
     mn.set_defaults(func=cmd_manoeuvre)
+
+    cal = sub.add_parser("calibrate", help="the thesis's IMU calibration (4.3) on the "
+                         "sticks of a scenario's Rescuerunner boards: constants and pictures")
+    cal.add_argument("scenario", help="scenario YAML file")
+    cal.add_argument("--vessel", help="one vessel's board (default: every Rescuerunner's)")
+    cal.add_argument("--method", choices=("ellipsoid", "thesis"), default="ellipsoid",
+                     help="the magnetometer's fit: a least-squares ellipsoid (default) or the "
+                     "thesis's min/max per axis (Eqs. 4.7-4.12)")
+    cal.add_argument("--out", help="output folder (default runs/calibrate-NAME-TIMESTAMP)")
+    cal.set_defaults(func=cmd_calibrate)
 
     th = sub.add_parser("thesis", help="run the twelve simulation tests of thesis Table 6.1")
     th.add_argument("--out", help="output folder (default runs/thesis-TIMESTAMP)")

@@ -5,9 +5,10 @@ their sim socket (docs/firmware.md), in place of vessels/onboard.py.
 `FirmwareProcess` starts one, on free 127.0.0.1 ports, and stops it. `FirmwareBoard` gives a
 FirmwareProcess the interface of vessels.onboard's boards (handle, step, next_due_t and the
 pins), so fleet.boards can run either: the simulator feeds it NMEA sentences made from the
-boat's sensors (vessels.sensors, as the Python boards' fixes) and the handlebar's IR pulses,
-and reads back what hardware.h drives: relays, the potentiometer byte and the handlebar
-motor's direction (the BoardPin fields).
+boat's GPS (vessels.sensors, as the Python boards' fixes), its IMU stick's register values
+(vessels.imu, "I" lines that the process's I2C chips answer with), the handlebar's IR
+pulses, and its calibration as an EEPROM image; it reads back what hardware.h drives:
+relays, the potentiometer byte and the handlebar motor's direction (the BoardPin fields).
 """
 
 from __future__ import annotations
@@ -24,9 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from links.board_config import FAILSAFE_MS
+from links.board_config import FAILSAFE_MS, IMU_PERIOD_MS
+from vessels.compass import DROP_REASONS, Calibration
 from vessels.onboard import motor_stop_pulses
-from vessels.sensors import GpsImu, SensorSettings
+from vessels.sensors import BoardSensors
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "build" / "firmware"
@@ -44,8 +46,10 @@ class FirmwareError(RuntimeError):
     pass
 
 
-def executable(kind: str, role: str, failsafe_ms: int = FAILSAFE_MS) -> list[str]:
-    """The command line of one firmware process of `kind` ("sitl" or "simavr") and `role`."""
+def executable(kind: str, role: str, failsafe_ms: int = FAILSAFE_MS,
+               eeprom: bytes = b"") -> list[str]:
+    """The command line of one firmware process of `kind` ("sitl" or "simavr") and `role`,
+    its EEPROM starting with `eeprom`."""
     if kind == "sitl":
         need = SITL
         cmd = [str(SITL), "--role", role, "--port", "0", "--clock", "sim", "--failsafe-ms",
@@ -60,16 +64,17 @@ def executable(kind: str, role: str, failsafe_ms: int = FAILSAFE_MS) -> list[str
         raise FirmwareError(f"unknown firmware {kind!r}: sitl or simavr")
     if not need.exists() or not Path(cmd[0]).exists():
         raise FirmwareError(f"{need} is not built: run `make firmware`")
-    return cmd
+    return cmd + (["--eeprom", eeprom.hex()] if eeprom else [])
 
 
 class FirmwareProcess:
     """One firmware process on 127.0.0.1; a context manager that always stops it."""
 
-    def __init__(self, kind: str, role: str, failsafe_ms: int = FAILSAFE_MS):
+    def __init__(self, kind: str, role: str, failsafe_ms: int = FAILSAFE_MS,
+                 eeprom: bytes = b""):
         self.kind, self.role = kind, role
-        self.proc = subprocess.Popen(executable(kind, role, failsafe_ms), stdout=subprocess.PIPE,
-                                     stderr=subprocess.DEVNULL)
+        self.proc = subprocess.Popen(executable(kind, role, failsafe_ms, eeprom),
+                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
         try:
             self.port, self.sim_port = self._ports()
             self.sim = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -77,7 +82,10 @@ class FirmwareProcess:
             self.sim.settimeout(ANSWER_TIMEOUT_S)
             self.link = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # the protocol side
             self.link.bind(("127.0.0.1", 0))
-            self.command([f"T {BOOT_MS}"])  # setup() has run: the UARTs are listening
+            # setup() has run, the UARTs listen, and the stick was read (nothing converted
+            # yet: dropped) one IMU period before t = 0, so that its reads fall at t = 0,
+            # 0.02 s, ... as the Python boards' do
+            self.boot = self.command([f"T {BOOT_MS - IMU_PERIOD_MS}"])  # its outputs then
         except BaseException:
             self.close()
             raise
@@ -101,7 +109,7 @@ class FirmwareProcess:
         return BOOT_MS + round(1000 * t)
 
     def command(self, lines: list[str]) -> dict[str, str] | None:
-        """Send sim lines (G, C, P, T, O); with a T or O, the outputs it answers."""
+        """Send sim lines (G, I, P, T, O); with a T or O, the outputs it answers."""
         self.sim.sendto(("\n".join(lines) + "\n").encode("ascii"), ("127.0.0.1", self.sim_port))
         if not any(line[0] in "TO" for line in lines):
             return None
@@ -161,8 +169,11 @@ def rmc(lat_deg: float, lon_deg: float, sog_mps: float, course_deg: float) -> st
                 f"{sog_mps * KNOTS_PER_MPS:.2f},{course_deg % 360:.1f},010115,,,A")
 
 
-def hdt(heading_deg: float) -> str:
-    return nmea(f"HCHDT,{heading_deg % 360:.1f},T")
+def imu_line(counts: np.ndarray) -> str:
+    """The "I" sim line of a sample's nine counts, or of a stick off the bus (NaN)."""
+    if not np.all(np.isfinite(counts)):
+        return "I off"
+    return "I " + " ".join(str(int(c)) for c in counts)
 
 
 class FirmwareBoard:
@@ -171,37 +182,48 @@ class FirmwareBoard:
 
     TICK_S = 0.05  # the firmware's loop() runs at least this often in simulated time
 
-    def __init__(self, kind: str, role: str, rng: np.random.Generator,
-                 sensors: SensorSettings | None = None,
-                 failsafe_timeout_s: float = FAILSAFE_MS / 1000.0):
+    def __init__(self, kind: str, role: str, sensors: BoardSensors,
+                 failsafe_timeout_s: float = FAILSAFE_MS / 1000.0,
+                 calibration: Calibration | None = None):
+        """calibration: what its EEPROM holds (none: erased, an uncalibrated stick)."""
         self.role = role
-        self.fw = FirmwareProcess(kind, role, round(1000 * failsafe_timeout_s))
-        self.gps = GpsImu(rng, sensors or SensorSettings())
-        self.out: dict[str, str] = {}
+        eeprom = calibration.eeprom() if calibration is not None and role == "rr" else b""
+        self.fw = FirmwareProcess(kind, role, round(1000 * failsafe_timeout_s), eeprom)
+        self.sensors = sensors
+        self.out: dict[str, str] = self.fw.boot
         self.events: list[tuple[float, str, dict]] = []
         self.pulses_fed = 0
         self.next_tick_t = 0.0
+        self.dropping: str | None = None  # the reason of the run of dropped IMU samples
 
-    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, ir_pulses: int = 0) -> None:
-        """Advance to t: the sentences of a new fix, the handlebar's IR pulses since the last
-        step (ir_pulses counts them since power-up), the clock."""
+    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, truth: np.ndarray,
+             ir_pulses: int = 0) -> None:
+        """Advance to t: the sentences of a new fix, the stick's registers when it is read,
+        the handlebar's IR pulses since the last step (ir_pulses counts them since
+        power-up), the clock."""
         lines = []
-        if self.gps.step(t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
-            d = self.gps.data
+        fix, sample = self.sensors.step(t, lat_deg, lon_deg, sog_mps, cog_rad, truth)
+        if fix:
+            d = self.sensors.fix
             lines.append("G " + rmc(d.lat_e7 / 1e7, d.lon_e7 / 1e7, d.speed_cms / 100.0,
                                     math.degrees(cog_rad)))
-            if self.role == "rr":
-                lines.append("C " + hdt(d.heading_imu_deg))
+        if sample and self.role == "rr":
+            lines.append(imu_line(self.sensors.counts))
         lines += [*self._pulses(ir_pulses), f"T {self.fw.clock_ms(t)}"]
         self._outputs(t, self.fw.command(lines))
         self.next_tick_t = t + self.TICK_S
 
     def _outputs(self, t: float, out: dict[str, str]) -> None:
-        was = self.out.get("status", "-")
-        self.out = out
-        now = out.get("status", "-")
-        if ("F" in now) != ("F" in was):
-            self.events.append((t, "failsafe", {"state": "active" if "F" in now else "cleared"}))
+        was, self.out = self.out, out
+        if ("F" in out.get("status", "-")) != ("F" in was.get("status", "-")):
+            self.events.append((t, "failsafe", {"state": "active" if "F" in out["status"]
+                                                else "cleared"}))
+        rose = [r for r in DROP_REASONS
+                if int(out.get(f"imu_dropped_{r}", 0)) > int(was.get(f"imu_dropped_{r}", 0))]
+        dropping = rose[0] if rose else None  # the SITL's counters: a run, at its first
+        if dropping is not None and dropping != self.dropping:
+            self.events.append((t, "imu_dropped", {"reason": dropping}))
+        self.dropping = dropping
 
     def _pulses(self, ir_pulses: int | None) -> list[str]:
         """The sim line of the IR pulses since the last (ir_pulses counts since power-up)."""
@@ -220,7 +242,7 @@ class FirmwareBoard:
         return replies[-1] if replies else None
 
     def next_due_t(self) -> float:
-        return min(self.gps.next_fix_t, self.next_tick_t)
+        return min(self.sensors.next_due_t, self.next_tick_t)
 
     @property
     def pins(self) -> dict[str, int]:

@@ -17,8 +17,10 @@ boards this is four compiled calls a step, whatever the fleet.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -27,11 +29,14 @@ from fleet.autopilot.tables import ApState
 from fleet.boards import BoardSet, FirmwareBoards, ModelBoards, wire
 from fleet.controller import BoatSpec, Controller
 from fleet.geo import Origin
-from fleet.scenario import Links, Scenario, VesselConfig, start_ned
+from fleet.scenario import Links, Scenario, ScenarioError, VesselConfig, start_ned
 from fleet.world import World
-from links.board_config import EB_UDP_PORT, RR_UDP_PORT
+from links.board_config import COURSE_MIN_SPEED_CMS, EB_UDP_PORT, RR_UDP_PORT
 from links.network import LogField, NetCount, Node, SimNetwork
 from links.radio import RadioLinks, link_generators
+from vessels.calibration import fitted
+from vessels.compass import Calibration
+from vessels.imu import FAULT_KINDS, Imu, ImuSettings, declination_rad, earth_field
 from vessels.onboard import ROLE_EB, ROLE_RR
 from vessels.sensors import SensorSettings
 
@@ -112,21 +117,81 @@ class Topology:
                    [routers[i] for i in wifi], nodes)
 
 
+def sensor_settings(sc: Scenario) -> SensorSettings:
+    """The boards' GPS and IMU settings, with the Earth's field at the origin on the day."""
+    o = sc.links.onboard
+    i = o.imu
+    imu = ImuSettings(i.acc_offset_g, i.acc_scale_error, i.acc_noise_g, i.gyro_offset_dps,
+                      i.gyro_noise_dps, i.gyro_bias_walk_dps, i.mag_hard_iron_counts,
+                      i.mag_soft_iron, i.mag_noise_counts)
+    return SensorSettings(gps_rate_hz=o.gps_rate_hz, gps_sigma_m=o.gps_sigma_m,
+                          gps_speed_sigma_mps=o.gps_speed_sigma_mps, imu=imu,
+                          field_ned_nt=earth_field(sc.origin.lat, sc.origin.lon, sc.date))
+
+
+def calibrations(sc: Scenario, vessels: list[VesselConfig], boarded: list[int], imu: Imu,
+                 field_ned_nt) -> dict[int, Calibration]:
+    """Each Rescuerunner board's constants, as links.onboard.imu.calibration says (boards
+    not named in a calibration file stay uncalibrated)."""
+    how = sc.links.onboard.imu.calibration
+    rr = [k for k, i in enumerate(boarded) if vessels[i].type == "rescuerunner"]
+    if how == "none":
+        return {}
+    if how in ("procedure", "thesis"):
+        method = "ellipsoid" if how == "procedure" else "thesis"
+        return fitted(imu, rr, method, declination_rad(field_ned_nt), sc.seed)
+    try:
+        saved = json.loads(Path(how).read_text(encoding="utf-8"))["vessels"]
+        return {k: Calibration.from_json(saved[vessels[boarded[k]].id]) for k in rr
+                if vessels[boarded[k]].id in saved}
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ScenarioError([f"links.onboard.imu.calibration: cannot read {how}: {exc}"]) \
+            from None
+
+
+def imu_faults(sc: Scenario, vessels: list[VesselConfig],
+               boarded: list[int]) -> dict[int, tuple[int, float, float]]:
+    """links.onboard.imu.faults by board."""
+    board_of = {vessels[i].id: k for k, i in enumerate(boarded)}
+    out = {}
+    for f in sc.links.onboard.imu.faults:
+        if f.vessel not in board_of:
+            raise ScenarioError([f"links.onboard.imu.faults: {f.vessel!r} is not a networked "
+                                 f"Rescuerunner or a polled leader"])
+        out[board_of[f.vessel]] = (FAULT_KINDS.index(f.kind), f.at_s, f.at_s + f.duration_s)
+    return out
+
+
+def run_streams(sc: Scenario) -> list[np.random.SeedSequence]:
+    """The run's deterministic streams from its seed: the boards', then the links'."""
+    return np.random.SeedSequence(sc.seed).spawn(2)
+
+
+def board_generators(sc: Scenario, n: int) -> list[np.random.Generator]:
+    """Each board's generator (its GPS and IMU stick), board k the k-th boarded vessel."""
+    return [np.random.default_rng(s) for s in run_streams(sc)[0].spawn(n)]
+
+
 def build_boards(sc: Scenario, vessels: list[VesselConfig], top: Topology,
                  rngs: list[np.random.Generator], origin: Origin, radio: RadioLinks) -> BoardSet:
-    """The boards of the boarded vessels: the Python model's, or the firmware's processes."""
+    """The boards of the boarded vessels: the Python model's, or the firmware's processes;
+    their IMU sticks calibrated before the run."""
     o = sc.links.onboard
-    sensors = SensorSettings(gps_rate_hz=o.gps_rate_hz, gps_sigma_m=o.gps_sigma_m,
-                             gps_speed_sigma_mps=o.gps_speed_sigma_mps,
-                             imu_sigma_deg=o.imu_sigma_deg)
+    sensors = sensor_settings(sc)
     board_vessels = np.array(top.boarded, dtype=np.int64)
     outputs = np.array([i if i in top.networked else -1 for i in top.boarded], dtype=np.int64)
     egoboat = [vessels[i].type == "egoboat" for i in top.boarded]
+    faults = imu_faults(sc, vessels, top.boarded)
     if o.firmware == "python":
-        return ModelBoards([ROLE_EB if eb else ROLE_RR for eb in egoboat], board_vessels,
-                           outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio)
+        boards = ModelBoards([ROLE_EB if eb else ROLE_RR for eb in egoboat], board_vessels,
+                             outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio, faults)
+        boards.table.calibrate(calibrations(sc, vessels, top.boarded, boards.table.imu,
+                                            sensors.field_ned_nt))
+        return boards
     return FirmwareBoards(o.firmware, ["eb" if eb else "rr" for eb in egoboat], board_vessels,
-                          outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio)
+                          outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio, faults,
+                          lambda imu: calibrations(sc, vessels, top.boarded, imu,
+                                                   sensors.field_ned_nt))
 
 
 def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, top: Topology,
@@ -174,15 +239,11 @@ class NetworkedLoop:
         self.node_of = {i: node_name(vessels[i]) for i in top.boarded}
         self.vessel_of_node = {n: i for i, n in self.node_of.items()}
 
-        # Deterministic streams: boards first, then links, from the run's seed.
-        board_seq, link_seq = np.random.SeedSequence(sc.seed).spawn(2)
         params = [sc.links.per_link.get(vessels[i].id, sc.links.radio) for i in top.wifi]
-        self.radio = RadioLinks(params, link_generators(link_seq, len(top.wifi)))
+        self.radio = RadioLinks(params, link_generators(run_streams(sc)[1], len(top.wifi)))
         self.net = SimNetwork(top.nodes, self.radio, np.array([top.wifi, top.routers]),
                               world.eta, world.world_vel)
-        self.boards = build_boards(sc, vessels, top,
-                                   [np.random.default_rng(s)
-                                    for s in board_seq.spawn(len(top.boarded))],
+        self.boards = build_boards(sc, vessels, top, board_generators(sc, len(top.boarded)),
                                    self.origin, self.radio)
         self.controller = build_controller(sc, vessels, world, top, plan_of, self.origin,
                                            mission_capacity)
@@ -197,6 +258,11 @@ class NetworkedLoop:
         # Per link and 10 m range bin: datagrams sent and lost, for loss_pct_by_range.
         self.range_sent = np.zeros((len(top.wifi), 32), dtype=np.int64)
         self.range_lost = np.zeros_like(self.range_sent)
+        # Per board: (IMU heading, GPS course) errors against the true heading, squared and
+        # summed, their largest, and the steps counted (the course only while moving).
+        self.heading_sq = np.zeros((2, len(top.boarded)))
+        self.heading_max = np.zeros((2, len(top.boarded)))
+        self.heading_n = np.zeros((2, len(top.boarded)))
 
     def close(self) -> None:
         """Stop the firmware processes, if any."""
@@ -229,7 +295,37 @@ class NetworkedLoop:
         self.radio.refill()
         self.boards.exchange(t, net, self.controller, w, command)
         net.check()
+        self._heading_errors()
         self._collect(link_log)
+
+    def _heading_errors(self) -> None:
+        """Each board's IMU heading and GPS course against its vessel's true heading now
+        (the course counted above COURSE_MIN_SPEED_CMS, where the board takes it)."""
+        w, k = self.world, self.board_vessels
+        error = self.boards.headings() - np.degrees(w.eta[k, 2])
+        error = np.abs((error + 180.0) % 360.0 - 180.0)
+        error[1, w.sog[k] < COURSE_MIN_SPEED_CMS / 100.0] = np.nan
+        seen = np.isfinite(error)
+        error = np.where(seen, error, 0.0)
+        self.heading_sq += error * error
+        np.maximum(self.heading_max, error, out=self.heading_max)
+        self.heading_n += seen
+
+    def heading_metrics(self) -> dict[str, dict]:
+        """metrics.json's heading entries of each boarded vessel: IMU and GPS-course errors
+        against the truth (rms and max, degrees) over the steps each had one."""
+        out = {}
+        for b, i in enumerate(self.board_vessels.tolist()):
+            entry = {}
+            for s, source in enumerate(("imu", "gps_course")):
+                n = self.heading_n[s, b]
+                if n:
+                    entry[f"heading_error_{source}_rms_deg"] = round(
+                        float(np.sqrt(self.heading_sq[s, b] / n)), 3)
+                    entry[f"heading_error_{source}_max_deg"] = round(
+                        float(self.heading_max[s, b]), 3)
+            out[i] = entry
+        return out
 
     def _collect(self, link_log) -> None:
         """The step's events, and its Wi-Fi records into the range bins and link_log."""

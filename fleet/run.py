@@ -209,6 +209,8 @@ class Run:
             "vessels": self.metrics.summary(ap.count, ap.followers),
         }
         if self.networked is not None:
+            for i, entry in self.networked.heading_metrics().items():
+                metrics["vessels"][self.ids[i]].update(entry)
             metrics["links"] = self.networked.link_metrics()
             metrics["datagrams_truncated"] = self.networked.net.truncated
         if self.out_dir is not None:

@@ -8,6 +8,7 @@ NED metres from the origin (x north, y east) or geodetic {lat, lon}.
 
 from __future__ import annotations
 
+import datetime
 import math
 import re
 from pathlib import Path
@@ -171,6 +172,38 @@ class ControllerSettings(Strict):
         0.05, ge=0, description="after polling, wait this long for the answers, then steer")
 
 
+class ImuFaultSpec(Strict):
+    """A fault of one boat's IMU stick, for a while (the boards count and drop what it
+    gives and log `imu_dropped`)."""
+
+    vessel: str
+    kind: Literal["stuck_gyro", "unread", "saturated"]
+    at_s: float = Field(ge=0)
+    duration_s: float = Field(math.inf, gt=0)
+
+
+class ImuConfig(Strict):
+    """The Rescuerunners' IMU sticks (vessels/imu.py): the chips' errors, 1 sigma per axis,
+    drawn per boat from the run's seed, and how the boards are calibrated."""
+
+    acc_offset_g: float = Field(0.02, ge=0, le=1)
+    acc_scale_error: float = Field(0.02, ge=0, le=0.5)
+    acc_noise_g: float = Field(0.01, ge=0, le=1)
+    gyro_offset_dps: float = Field(1.0, ge=0, le=100)
+    gyro_noise_dps: float = Field(0.38, gt=0, le=50, description="a live gyro always shows "
+                                  "noise: one whose registers repeat for 1 s is taken as stuck")
+    gyro_bias_walk_dps: float = Field(0.01, ge=0, le=10, description="per sqrt(s)")
+    mag_hard_iron_counts: float = Field(40.0, ge=0, le=1000)
+    mag_soft_iron: float = Field(0.05, ge=0, le=0.5)
+    mag_noise_counts: float = Field(2.0, ge=0, le=100)
+    calibration: str = Field(
+        "procedure", description="procedure: each boat's stick is calibrated as the thesis "
+        "did it before the run (vessels/calibration.py, ellipsoid fit); thesis: the same with "
+        "the thesis's min/max magnetometer fit; none: uncalibrated; or a calibration.json that "
+        "`fleet calibrate` wrote (relative to the scenario file)")
+    faults: list[ImuFaultSpec] = []
+
+
 class OnboardSettings(Strict):
     failsafe_timeout_s: float = Field(
         FAILSAFE_MS / 1000.0, gt=0, description="automatic mode without setNav this long: "
@@ -178,7 +211,7 @@ class OnboardSettings(Strict):
     gps_rate_hz: float = Field(5.0, gt=0, le=50)
     gps_sigma_m: float = Field(1.5, ge=0)
     gps_speed_sigma_mps: float = Field(0.05, ge=0)
-    imu_sigma_deg: float = Field(2.0, ge=0)
+    imu: ImuConfig = ImuConfig()
     firmware: Literal["python", "sitl", "simavr"] = Field(
         "python", description="what runs the boards: the Python model (vessels/onboard.py), "
         "the real firmware as host processes, or its AVR image under simavr (make firmware)")
@@ -242,6 +275,9 @@ class Scenario(Strict):
     duration: float = Field(gt=0, le=7 * 24 * 3600, description="seconds")
     dt: float = Field(0.02, gt=0, le=0.1, description="physics step, seconds")
     origin: Geodetic = Geodetic(lat=57.6742, lon=11.8385)  # Långedrag, thesis 6.2
+    date: datetime.date = Field(
+        datetime.date(2015, 6, 1), description="the day of the run: the Earth's magnetic field "
+        "at the origin is the World Magnetic Model's for it")
     environment: Environment = Environment()
     vessels: list[VesselConfig] = []
     groups: list[Group] = []

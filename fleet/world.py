@@ -16,6 +16,7 @@ Frames: local NED, x north, y east, psi clockwise from north.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -52,12 +53,13 @@ class BlowUp(RuntimeError):
 
 
 @njit(cache=True, parallel=True)
-def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, world_vel,
-             sea_p, sea_now):
+def _physics(eta, nu, nu_rate, hull, prop_p, prop_s, command, current_x, current_y, dt,
+             world_vel, sea_p, sea_now):
     """Actuators, jet forces, wind and wave drift (sea_now, a SeaNow column), hull dynamics;
     integrates nu over the step (Heun's method, the step's forces held: second order, so a
-    hull spinning and sliding without damping keeps its kinetic energy); the world-frame
-    velocity R(psi) nu for the pose step. Each vessel on its own: shared among the threads."""
+    hull spinning and sliding without damping keeps its kinetic energy) and keeps the step's
+    mean d nu / dt in nu_rate (what an accelerometer feels); the world-frame velocity
+    R(psi) nu for the pose step. Each vessel on its own: shared among the threads."""
     sea_on = sea_now[SeaNow.ON] != 0.0
     wind_x, wind_y = sea_now[SeaNow.WIND_X], sea_now[SeaNow.WIND_Y]
     drift_x, drift_y = sea_now[SeaNow.DRIFT_X], sea_now[SeaNow.DRIFT_Y]
@@ -84,9 +86,12 @@ def _physics(eta, nu, hull, prop_p, prop_s, command, current_x, current_y, dt, w
         du, dv, dr = nu_dot(hull, i, u, v, r, u_c, v_c, tau_x, tau_y, tau_n)
         du2, dv2, dr2 = nu_dot(hull, i, u + du * dt, v + dv * dt, r + dr * dt, u_c, v_c, tau_x,
                                tau_y, tau_n)
-        nu[i, 0] = u + 0.5 * (du + du2) * dt
-        nu[i, 1] = v + 0.5 * (dv + dv2) * dt
-        nu[i, 2] = r + 0.5 * (dr + dr2) * dt
+        nu_rate[i, 0] = 0.5 * (du + du2)
+        nu_rate[i, 1] = 0.5 * (dv + dv2)
+        nu_rate[i, 2] = 0.5 * (dr + dr2)
+        nu[i, 0] = u + nu_rate[i, 0] * dt
+        nu[i, 1] = v + nu_rate[i, 1] * dt
+        nu[i, 2] = r + nu_rate[i, 2] * dt
         world_vel[i, 0] = nu[i, 0] * c - nu[i, 1] * s
         world_vel[i, 1] = nu[i, 0] * s + nu[i, 1] * c
 
@@ -111,11 +116,11 @@ def _drift(eta, nu, world_vel, dt, speed_limit):
 
 
 @njit(cache=True, parallel=True)
-def _vertical(eta, nu, vert_p, vert, waves, phasor, last, surface, sample, t, dt):
+def _vertical(eta, nu, vert_p, vert, heave_acc, waves, phasor, last, surface, sample, t, dt):
     """Heave, roll and pitch of the 6-DOF vessels toward the wave surface at their CG,
     surface[i] = (zeta, d zeta/dx, d zeta/dy), sampled afresh at time t when `sample`
-    (fleet.environment.wave_following) and held between; returns the first vessel that
-    capsized, or -1."""
+    (fleet.environment.wave_following) and held between, and the step's heave acceleration;
+    returns the first vessel that capsized, or -1."""
     n = eta.shape[0]
     capsized = np.full(n, False)
     for i in prange(n):
@@ -126,8 +131,10 @@ def _vertical(eta, nu, vert_p, vert, waves, phasor, last, surface, sample, t, dt
                 waves, phasor, last, i, eta[i, 0], eta[i, 1], t)
         zeta, sx, sy = surface[i, 0], surface[i, 1], surface[i, 2]
         c, s = math.cos(eta[i, 2]), math.sin(eta[i, 2])
+        w = vert[i, 3]
         vertical_step(vert_p, i, vert, dt, zeta, sx * c + sy * s, -sx * s + sy * c,
                       nu[i, 0], nu[i, 2])
+        heave_acc[i] = (vert[i, 3] - w) / dt
         capsized[i] = not (abs(vert[i, 1]) < CAPSIZE_ROLL_RAD
                            and abs(vert[i, 2]) < CAPSIZE_PITCH_RAD
                            and abs(vert[i, 0]) < HEAVE_LIMIT_M)  # NaN included
@@ -145,6 +152,18 @@ def _first_bad(eta, nu, speed_limit):
                 and math.isfinite(eta[i, 0] + eta[i, 1] + eta[i, 2] + nu[i, 2])):
             return i
     return -1
+
+
+class Plant(NamedTuple):
+    """The world's state arrays that the boards' sensors read, handed to compiled code as
+    one (fleet.boards): pose, body velocity and its rate, 6-DOF motions."""
+
+    eta: np.ndarray  # (n, 3): x, y, psi
+    nu: np.ndarray  # (n, 3): u, v, r
+    nu_dot: np.ndarray  # (n, 3): the last step's mean d nu / dt
+    vert: np.ndarray  # (n, 6): z, phi, theta, w, p, q (zero for 3-DOF vessels)
+    heave_acc: np.ndarray  # (n,): d w / dt over the last step
+    world_vel: np.ndarray  # (n, 2): NED velocity
 
 
 def actuation(n: int, engine_on: np.ndarray) -> np.ndarray:
@@ -192,10 +211,14 @@ class World:
             else Vertical.zeros(0)
         self.any_six_dof = bool(np.any(six_dof))
         self.vert = np.zeros((n, 6))  # z, phi, theta, w, p, q of the 6-DOF vessels
+        self.nu_dot = np.zeros((n, 3))
+        self.heave_acc = np.zeros(n)
         self._phasor = np.zeros((2, n, self.sea.waves.shape[1]))  # their waves' phases
         self._last = np.full((n, 4), -1.0)
         self._surface = np.zeros((n, 3))  # the surface under each, as last sampled
         self._elevation = np.zeros(n)
+        self.plant = Plant(self.eta, self.nu, self.nu_dot, self.vert, self.heave_acc,
+                           self.world_vel)
 
     def wave_elevation(self) -> np.ndarray:
         """The surface elevation at each vessel now (m, up)."""
@@ -212,8 +235,8 @@ class World:
         dt, sea = self.dt, self.sea
         if self.sea_now[SeaNow.ON]:
             self.sea_now[SeaNow.WIND_X], self.sea_now[SeaNow.WIND_Y] = sea.wind_ned(self.t)
-        _physics(self.eta, self.nu, self.hull, self.prop.params, self.prop.state, command,
-                 self.current[0], self.current[1], dt, self.world_vel, self.sea_p,
+        _physics(self.eta, self.nu, self.nu_dot, self.hull, self.prop.params, self.prop.state,
+                 command, self.current[0], self.current[1], dt, self.world_vel, self.sea_p,
                  self.sea_now)
         if self.contacts.may_touch(self.eta, self.world_vel, dt):
             contacts = self.contacts.step(self.eta, self.nu, self.world_vel, dt)
@@ -226,8 +249,8 @@ class World:
         self.t = self.steps * dt
         capsized = -1
         if self.any_six_dof:
-            capsized = _vertical(self.eta, self.nu, self.vert_p, self.vert, sea.waves,
-                                 self._phasor, self._last, self._surface,
+            capsized = _vertical(self.eta, self.nu, self.vert_p, self.vert, self.heave_acc,
+                                 sea.waves, self._phasor, self._last, self._surface,
                                  self.steps % SURFACE_EVERY_STEPS == 1, self.t, dt)
         if capsized >= 0 and bad < 0:
             roll, pitch = np.degrees(self.vert[capsized, 1:3])

@@ -21,3 +21,19 @@ POT_E4_OHM_OFFSET = 957
 POT_E4_OHM_PER_BYTE = 308
 # The steering initialisation: to the left stop for two half sweeps, then count back.
 INIT_LEFT_MS = 2 * 1000 * 1000 * STEERING_LIMIT_DEG // HANDLEBAR_RATE_MDEG_S
+# The IMU stick (thesis chapter 4): read every IMU_PERIOD_MS; its chips' I2C addresses and
+# scales; the processing's constants (vessels.compass, firmware/core/compass.cpp).
+IMU_PERIOD_MS = 20
+ADXL345_ADDRESS = 0x53
+ITG3200_ADDRESS = 0x68
+HMC5843_ADDRESS = 0x1E
+ACC_E7_G_PER_LSB = 39063  # thesis Eq. 4.1: gamma = 0.0039063 g per LSB
+ACC_MAX_COUNTS = 4095  # ADXL345 at full resolution, +-16 g
+GYRO_E3_LSB_PER_DPS = 14375  # ITG3200: 14.375 LSB per deg/s
+GYRO_MAX_COUNTS = 32767
+MAG_LSB_PER_GAUSS = 1300  # HMC5843 at gain 1 (+-1.0 Ga)
+MAG_MAX_COUNTS = 2047
+MAG_OVERFLOW_COUNTS = -4096
+IMU_LP_ALPHA_PERMILLE = 500  # Eq. 4.15's alpha
+IMU_COMPLEMENTARY_PERMILLE = 980  # Eqs. 4.16-4.17's beta and zeta
+IMU_STUCK_SAMPLES = 50  # gyro registers unchanged this many samples: stuck

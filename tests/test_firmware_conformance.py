@@ -13,15 +13,18 @@ import pytest
 from conftest import ROOT, needs_firmware
 from handlebar import Handlebar
 
-from fleet.firmware import FirmwareProcess, hdt, rmc
+from fleet.firmware import FirmwareProcess, rmc
 from links.arduino import MAX_DATAGRAM
+from vessels.imu import ImuSettings, at_rest
 from vessels.onboard import EgoBoatBoard, RescuerunnerBoard
 from vessels.sensors import SensorSettings
 
 SEQUENCES = json.loads((ROOT / "tests" / "vectors" / "onboard_sequences.json").read_text())
 PROTOCOL = json.loads((ROOT / "tests" / "vectors" / "arduino_protocol.json").read_text())
 POS = SEQUENCES["position"]
-QUIET = SensorSettings(gps_sigma_m=0.0, gps_speed_sigma_mps=0.0, imu_sigma_deg=0.0)
+# noise-free sensors, a stick without errors in a field without declination
+QUIET = SensorSettings(gps_sigma_m=0.0, gps_speed_sigma_mps=0.0, imu=ImuSettings(*[0.0] * 9),
+                       field_ned_nt=(16000.0, 0.0, 48000.0))
 WINDOW_S = 0.01  # firmware: a request is sent at t and handled by t + WINDOW_S
 TICK_S = 0.01  # every implementation and its handlebar advance in steps of this
 SENSORS_S = 0.15  # the GPS sentence takes 80 ms at 9600 baud: t = 0 comes after it
@@ -64,7 +67,7 @@ class PythonModel(Implementation):
 
     def _step(self, t, pulses):
         self.b.step(t, POS["lat"], POS["lon"], POS["sog_mps"], math.radians(POS["cog_deg"]),
-                    math.radians(POS["psi_deg"]), pulses)
+                    at_rest(math.radians(POS["psi_deg"])), pulses)
 
     def request(self, t, d):
         self.advance(t)
@@ -93,7 +96,7 @@ class Firmware(Implementation):
         self.out = {}
         self.pulses_fed = 0
         self.fw.command(["G " + rmc(POS["lat"], POS["lon"], POS["sog_mps"], POS["cog_deg"]),
-                         "C " + hdt(POS["psi_deg"]), f"T {self.fw.clock_ms(SENSORS_S)}"])
+                         f"T {self.fw.clock_ms(SENSORS_S)}"])
 
     def _step(self, t, pulses):
         lines = [f"P {pulses - self.pulses_fed}", f"T {self.fw.clock_ms(t + SENSORS_S)}"]
@@ -146,6 +149,14 @@ def run_sequence(impl, seq):
     return seen
 
 
+def without_heading(answer: bytes | None) -> list[bytes] | None:
+    """An answer's fields (docs/protocol.md), a data line's less its IMU heading."""
+    if answer is None:
+        return None
+    fields = answer.split(b"/")
+    return fields[:4] + fields[5:] if len(fields) == 6 else fields
+
+
 def make(kind, role):
     return PythonModel(role) if kind == "python" else Firmware(kind, role)
 
@@ -165,8 +176,10 @@ def test_sequences_agree_across_python_sitl_and_avr(seq):
         assert py["reply"] == (None if want is None else want.encode()), want_step
     for kind in ("sitl", "simavr"):
         for py, fw in zip(results["python"], results[kind], strict=True):
-            assert fw["reply"] == py["reply"], (kind, py["t"])
-            assert fw["data"] == py["data"], (kind, py["t"])
+            # the answers but for a data line's IMU heading: the stick and its fusion have
+            # vectors of their own (tests/test_compass.py); here no IMU feeds the firmware
+            assert without_heading(fw["reply"]) == without_heading(py["reply"]), (kind, py["t"])
+            assert without_heading(fw["data"]) == without_heading(py["data"]), (kind, py["t"])
             assert fw["outputs"] == py["outputs"], (kind, py["t"])
             if kind == "sitl" and py["target_deg"] is not None:
                 assert fw["target_deg"] == py["target_deg"], (kind, py["t"])
@@ -192,7 +205,7 @@ def test_every_protocol_vector_is_answered_or_rejected_alike(kind, role):
     reference = PythonModel(role)
     expected = [(datagram(v), reference.request(0.05 * k, datagram(v)))
                 for k, v in enumerate(PROTOCOL["parse"])]
-    assert [a for _, a in answers] == [a for _, a in expected]
+    assert [without_heading(a) for _, a in answers] == [without_heading(a) for _, a in expected]
     if rejected is not None:
         assert rejected == reference.rejected()
     assert sum(reference.rejected().values()) >= sum(1 for v in PROTOCOL["parse"]

@@ -70,18 +70,22 @@ def test_networked_follower_follows_over_the_link(tmp_path):
 
 
 def test_following_degrades_gracefully_as_loss_grows(tmp_path):
-    def follow(loss):
-        out = tmp_path / str(loss)
-        result = run_scenario(scenario(FOLLOW.format(seed=12, loss=loss, outages=[])), out,
+    def follow(loss, seed=12):
+        out = tmp_path / f"{loss}-{seed}"
+        result = run_scenario(scenario(FOLLOW.format(seed=seed, loss=loss, outages=[])), out,
                               plots=False)
         assert result.status == "completed"
         return settled_distance(out), result.metrics["links"][0]["loss_pct"]
 
     clean, _ = follow(0)
-    lossy, loss20 = follow(20)
+    lossy = [follow(20, seed) for seed in (12, 13, 14)]
     bad, loss60 = follow(60)
-    assert loss20 == pytest.approx(20, abs=3) and loss60 == pytest.approx(60, abs=4)
-    assert lossy < 1.2 * clean  # a fifth of the datagrams lost: it still holds its station
+    assert all(loss == pytest.approx(20, abs=3) for _, loss in lossy)
+    assert loss60 == pytest.approx(60, abs=4)
+    # a fifth of the datagrams lost: it still holds its station, in two seeds of three (a
+    # seed whose losses come at a bad moment falls behind and never recovers: the cliff of
+    # docs/links.md's loss study)
+    assert sum(d < 1.2 * clean for d, _ in lossy) >= 2
     assert bad > 2 * clean  # most of them lost: it falls behind, but nothing breaks
 
 

@@ -8,13 +8,17 @@ import pytest
 from conftest import ROOT
 from handlebar import Handlebar
 
+from vessels.imu import ImuSettings, at_rest
 from vessels.onboard import BoardInt, EgoBoatBoard, RescuerunnerBoard
 from vessels.sensors import SensorSettings
 
 pytestmark = pytest.mark.boundscheck  # also run with NUMBA_BOUNDSCHECK=1
 
 DOC = json.loads((ROOT / "tests" / "vectors" / "onboard_sequences.json").read_text())
-QUIET = SensorSettings(gps_sigma_m=0.0, gps_speed_sigma_mps=0.0, imu_sigma_deg=0.0)
+# noise-free sensors, a stick without errors in a field without declination
+QUIET = SensorSettings(gps_sigma_m=0.0, gps_speed_sigma_mps=0.0, imu=ImuSettings(*[0.0] * 9),
+                       field_ned_nt=(16000.0, 0.0, 48000.0))
+STILL = at_rest(0.0)
 TICK_S = 0.01  # the board and its handlebar advance in steps of this
 
 
@@ -39,7 +43,7 @@ def advance(b, bar, t_from, t_to):
         pins = b.pins
         pulses = bar.advance(TICK_S, pins["motor"], bool(pins["steering_auto"]))
         b.step(t, p["lat"], p["lon"], p["sog_mps"], math.radians(p["cog_deg"]),
-               math.radians(p["psi_deg"]), pulses)
+               at_rest(math.radians(p["psi_deg"])), pulses)
         if t >= t_to - 1e-9:
             return
 
@@ -62,7 +66,7 @@ def test_failsafe_is_an_event_with_its_silence():
     b = board("rr")
     b.handle(0.0, b"RRrelayAut")
     for k in range(30):
-        b.step(k * 0.1, 57.0, 11.0, 0.0, 0.0, 0.0)
+        b.step(k * 0.1, 57.0, 11.0, 0.0, 0.0, STILL)
     kinds = [(e[1], e[2]["state"]) for e in b.events]
     assert b.pins["pot"] == 26  # idle
     assert kinds == [("failsafe", "active")]
@@ -74,13 +78,14 @@ def test_gps_fixes_come_at_their_rate_with_noise_and_course_only_when_moving():
     fixes = set()
     for k in range(100):  # 10 s at 10 Hz, moving north-east at 3 m/s, then still
         moving = k < 50
-        b.step(k * 0.1, 57.0, 11.0, 3.0 if moving else 0.0, math.radians(45), 0.0)
-        fixes.add(b.data)
+        b.step(k * 0.1, 57.0, 11.0, 3.0 if moving else 0.0, math.radians(45), STILL)
+        d = b.data  # position and speed (the IMU heading has noise of its own)
+        fixes.add((d.lon_e7, d.lat_e7, d.speed_cms))
     assert 19 <= len(fixes) <= 21  # 2 Hz over 10 s
     assert b.data.heading_deg == 45  # the course held from the last fix while moving
     errors_m = []
     for k in range(100, 2100):  # 200 s still: 400 fixes
-        b.step(k * 0.1, 57.0, 11.0, 0.0, 0.0, 0.0)
+        b.step(k * 0.1, 57.0, 11.0, 0.0, 0.0, STILL)
         if k % 5 == 0:
             errors_m.append((b.data.lat_e7 - 570000000) / 1e7 * 111320)
     assert np.std(errors_m) == pytest.approx(1.5, rel=0.2)

@@ -5,7 +5,8 @@ Rescuerunner boards: relays (handlebar or digital throttle; rider or motor steer
 start (the crank) and stop, the steering initialisation (the motor drives the handlebar to
 its left stop for INIT_LEFT_MS, then counts IR pulses back to the centre), setNav targets
 chased by the handlebar motor on the pulse count within half a pulse, a link-loss failsafe,
-GPS fixes and an IMU heading (vessels.sensors), and the replies of docs/protocol.md.
+GPS fixes (vessels.sensors), the IMU stick read every IMU_PERIOD_MS (vessels.imu) and fused
+into the tilt-compensated heading (vessels.compass), and the replies of docs/protocol.md.
 Ego-boat boards: EBconnect and EB_getData. Their constants are links.board_config's
 (firmware/core/config.h). Neither does I/O.
 
@@ -39,6 +40,14 @@ from links.board_config import (
 )
 from links.compiled import leaf
 from links.table import Fields
+from vessels.compass import (
+    DROP_REASONS,
+    Calibration,
+    CompassState,
+    compass_tables,
+    compass_update,
+)
+from vessels.imu import Imu, ImuState, ImuTables, imu_read
 from vessels.sensors import SensorFix, SensorFloat, Sensors, SensorSettings, SensorTables, sense
 from vessels.waterjet import throttle_pct_to_pot_byte
 
@@ -78,7 +87,7 @@ class BoardInt(Fields):
     LAT_E7 = "1e-7 deg", "the last fix's latitude"
     SPEED_CMS = "cm/s", "the last fix's speed over ground"
     COURSE_DEG = "deg", "the last GPS course (held while too slow to have one)"
-    IMU_DEG = "deg", "the last IMU heading"
+    IMU_DEG = "deg", "the tilt-compensated compass's heading (vessels.compass)"
 
 
 class BoardReject(Fields):
@@ -112,14 +121,18 @@ class BoardTables(NamedTuple):
     i: np.ndarray  # BoardInt
     rejects: np.ndarray  # BoardReject
     pins: np.ndarray  # BoardPin
-    sensors: SensorTables  # vessels.sensors
+    sensors: SensorTables  # vessels.sensors: the GPS
+    imu: ImuTables  # vessels.imu: the IMU stick
+    cal: np.ndarray  # vessels.compass.CalField
+    compass: np.ndarray  # vessels.compass.CompassState
     events: np.ndarray  # (rows, 4): t, kind, board, value
     event_count: np.ndarray  # (1,): events written since the last take_events
     reply: np.ndarray  # uint8: a board's answer
 
 
-# Events: rows (t, kind, board, value) of a float buffer.
-FAILSAFE_ACTIVE, FAILSAFE_CLEARED = 0, 1
+# Events: rows (t, kind, board, value) of a float buffer; IMU_DROPPED's value is the reason
+# (vessels.compass.DROP_REASONS), at the first of a run of dropped samples.
+FAILSAFE_ACTIVE, FAILSAFE_CLEARED, IMU_DROPPED = 0, 1, 2
 
 
 # -- compiled ---------------------------------------------------------------------------------
@@ -279,11 +292,12 @@ def board_handle(b, k, t, buf, n, ir_pulses):
 
 
 @leaf
-def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, ir_pulses):
+def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, truth, ir_pulses):
     """Board k at t (Rescuerunner::loop): the handlebar's IR pulses since power-up counted,
-    the timers, a fix from its sensors on the true pose, the outputs. Returns the silence
-    (s) when the failsafe fires now, else NaN: the caller records the event (so boards can
-    step in parallel)."""
+    the timers, a GPS fix on the true position, the IMU stick on what it sees (truth, a
+    vessels.imu.Truth row) fused into the heading, the outputs. Returns (the silence in s
+    when the failsafe fires now, else NaN; the drop reason when a run of dropped IMU samples
+    begins now, else -1): the caller records the events (so boards can step in parallel)."""
     board_count_pulses(b, k, ir_pulses)
     bf, bi = b.f, b.i
     fired = np.nan
@@ -305,16 +319,34 @@ def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, ir_pulses):
         bi[BoardInt.FAILSAFE, k] = 1
         fired = silence
     s = b.sensors
-    if sense(s, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):  # a fix, as parsed
+    if sense(s, k, t, lat_deg, lon_deg, sog_mps, cog_rad):  # a fix, as parsed
         fix = s.fix
         bi[BoardInt.LON_E7, k], bi[BoardInt.LAT_E7, k] = fix[SensorFix.LON_E7, k], \
             fix[SensorFix.LAT_E7, k]
         bi[BoardInt.SPEED_CMS, k] = fix[SensorFix.SPEED_CMS, k]
         if fix[SensorFix.SPEED_CMS, k] >= COURSE_MIN_SPEED_CMS:
             bi[BoardInt.COURSE_DEG, k] = fix[SensorFix.COURSE_DEG, k]
-        bi[BoardInt.IMU_DEG, k] = fix[SensorFix.HEADING_DEG, k]
+    dropped = -1
+    if bi[BoardInt.ROLE, k] == ROLE_RR and imu_read(b.imu, k, t, truth):
+        was = b.compass[CompassState.LAST_DROP, k]
+        dropped = compass_update(b.cal, b.compass, k, b.imu.s[ImuState.SAMPLE_MS, k], b.imu.s,
+                                 ImuState.AX, bi[BoardInt.SPEED_CMS, k] / 100.0)
+        if dropped >= 0 and was == dropped + 1:
+            dropped = -1  # the run goes on: reported at its first sample
+        heading = b.compass[CompassState.HEADING_DEG, k]
+        if heading >= 0:
+            bi[BoardInt.IMU_DEG, k] = heading
     _drive_outputs(b, k)
-    return fired
+    return fired, dropped
+
+
+@njit(cache=True, inline="always")
+def board_report(b, t, k, fired, dropped):
+    """The events of board_step's answer (fired, dropped) at t."""
+    if not math.isnan(fired):
+        board_event(b, t, FAILSAFE_ACTIVE, k, fired)
+    if dropped >= 0:
+        board_event(b, t, IMU_DROPPED, k, dropped)
 
 
 @njit(cache=True, inline="always")
@@ -323,6 +355,8 @@ def board_next_due(b, k, t):
     or the next world step (t) while the handlebar motor runs or has a target to chase."""
     bf, bi = b.f, b.i
     due = b.sensors.f[SensorFloat.NEXT_FIX_T, k]
+    if bi[BoardInt.ROLE, k] == ROLE_RR:
+        due = min(due, max(b.imu.s[ImuState.NEXT_MS, k], 0.0) / 1000.0)
     if bi[BoardInt.MOTOR, k] != 0 or bi[BoardInt.INIT_PHASE, k] != INIT_NONE:
         return t
     if bi[BoardInt.STEERING_AUTO, k] and abs(1000 * board_handlebar_deg(bi, k)
@@ -338,13 +372,18 @@ def board_next_due(b, k, t):
 # -- the table --------------------------------------------------------------------------------
 class Boards:
     """Every board of a run, one column each, with its sensors. Its events (a failsafe firing
-    at a step, clearing at a setNav) are at most two per board between two take_events calls:
-    the buffer holds that."""
+    at a step, clearing at a setNav, a run of IMU samples dropped) are at most three per board
+    between two take_events calls: the buffer holds that."""
 
     def __init__(self, roles: list[int], rngs: list[np.random.Generator],
-                 sensors: SensorSettings, failsafe_timeout_s: float = FAILSAFE_MS / 1000.0):
+                 sensors: SensorSettings, failsafe_timeout_s: float = FAILSAFE_MS / 1000.0,
+                 imu_faults: dict[int, tuple[int, float, float]] | None = None):
+        """The sticks start uncalibrated (`calibrate`); imu_faults: board -> (a
+        vessels.imu.FAULT_KINDS index, from, to in s)."""
         n = len(roles)
         self.sensors = Sensors(rngs, sensors)
+        self.imu = Imu(rngs, sensors.imu, sensors.field_ned_nt, imu_faults)
+        self.cal, self.compass = compass_tables([Calibration()] * n)
         f = BoardFloat.zeros(n)
         f[BoardFloat.LAST_SET_NAV_T] = -math.inf
         f[BoardFloat.FAILSAFE_TIMEOUT] = failsafe_timeout_s
@@ -353,9 +392,10 @@ class Boards:
         self.f, self.i = f, i
         self.rejects = BoardReject.zeros(n, dtype=np.int64)
         self.pins = BoardPin.zeros(n, dtype=np.int64)
-        self.events = np.zeros((2 * n + 16, 4))
+        self.events = np.zeros((3 * n + 16, 4))
         self.event_count = np.zeros(1, dtype=np.int64)
         self.tables = BoardTables(f, i, self.rejects, self.pins, self.sensors.tables,
+                                  self.imu.tables, self.cal, self.compass,
                                   self.events, self.event_count,
                                   np.zeros(A.MAX_REPLY, dtype=np.uint8))
         for k in range(n):
@@ -363,14 +403,23 @@ class Boards:
 
     def refill(self) -> None:
         self.sensors.refill()
+        self.imu.refill()
+
+    def calibrate(self, calibrations: dict[int, Calibration]) -> None:
+        """Boards' constants, as their EEPROMs hold them (before the run)."""
+        for k, c in calibrations.items():
+            self.cal[:, k] = c.column()
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         """(t, type, board, fields) of the events since the last call."""
         n = int(self.event_count[0])
         if n > self.events.shape[0]:
-            raise RuntimeError(f"{n} board events in one exchange: more than two a board")
+            raise RuntimeError(f"{n} board events in one exchange: more than three a board")
         out = []
         for t, kind, k, value in self.events[:n].tolist():
+            if kind == IMU_DROPPED:
+                out.append((t, "imu_dropped", int(k), {"reason": DROP_REASONS[int(value)]}))
+                continue
             fields = ({"state": "active", "silence_s": round(value, 3)}
                       if kind == FAILSAFE_ACTIVE else {"state": "cleared"})
             out.append((t, "failsafe", int(k), fields))
@@ -409,14 +458,15 @@ class _Board:
         return None if n < 0 else b.reply[:n].tobytes()
 
     def step(self, t: float, lat_deg: float, lon_deg: float, sog_mps: float, cog_rad: float,
-             psi_rad: float, ir_pulses: int = 0) -> None:
-        """Advance to t on the true pose; ir_pulses: the handlebar's IR pulses since
-        power-up (the sensor counts turns, not their direction)."""
+             truth: np.ndarray, ir_pulses: int = 0) -> None:
+        """Advance to t on the true position and velocity and what the IMU stick sees (a
+        vessels.imu.Truth row); ir_pulses: the handlebar's IR pulses since power-up (the
+        sensor counts turns, not their direction)."""
         self.table.refill()
         b = self.table.tables
-        fired = board_step(b, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad, ir_pulses)
-        if not math.isnan(fired):
-            board_event(b, t, FAILSAFE_ACTIVE, 0, fired)
+        fired, dropped = board_step(b, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, truth,
+                                    ir_pulses)
+        board_report(b, t, 0, fired, dropped)
         self._collect()
 
     def _collect(self) -> None:

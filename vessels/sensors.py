@@ -1,18 +1,18 @@
-"""The boards' sensors: the GPS shield and the IMU heading, as measurements of the true state.
+"""The boards' GPS shield, as measurements of the true state (the IMU stick is vessels.imu).
 
 A board's GPS fixes come at its update rate with white horizontal noise (per axis), speed
-noise, and the course over ground; the IMU gives a compass heading with noise. Every board's
-sensors are a column of one `Sensors` table, read by compiled code (`sense`), with each
-board's normals drawn from its own generator a block ahead into a ring (four a fix: north,
-east, speed, heading), so a board's noise depends on its own fixes only. The Python model of
-the boards (vessels.onboard) takes each fix as its firmware parses one; the firmware in the
-loop (fleet.firmware) is sent the same fix as NMEA sentences.
+noise, and the course over ground. Every board's GPS is a column of one `Sensors` table, read
+by compiled code (`sense`), with each board's normals drawn from its own generator a block
+ahead into a ring (three a fix: north, east, speed), so a board's noise depends on its own
+fixes only. The Python model of the boards (vessels.onboard) takes each fix as its firmware
+parses one; the firmware in the loop (fleet.firmware) is sent the same fix as NMEA sentences.
+`BoardSensors` is one board's GPS and IMU stick together (what a firmware process is fed).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -20,6 +20,7 @@ import numpy as np
 from links.arduino import LAT_LON_SCALE, BoatData
 from links.compiled import leaf
 from links.table import Fields
+from vessels.imu import Imu, ImuSettings, ImuState, imu_read
 
 M_PER_DEG_LAT = 111_320.0
 NOISE_BLOCK = 64  # fixes' worth of noise drawn at a time from a board's generator
@@ -31,7 +32,10 @@ class SensorSettings:
     gps_rate_hz: float = 5.0
     gps_sigma_m: float = 1.5  # horizontal position noise, 1 sigma per axis
     gps_speed_sigma_mps: float = 0.05
-    imu_sigma_deg: float = 2.0
+    imu: ImuSettings = field(default_factory=ImuSettings)
+    # the Earth's field (nT, north, east, down): WMM 2015 at Langedrag on 2015-06-01, the
+    # scenarios' default origin and date (fleet.networked.sensor_settings sets a run's)
+    field_ned_nt: tuple[float, float, float] = (16148.4, 883.4, 47997.6)
 
 
 class SensorFloat(Fields):
@@ -41,7 +45,6 @@ class SensorFloat(Fields):
     GPS_PERIOD = "s", "time between GPS fixes"
     GPS_SIGMA = "m", "GPS horizontal noise, 1 sigma per axis"
     SPEED_SIGMA = "m/s", "GPS speed noise"
-    IMU_SIGMA = "deg", "IMU heading noise"
 
 
 class SensorFix(Fields):
@@ -51,7 +54,6 @@ class SensorFix(Fields):
     LAT_E7 = "1e-7 deg", "GPS latitude"
     SPEED_CMS = "cm/s", "GPS speed over ground"
     COURSE_DEG = "deg", "GPS course over ground"
-    HEADING_DEG = "deg", "IMU heading"
     NOISE_HEAD = "-", "where the noise ring is read"
     NOISE_LEFT = "-", "noise draws left in the ring"
 
@@ -61,12 +63,12 @@ class SensorTables(NamedTuple):
 
     f: np.ndarray  # SensorFloat
     fix: np.ndarray  # SensorFix
-    noise: np.ndarray  # (boards, NOISE_RING, 4): each board's normals
+    noise: np.ndarray  # (boards, NOISE_RING, 3): each board's normals
 
 
 @leaf
-def sense(st, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
-    """Board k's GPS fix and IMU heading at t, when one is due, from the true pose; True
+def sense(st, k, t, lat_deg, lon_deg, sog_mps, cog_rad):
+    """Board k's GPS fix at t, when one is due, from the true position and velocity; True
     when there is a new fix."""
     f, fix = st.f, st.fix
     if t + 1e-9 < f[SensorFloat.NEXT_FIX_T, k]:
@@ -81,8 +83,6 @@ def sense(st, k, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad):
     lon = lon_deg + n[1] * sigma / (M_PER_DEG_LAT * math.cos(math.radians(lat)))
     speed = max(0.0, sog_mps + n[2] * f[SensorFloat.SPEED_SIGMA, k])
     fix[SensorFix.COURSE_DEG, k] = int(np.rint(math.degrees(cog_rad))) % 360
-    fix[SensorFix.HEADING_DEG, k] = int(np.rint(math.degrees(psi_rad)
-                                                + n[3] * f[SensorFloat.IMU_SIGMA, k])) % 360
     fix[SensorFix.LON_E7, k] = int(np.rint(lon * LAT_LON_SCALE))
     fix[SensorFix.LAT_E7, k] = int(np.rint(lat * LAT_LON_SCALE))
     fix[SensorFix.SPEED_CMS, k] = int(np.rint(speed * 100))
@@ -99,9 +99,8 @@ class Sensors:
         f[SensorFloat.GPS_PERIOD] = 1.0 / settings.gps_rate_hz
         f[SensorFloat.GPS_SIGMA] = settings.gps_sigma_m
         f[SensorFloat.SPEED_SIGMA] = settings.gps_speed_sigma_mps
-        f[SensorFloat.IMU_SIGMA] = settings.imu_sigma_deg
         self.tables = SensorTables(f, SensorFix.zeros(n, dtype=np.int64),
-                                   np.zeros((n, NOISE_RING, 4)))
+                                   np.zeros((n, NOISE_RING, 3)))
         self._head = self.tables.fix[SensorFix.NOISE_HEAD]  # views, for refill
         self._left = self.tables.fix[SensorFix.NOISE_LEFT]
         self.refill()
@@ -117,25 +116,39 @@ class Sensors:
             left[k] += NOISE_BLOCK
 
 
-class GpsImu:
-    """The sensors of one board alone (what a firmware process's GPS and compass read)."""
+class BoardSensors:
+    """One board's GPS and IMU stick (what a firmware process's serial GPS and I2C stick are
+    fed): its own GPS, its column k of a table of sticks."""
 
-    def __init__(self, rng: np.random.Generator, settings: SensorSettings):
-        self.sensors = Sensors([rng], settings)
+    def __init__(self, rng: np.random.Generator, settings: SensorSettings, imu: Imu, k: int):
+        self.gps = Sensors([rng], settings)
+        self.imu, self.k = imu, k
 
-    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad) -> bool:
-        """True when a new fix was taken."""
-        self.sensors.refill()
-        return sense(self.sensors.tables, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, psi_rad)
+    @classmethod
+    def alone(cls, rng: np.random.Generator, settings: SensorSettings) -> BoardSensors:
+        """A board with a stick of its own."""
+        return cls(rng, settings, Imu([rng], settings.imu, settings.field_ned_nt), 0)
+
+    def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, truth) -> tuple[bool, bool]:
+        """(a new GPS fix, a new IMU sample) at t."""
+        self.gps.refill()
+        self.imu.refill()
+        return (sense(self.gps.tables, 0, t, lat_deg, lon_deg, sog_mps, cog_rad),
+                imu_read(self.imu.tables, self.k, t, truth))
 
     @property
-    def next_fix_t(self) -> float:
-        return float(self.sensors.tables.f[SensorFloat.NEXT_FIX_T, 0])
+    def next_due_t(self) -> float:
+        return min(float(self.gps.tables.f[SensorFloat.NEXT_FIX_T, 0]),
+                   max(float(self.imu.tables.s[ImuState.NEXT_MS, self.k]), 0.0) / 1000.0)
 
     @property
-    def data(self) -> BoatData:
-        """The last fix: position, speed, GPS course and IMU heading."""
-        x = self.sensors.tables.fix[:, 0]
+    def counts(self) -> np.ndarray:
+        """The stick's last sample: nine counts (NaN: it did not answer)."""
+        return self.imu.counts(self.k)
+
+    @property
+    def fix(self) -> BoatData:
+        """The last fix: position, speed and GPS course."""
+        x = self.gps.tables.fix[:, 0]
         return BoatData(int(x[SensorFix.LON_E7]), int(x[SensorFix.LAT_E7]),
-                        int(x[SensorFix.SPEED_CMS]), int(x[SensorFix.COURSE_DEG]),
-                        int(x[SensorFix.HEADING_DEG]))
+                        int(x[SensorFix.SPEED_CMS]), int(x[SensorFix.COURSE_DEG]))

@@ -1,6 +1,8 @@
 #include "arduino_hardware.h"
 
 #include <SPI.h>
+#include <Wire.h>
+#include <avr/eeprom.h>
 
 namespace fleet {
 
@@ -11,7 +13,8 @@ void onPulse() { ++g_pulses; }
 
 void ArduinoHardware::begin() {
   Serial1.begin(9600);    // GPS
-  Serial2.begin(9600);    // compass (NMEA HDT)
+  Wire.begin();           // the IMU stick on SDA/SCL (pins 20, 21; thesis table 4.1)
+  Wire.setWireTimeout(3000, true);  // a hung bus reads as a stick that did not answer
   for (int r = 0; r < RELAY_COUNT; ++r) pinMode(PIN_RELAY[r], OUTPUT);
   pinMode(PIN_MOTOR_LEFT, OUTPUT);
   pinMode(PIN_MOTOR_RIGHT, OUTPUT);
@@ -48,7 +51,25 @@ uint32_t ArduinoHardware::steeringPulses() {
 }
 
 int ArduinoHardware::gpsRead() { return Serial1.read(); }
-int ArduinoHardware::compassRead() { return Serial2.read(); }
+bool ArduinoHardware::i2cWrite(uint8_t address, uint8_t reg, uint8_t value) {
+  Wire.beginTransmission(address);
+  Wire.write(reg);
+  Wire.write(value);
+  return Wire.endTransmission() == 0;
+}
+
+bool ArduinoHardware::i2cRead(uint8_t address, uint8_t reg, uint8_t* data, uint8_t length) {
+  Wire.beginTransmission(address);  // the register pointer, then a read from it on
+  Wire.write(reg);
+  if (Wire.endTransmission() != 0) return false;
+  if (Wire.requestFrom(address, length) != length) return false;
+  for (uint8_t i = 0; i < length; ++i) data[i] = (uint8_t)Wire.read();
+  return true;
+}
+
+void ArduinoHardware::eepromRead(uint16_t offset, uint8_t* data, uint16_t length) {
+  eeprom_read_block(data, (const void*)(uintptr_t)offset, length);
+}
 
 int ArduinoHardware::receive(char* buffer, int capacity) {
   return transport_.receive(buffer, capacity);

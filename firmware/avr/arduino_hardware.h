@@ -29,7 +29,9 @@ class ArduinoHardware : public Hardware {
   void setSteeringMotor(int8_t direction) override;
   uint32_t steeringPulses() override;
   int gpsRead() override;
-  int compassRead() override;
+  bool i2cWrite(uint8_t address, uint8_t reg, uint8_t value) override;
+  bool i2cRead(uint8_t address, uint8_t reg, uint8_t* data, uint8_t length) override;
+  void eepromRead(uint16_t offset, uint8_t* data, uint16_t length) override;
   int receive(char* buffer, int capacity) override;
   void reply(const char* data, int length) override;
 

@@ -1,10 +1,12 @@
 /* The AVR build of the firmware under simavr, behind the same two UDP sockets as the host
  * SITL process (docs/firmware.md): the protocol port carries datagrams, framed onto UART0 as
  * the serial-line transport does ("<length>:<bytes>"), each reply frame sent back to the
- * datagram's sender; the sim port takes the same lines as the SITL's (G, C, P, T, O) and
- * answers T and O with the outputs read off the pins and the SPI bus.
+ * datagram's sender; the sim port takes the same lines as the SITL's (G, I, P, T, O) and
+ * answers T and O with the outputs read off the pins and the SPI bus. The IMU stick's chips
+ * answer on the AVR's TWI (I2C) bus (host/imu_chips.h); --eeprom loads the EEPROM's first
+ * bytes (the IMU's calibration block) before the AVR starts.
  *
- *   simavr_bridge ELF --port P [--sim-port S]      (port 0: any free port, printed)
+ *   simavr_bridge ELF --port P [--sim-port S] [--eeprom HEX]   (port 0: any free port)
  *
  * Simulated time runs only on "T <ms>" (cycle-exact: millis() follows the AVR's clock),
  * so a run is reproducible. Binds 127.0.0.1 only. */
@@ -18,11 +20,14 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "avr_eeprom.h"
 #include "avr_ioport.h"
+#include "avr_twi.h"
 #include "avr_spi.h"
 #include "avr_uart.h"
 #include "sim_avr.h"
 #include "sim_elf.h"
+#include "imu_chips.h"
 #include "sim_lines.h"
 
 #define F_CPU 16000000u
@@ -45,7 +50,7 @@ static volatile sig_atomic_t g_stop = 0;
 static void on_signal(int s) { (void)s; g_stop = 1; }
 
 static avr_t* g_avr;
-static uart_feed_t g_uart[3];          /* 0: protocol, 1: GPS, 2: compass */
+static uart_feed_t g_uart[2];          /* 0: protocol, 1: GPS */
 static int g_fd, g_sim_fd;
 static struct sockaddr_in g_sender;
 static socklen_t g_sender_len;
@@ -53,6 +58,10 @@ static int g_have_sender;
 static char g_frame[1100];             /* the reply frame being read off UART0 */
 static int g_frame_len;
 static int g_pot = -1, g_spi_last = -1;
+static imu_chips_t g_imu;
+static avr_irq_t* g_twi_in; /* the AVR's TWI input: the slaves' ACKs and data */
+static int g_twi_chip = -1, g_twi_index; /* the addressed chip; bytes into its transfer */
+static uint8_t g_twi_reg;
 
 static void push(uart_feed_t* u, const char* s, int n) {
   for (int i = 0; i < n; ++i) {
@@ -100,8 +109,32 @@ static void on_spi(struct avr_irq_t* irq, uint32_t value, void* param) {
   }
 }
 
+/* The TWI bus as the chips' side sees it: a START with an address selects a chip (ACK), the
+ * first byte written sets its register pointer and the next are written to it, a read
+ * answers the register at the pointer and advances it. Nothing answers a chip not there. */
+static void on_twi(struct avr_irq_t* irq, uint32_t value, void* param) {
+  (void)irq; (void)param;
+  avr_twi_msg_irq_t v;
+  v.u.v = value;
+  if (v.u.twi.msg & TWI_COND_STOP) g_twi_chip = -1;
+  if (v.u.twi.msg & TWI_COND_START) {
+    g_twi_chip = imu_chip_at(&g_imu, (uint8_t)(v.u.twi.addr >> 1));
+    g_twi_index = 0;
+    if (g_twi_chip >= 0) avr_raise_irq(g_twi_in, avr_twi_irq_msg(TWI_COND_ACK, v.u.twi.addr, 1));
+  }
+  if (g_twi_chip < 0) return;
+  if (v.u.twi.msg & TWI_COND_WRITE) {
+    avr_raise_irq(g_twi_in, avr_twi_irq_msg(TWI_COND_ACK, v.u.twi.addr, 1));
+    if (g_twi_index++ == 0) g_twi_reg = v.u.twi.data;
+    else imu_chip_write(&g_imu, g_twi_chip, g_twi_reg++, v.u.twi.data);
+  }
+  if (v.u.twi.msg & TWI_COND_READ)
+    avr_raise_irq(g_twi_in, avr_twi_irq_msg(TWI_COND_READ, v.u.twi.addr,
+                                            imu_chip_read(&g_imu, g_twi_chip, g_twi_reg++)));
+}
+
 static void feed_uarts(void) {
-  for (int u = 0; u < 3; ++u) {
+  for (int u = 0; u < 2; ++u) {
     uart_feed_t* f = &g_uart[u];
     if (!f->xoff && f->head != f->tail) {
       avr_raise_irq(f->input, f->data[f->head]);
@@ -151,15 +184,19 @@ static int outputs(char* out, int cap) {
 
 int main(int argc, char** argv) {
   const char* elf = NULL;
+  const char* eeprom = "";
   int port = -1, sim_port = -1;
   for (int i = 1; i < argc; ++i) {
     if (!strcmp(argv[i], "--port") && i + 1 < argc) port = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--sim-port") && i + 1 < argc) sim_port = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--eeprom") && i + 1 < argc) eeprom = argv[++i];
     else if (argv[i][0] != '-' && !elf) elf = argv[i];
     else elf = NULL, i = argc;
   }
-  if (!elf || port < 0 || port > 65535) {
-    fprintf(stderr, "usage: simavr_bridge ELF --port P [--sim-port S]\n");
+  size_t hex = strlen(eeprom);
+  if (!elf || port < 0 || port > 65535 || hex % 2 || hex > 2 * 4096 ||
+      strspn(eeprom, "0123456789abcdefABCDEF") != hex) {
+    fprintf(stderr, "usage: simavr_bridge ELF --port P [--sim-port S] [--eeprom HEX]\n");
     return 2;
   }
   if (sim_port < 0) sim_port = port == 0 ? 0 : port + 1000; /* 0: any free port */
@@ -176,7 +213,7 @@ int main(int argc, char** argv) {
   avr_load_firmware(g_avr, &fw);
   g_avr->gdb_port = 0; /* never wait for a debugger on a crash */
 
-  for (int u = 0; u < 3; ++u) {
+  for (int u = 0; u < 2; ++u) {
     char name = (char)('0' + u);
     uint32_t flags = 0;
     avr_ioctl(g_avr, AVR_IOCTL_UART_GET_FLAGS(name), &flags);
@@ -193,6 +230,19 @@ int main(int argc, char** argv) {
   avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_SPI_GETIRQ(0), SPI_IRQ_OUTPUT), on_spi,
                           NULL);
   avr_irq_t* pulse = avr_io_getirq(g_avr, AVR_IOCTL_IOPORT_GETIRQ('E'), 4);
+  imu_chips_init(&g_imu);
+  g_twi_in = avr_io_getirq(g_avr, AVR_IOCTL_TWI_GETIRQ(0), TWI_IRQ_INPUT);
+  avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_TWI_GETIRQ(0), TWI_IRQ_OUTPUT), on_twi,
+                          NULL);
+  if (hex) {
+    static uint8_t bytes[4096];
+    for (size_t i = 0; i < hex / 2; ++i) {
+      char byte[3] = {eeprom[2 * i], eeprom[2 * i + 1], 0};
+      bytes[i] = (uint8_t)strtoul(byte, NULL, 16);
+    }
+    avr_eeprom_desc_t desc = {bytes, 0, (uint32_t)(hex / 2)};
+    avr_ioctl(g_avr, AVR_IOCTL_EEPROM_SET, &desc);
+  }
 
   g_fd = bind_udp(port);
   g_sim_fd = bind_udp(sim_port);
@@ -231,10 +281,11 @@ int main(int argc, char** argv) {
     char kind;
     const char* arg;
     while (next_sim_line(&cursor, &kind, &arg)) {
-      if (kind == 'G' || kind == 'C') {
-        uart_feed_t* u = &g_uart[kind == 'G' ? 1 : 2];
-        push(u, arg, (int)strlen(arg));
-        push(u, "\r\n", 2);
+      if (kind == 'G') {
+        push(&g_uart[1], arg, (int)strlen(arg));
+        push(&g_uart[1], "\r\n", 2);
+      } else if (kind == 'I') {
+        imu_chips_set(&g_imu, arg);
       } else if (kind == 'P') {
         for (long k = strtol(arg, NULL, 10); k > 0; --k) {
           avr_raise_irq(pulse, 1);

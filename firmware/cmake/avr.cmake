@@ -14,9 +14,10 @@ add_link_options(-mmcu=${AVR_MCU} -Os -flto -Wl,--gc-sections)
 file(GLOB CORE_C ${ARDUINO_CORE}/*.c)
 file(GLOB CORE_CXX ${ARDUINO_CORE}/*.cpp)
 add_library(arduino_core STATIC ${CORE_C} ${CORE_CXX} ${ARDUINO_CORE}/wiring_pulse.S
-  ${ARDUINO_AVR}/libraries/SPI/src/SPI.cpp)
+  ${ARDUINO_AVR}/libraries/SPI/src/SPI.cpp ${ARDUINO_AVR}/libraries/Wire/src/Wire.cpp
+  ${ARDUINO_AVR}/libraries/Wire/src/utility/twi.c)
 target_include_directories(arduino_core PUBLIC ${ARDUINO_CORE} ${ARDUINO_AVR}/variants/mega
-  ${ARDUINO_AVR}/libraries/SPI/src)
+  ${ARDUINO_AVR}/libraries/SPI/src ${ARDUINO_AVR}/libraries/Wire/src)
 
 foreach(board rescuerunner egoboat)
   add_executable(${board} ${board}/${board}.cpp avr/arduino_hardware.cpp avr/transport.cpp

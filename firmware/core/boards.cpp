@@ -17,7 +17,6 @@ void Board::readSensors() {
     if (gps_reader_.feed((char)c, &fix_) == SENTENCE_RMC && fix_.speed_cms >= COURSE_MIN_SPEED_CMS)
       course_deg_ = fix_.course_deg;
   }
-  for (int c = hw_.compassRead(); c >= 0; c = hw_.compassRead()) compass_reader_.feed((char)c, &fix_);
 }
 
 bool Board::receiveOne() {
@@ -39,6 +38,8 @@ bool Board::receiveOne() {
 // -- Rescuerunner --------------------------------------------------------------------------
 
 void Rescuerunner::begin() {  // initRealy(): every relay to manual, throttle to minimum
+  calibrated_ = loadCalibration(hw_, &compass_.calibration());
+  imuBegin(hw_);  // a stick that does not answer shows as dropped samples
   for (int r = 0; r < RELAY_COUNT; ++r) hw_.setRelay((Relay)r, false);
   hw_.setSteeringMotor(0);
   pulses_seen_ = hw_.steeringPulses();
@@ -47,8 +48,10 @@ void Rescuerunner::begin() {  // initRealy(): every relay to manual, throttle to
 
 void Rescuerunner::loop() {
   readSensors();
+  uint32_t now = hw_.millis();
+  readImu(now);
   countPulses();
-  timers(hw_.millis());
+  timers(now);
   for (int k = 0; k < MAX_DATAGRAMS_PER_LOOP && receiveOne(); ++k) {
   }
   driveOutputs();
@@ -70,6 +73,18 @@ void Rescuerunner::timers(uint32_t now) {
   if (throttle_auto_ && !failsafe_ && now - last_set_nav_ms_ > failsafe_ms_) failsafe_ = true;
 }
 
+// On a fixed schedule every IMU_PERIOD_MS from the first read (a period missed whole restarts
+// it from now), the fusion's dt taken on the schedule: a loop's jitter does not enter it.
+void Rescuerunner::readImu(uint32_t now) {
+  if (imu_started_ && (int32_t)(now - next_imu_ms_) < 0) return;
+  uint32_t sample = !imu_started_ || now - next_imu_ms_ >= IMU_PERIOD_MS ? now : next_imu_ms_;
+  imu_started_ = true;
+  next_imu_ms_ = sample + IMU_PERIOD_MS;
+  int16_t raw[9];
+  bool answered = imuRead(hw_, raw);
+  compass_.update(sample, answered, raw, fix_.speed_cms / 100.0f);
+}
+
 void Rescuerunner::countPulses() {
   uint32_t pulses = hw_.steeringPulses();
   int32_t fresh = (int32_t)(pulses - pulses_seen_);
@@ -87,8 +102,9 @@ void Rescuerunner::handle(const Command& cmd) {
       return;
     case OP_RR_GET_DATA: {
       char flags[8];
+      int16_t heading = compass_.headingDeg();
       BoatData d = {fix_.lon_e7, fix_.lat_e7, fix_.speed_cms, course_deg_,
-                    (int16_t)(fix_.heading_deg < 0 ? 0 : fix_.heading_deg), status(flags)};
+                    (int16_t)(heading < 0 ? 0 : heading), status(flags)};
       reply(out, formatData(d, out));
       return;
     }

@@ -8,6 +8,7 @@
 
 #include <stdint.h>
 
+#include "compass.h"
 #include "config.h"
 #include "hardware.h"
 #include "nmea.h"
@@ -22,7 +23,7 @@ class Board {
  public:
   uint16_t rejected(Reject reason) const { return rejected_[reason]; }
   const Fix& fix() const { return fix_; }
-  uint16_t nmeaDropped() const { return gps_reader_.dropped() + compass_reader_.dropped(); }
+  uint16_t nmeaDropped() const { return gps_reader_.dropped(); }
 
  protected:
   explicit Board(Hardware& hw) : hw_(hw) {}
@@ -40,7 +41,6 @@ class Board {
 
  private:
   NmeaReader gps_reader_;
-  NmeaReader compass_reader_;
 };
 
 class Rescuerunner : public Board {
@@ -50,7 +50,7 @@ class Rescuerunner : public Board {
 
   explicit Rescuerunner(Hardware& hw, uint32_t failsafe_ms = FAILSAFE_MS)
       : Board(hw), failsafe_ms_(failsafe_ms) {}
-  void begin();
+  void begin();  // relays to manual, the calibration from EEPROM, the IMU's chips set up
   void loop();
 
   Engine engine() const { return engine_; }
@@ -65,12 +65,15 @@ class Rescuerunner : public Board {
   uint8_t throttlePct() const;  // what reaches the engine through relays and potentiometer
   // docs/protocol.md's status flags into out (>= 7 bytes), "-" when none.
   const char* status(char* out) const;
+  const TiltCompass& compass() const { return compass_; }
+  bool calibrated() const { return calibrated_; }
 
  private:
   void handle(const Command& cmd) override;
   bool accepts(Op op) const override { return op != OP_EB_CONNECT && op != OP_EB_GET_DATA; }
   void timers(uint32_t now);
   void countPulses();
+  void readImu(uint32_t now);
   void driveOutputs();
 
   uint32_t failsafe_ms_;
@@ -90,6 +93,10 @@ class Rescuerunner : public Board {
   uint32_t pulses_seen_ = 0;
   int32_t handlebar_mdeg_ = 0;  // counted; 0 = centre once initialised
   int16_t pot_written_ = -1;
+  bool calibrated_ = false;
+  TiltCompass compass_;
+  bool imu_started_ = false;  // the first read whenever loop() first runs
+  uint32_t next_imu_ms_ = 0;
 };
 
 class EgoBoat : public Board {

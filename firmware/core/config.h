@@ -32,6 +32,23 @@ const int32_t POT_E4_OHM_PER_BYTE = 308;
 const uint32_t INIT_LEFT_MS =
     (uint32_t)(2L * 1000L * 1000L * STEERING_LIMIT_DEG / HANDLEBAR_RATE_MDEG_S);
 
+// The IMU stick (thesis chapter 4): read over I2C every IMU_PERIOD_MS, its chips' scales, and
+// the constants of the processing (vessels/compass.py mirrors firmware/core/compass.cpp).
+const uint32_t IMU_PERIOD_MS = 20;            // the stick read at 50 Hz
+const uint8_t ADXL345_ADDRESS = 0x53;         // the accelerometer (ALT ADDRESS low)
+const uint8_t ITG3200_ADDRESS = 0x68;         // the gyroscope (AD0 low)
+const uint8_t HMC5843_ADDRESS = 0x1E;         // the magnetometer
+const int32_t ACC_E7_G_PER_LSB = 39063;       // Eq. 4.1's gamma = 0.0039063 g per LSB
+const int16_t ACC_MAX_COUNTS = 4095;          // full resolution at +-16 g: 13 bits
+const int32_t GYRO_E3_LSB_PER_DPS = 14375;    // ITG3200: 14.375 LSB per deg/s, +-2000 deg/s
+const int16_t GYRO_MAX_COUNTS = 32767;
+const int16_t MAG_LSB_PER_GAUSS = 1300;       // HMC5843 at gain 1 (+-1.0 Ga)
+const int16_t MAG_MAX_COUNTS = 2047;          // its output -2048..2047
+const int16_t MAG_OVERFLOW_COUNTS = -4096;    // what it reads when the field overflows
+const int32_t IMU_LP_ALPHA_PERMILLE = 500;    // Eq. 4.15's alpha (the thesis's 0.5)
+const int32_t IMU_COMPLEMENTARY_PERMILLE = 980;  // Eqs. 4.16-4.17's beta and zeta
+const int16_t IMU_STUCK_SAMPLES = 50;         // gyro registers unchanged this long: stuck
+
 }  // namespace fleet
 
 #endif

@@ -26,9 +26,14 @@ class Hardware {
   virtual void setSteeringMotor(int8_t direction) = 0;  // -1 port, 0 stop, +1 starboard
   // IR pulses of the steering motor since power-up (counted in an interrupt; no direction).
   virtual uint32_t steeringPulses() = 0;
-  // Serial sensors, one character at a time; -1 when nothing is waiting.
-  virtual int gpsRead() = 0;      // NMEA 0183 from the GPS
-  virtual int compassRead() = 0;  // NMEA 0183 heading (HDT) from the tilt-compensated compass
+  // The GPS on a serial line, one character of NMEA 0183 at a time; -1 when none waits.
+  virtual int gpsRead() = 0;
+  // The IMU stick's chips on the I2C bus (7-bit addresses): write a register, or read length
+  // bytes from reg on (the chips advance their register pointer). false: no acknowledge.
+  virtual bool i2cWrite(uint8_t address, uint8_t reg, uint8_t value) = 0;
+  virtual bool i2cRead(uint8_t address, uint8_t reg, uint8_t* data, uint8_t length) = 0;
+  // The board's EEPROM (the IMU's calibration constants, compass.h).
+  virtual void eepromRead(uint16_t offset, uint8_t* data, uint16_t length) = 0;
   // The packet transport: one datagram in, the reply to its sender.
   virtual int receive(char* buffer, int capacity) = 0;  // length, -1 when none waits
   virtual void reply(const char* data, int length) = 0;

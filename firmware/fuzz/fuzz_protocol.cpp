@@ -19,7 +19,9 @@ struct OneDatagram : fleet::Hardware {
   void setSteeringMotor(int8_t) override {}
   uint32_t steeringPulses() override { return now / 7; }
   int gpsRead() override { return -1; }
-  int compassRead() override { return -1; }
+  bool i2cWrite(uint8_t, uint8_t, uint8_t) override { return false; }
+  bool i2cRead(uint8_t, uint8_t, uint8_t*, uint8_t) override { return false; }
+  void eepromRead(uint16_t, uint8_t* out, uint16_t length) override { memset(out, 0xff, length); }
   int receive(char* buffer, int capacity) override {
     if (!pending) return -1;
     pending = false;

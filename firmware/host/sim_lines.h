@@ -1,5 +1,5 @@
 /* The sim socket's datagrams (docs/firmware.md), read alike by the SITL process and the
- * simavr bridge: newline-separated lines "K arg", K one letter (G, C, P, T, O).
+ * simavr bridge: newline-separated lines "K arg", K one letter (G, I, P, T, O).
  * next_sim_line() yields the next well-formed line of the NUL-terminated buffer at *cursor
  * (writing NULs into it), or returns 0 when none is left. C and C++. */
 #ifndef FLEET_SIM_LINES_H

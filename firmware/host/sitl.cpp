@@ -4,7 +4,9 @@
 // and reads the actuator outputs. See docs/firmware.md for the sim interface.
 //
 //   sitl --role rr|eb [--port P] [--sim-port S] [--clock wall|sim] [--failsafe-ms N]
+//        [--eeprom HEX]
 //
+// --eeprom: the EEPROM's first bytes, in hex (the IMU's calibration block, compass.h).
 // Port 0 takes any free port; the first line on stdout names the ports bound.
 //
 // Both sockets bind 127.0.0.1. With --clock sim the firmware's millis() is whatever the last
@@ -21,6 +23,7 @@
 #include <unistd.h>
 
 #include "boards.h"
+#include "imu_chips.h"
 #include "sim_lines.h"
 
 namespace {
@@ -81,6 +84,8 @@ class HostHardware : public fleet::Hardware {
  public:
   HostHardware(int protocol_fd, bool sim_clock) : fd_(protocol_fd), sim_clock_(sim_clock) {
     start_ms_ = wallMillis();
+    imu_chips_init(&imu_);
+    memset(eeprom_, 0xff, sizeof eeprom_);  // an erased EEPROM
   }
   uint32_t millis() override { return now(); }
   uint32_t now() const { return sim_clock_ ? sim_ms_ : wallMillis() - start_ms_; }
@@ -89,7 +94,19 @@ class HostHardware : public fleet::Hardware {
   void setSteeringMotor(int8_t d) override { motor_ = d; }
   uint32_t steeringPulses() override { return pulses_; }
   int gpsRead() override { return gps_.pop(); }
-  int compassRead() override { return compass_.pop(); }
+  bool i2cWrite(uint8_t address, uint8_t reg, uint8_t value) override {
+    int chip = imu_chip_at(&imu_, address);
+    if (chip >= 0) imu_chip_write(&imu_, chip, reg, value);
+    return chip >= 0;
+  }
+  bool i2cRead(uint8_t address, uint8_t reg, uint8_t* data, uint8_t length) override {
+    int chip = imu_chip_at(&imu_, address);
+    for (int i = 0; chip >= 0 && i < length; ++i) data[i] = imu_chip_read(&imu_, chip, reg + i);
+    return chip >= 0;
+  }
+  void eepromRead(uint16_t offset, uint8_t* data, uint16_t length) override {
+    for (uint16_t i = 0; i < length; ++i) data[i] = eeprom_[(offset + i) % sizeof eeprom_];
+  }
   int receive(char* buffer, int capacity) override {
     sender_len_ = sizeof sender_;
     ssize_t n = recvfrom(fd_, buffer, (size_t)capacity, MSG_DONTWAIT, (sockaddr*)&sender_,
@@ -106,7 +123,9 @@ class HostHardware : public fleet::Hardware {
   bool relays_[fleet::RELAY_COUNT] = {false};
   uint8_t pot_ = 0;
   int8_t motor_ = 0;
-  Queue gps_, compass_;
+  Queue gps_;
+  imu_chips_t imu_;
+  uint8_t eeprom_[4096];  // the Mega 2560's
   sockaddr_in sender_;
   socklen_t sender_len_ = sizeof sender_;
 };
@@ -134,6 +153,14 @@ int outputs(const HostHardware& hw, const fleet::Board& b, const fleet::Rescueru
                   (long)rr->handlebarMdeg(), (int)rr->initPhase(), rr->status(flags));
   }
   n += rejectedText(b, out + n, cap - n);
+  if (rr) {
+    const fleet::TiltCompass& c = rr->compass();
+    n += snprintf(out + n, (size_t)(cap - n), " heading_deg=%d calibrated=%d", c.headingDeg(),
+                  rr->calibrated());
+    for (int r = 0; r < fleet::DROP_COUNT; ++r)
+      n += snprintf(out + n, (size_t)(cap - n), " imu_dropped_%s=%u",
+                    fleet::dropName((fleet::ImuDrop)r), (unsigned)c.dropped((fleet::ImuDrop)r));
+  }
   n += snprintf(out + n, (size_t)(cap - n), " nmea_dropped=%u\n", (unsigned)b.nmeaDropped());
   return n;
 }
@@ -141,7 +168,7 @@ int outputs(const HostHardware& hw, const fleet::Board& b, const fleet::Rescueru
 int usage() {
   fprintf(stderr,
           "usage: sitl --role rr|eb [--port P] [--sim-port S] [--clock wall|sim] "
-          "[--failsafe-ms N]\n");
+          "[--failsafe-ms N] [--eeprom HEX]\n");
   return 2;
 }
 
@@ -152,6 +179,7 @@ int main(int argc, char** argv) {
   const char* clock = "wall";
   int port = -1, sim_port = -1;
   long failsafe_ms = fleet::FAILSAFE_MS;
+  const char* eeprom = "";
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : 0;
@@ -161,6 +189,7 @@ int main(int argc, char** argv) {
     else if (!strcmp(a, "--sim-port")) sim_port = atoi(v);
     else if (!strcmp(a, "--clock")) clock = v;
     else if (!strcmp(a, "--failsafe-ms")) failsafe_ms = atol(v);
+    else if (!strcmp(a, "--eeprom")) eeprom = v;
     else return usage();
     ++i;
   }
@@ -181,6 +210,13 @@ int main(int argc, char** argv) {
   signal(SIGTERM, onSignal);
   bool sim_clock = !strcmp(clock, "sim");
   HostHardware hw(fd, sim_clock);
+  size_t hex = strlen(eeprom);
+  if (hex % 2 || hex / 2 > sizeof hw.eeprom_ || strspn(eeprom, "0123456789abcdefABCDEF") != hex)
+    return usage();
+  for (size_t i = 0; i < hex / 2; ++i) {
+    char byte[3] = {eeprom[2 * i], eeprom[2 * i + 1], 0};
+    hw.eeprom_[i] = (uint8_t)strtoul(byte, 0, 16);
+  }
   fleet::Rescuerunner rr(hw, (uint32_t)failsafe_ms);
   fleet::EgoBoat eb(hw);
   fleet::Board& board = is_rr ? (fleet::Board&)rr : (fleet::Board&)eb;
@@ -209,10 +245,11 @@ int main(int argc, char** argv) {
     char kind;
     const char* arg;
     while (next_sim_line(&cursor, &kind, &arg)) {
-      if (kind == 'G' || kind == 'C') {
-        Queue& q = kind == 'G' ? hw.gps_ : hw.compass_;
-        q.push(arg, (int)strlen(arg));
-        q.push("\r\n", 2);
+      if (kind == 'G') {
+        hw.gps_.push(arg, (int)strlen(arg));
+        hw.gps_.push("\r\n", 2);
+      } else if (kind == 'I') {
+        imu_chips_set(&hw.imu_, arg);
       } else if (kind == 'P') {
         hw.pulses_ += (uint32_t)strtoul(arg, 0, 10);
       } else if (kind == 'T' || kind == 'O') {  // O: the outputs, time unchanged
@@ -220,7 +257,7 @@ int main(int argc, char** argv) {
           hw.sim_ms_ = (uint32_t)strtoul(arg, 0, 10);
           if (is_rr) rr.loop(); else eb.loop();
         }
-        char out[512];
+        char out[768];
         int len = outputs(hw, board, is_rr ? &rr : 0, out, sizeof out);
         sendto(sim_fd, out, (size_t)len, 0, (sockaddr*)&from, from_len);
       }

@@ -1,0 +1,257 @@
+"""The thesis's sensor fusion (chapter 4): the IMU stick's counts into a tilt-compensated
+heading, as the Rescuerunner's firmware does it (firmware/core/compass.cpp; the conformance
+suite holds the two to the same headings for the same register streams).
+
+Per sample (every IMU_PERIOD_MS, dt from the board's clock in whole milliseconds):
+- calibration (Eqs. 4.1-4.14): accelerometer counts to g less its offsets, gyroscope counts
+  less their offsets to rad/s, magnetometer counts less the hard-iron offset through the
+  soft-iron matrix, M = W (m - b) (the thesis's per-axis scale is W's diagonal);
+- the low-pass filter of Eq. 4.15 on accelerometer and magnetometer (alpha);
+- roll and pitch from the accelerometer (Eq. 4.4, in the NED body frame: x forward, y
+  starboard, z down, so at rest it reads -1 g on z), with the turn's centripetal
+  acceleration u r taken out first (u: the GPS speed, r: the gyro; the thesis's future work,
+  on by default);
+- the complementary filter of Eqs. 4.16-4.17: the last roll and pitch moved on by the gyro's
+  Euler rates, weighted beta, against the accelerometer's, weighted 1 - beta;
+- the tilt-compensated heading of Eqs. 4.18-4.20 from the normalised field, plus the
+  declination: HeadingAngleIMU.
+The thesis's printed equations have slips this follows the physics on: Eq. 4.7's hard-iron
+offset is (max + min) / 2, Eq. 4.19's field term is My cos(phi) - Mz sin(phi) in this frame,
+Eq. 4.20 is atan2(-TCy, TCx), and Eq. 4.16 filters the integrated angle of the last estimate.
+
+A sample is dropped, counted by reason (DROP_REASONS) and the heading held when the stick did
+not answer (NaN counts) or has not converted yet (an all-zero accelerometer or magnetometer,
+their registers' reset value), a register sits at its rail, or the gyro's registers have not
+changed for IMU_STUCK_SAMPLES samples (a live ITG3200 always shows noise).
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from links.board_config import (
+    ACC_E7_G_PER_LSB,
+    ACC_MAX_COUNTS,
+    GYRO_E3_LSB_PER_DPS,
+    GYRO_MAX_COUNTS,
+    IMU_COMPLEMENTARY_PERMILLE,
+    IMU_LP_ALPHA_PERMILLE,
+    IMU_STUCK_SAMPLES,
+    MAG_OVERFLOW_COUNTS,
+)
+from links.compiled import leaf
+from links.table import Fields
+
+G_PER_COUNT = ACC_E7_G_PER_LSB * 1e-7
+RAD_S_PER_COUNT = math.pi / 180.0 / (GYRO_E3_LSB_PER_DPS * 1e-3)
+ALPHA = IMU_LP_ALPHA_PERMILLE / 1000.0
+BETA = IMU_COMPLEMENTARY_PERMILLE / 1000.0
+G = 9.80665
+DROP_REASONS = ("unread", "saturated", "stuck_gyro")
+DROP_UNREAD, DROP_SATURATED, DROP_STUCK_GYRO = 0, 1, 2
+EEPROM_MAGIC = b"FLC1"
+
+
+class CalField(Fields):
+    """A board's calibration constants (what `fleet calibrate` fits and the firmware reads
+    from its EEPROM), one column per board."""
+
+    ACC_OFF_X = "g", "accelerometer offset, x (Eq. 4.2)"
+    ACC_OFF_Y = "g", "y"
+    ACC_OFF_Z = "g", "z"
+    GYRO_OFF_X = "counts", "gyroscope offset at rest, x"
+    GYRO_OFF_Y = "counts", "y"
+    GYRO_OFF_Z = "counts", "z"
+    MAG_B_X = "counts", "hard-iron offset, x (Eq. 4.7)"
+    MAG_B_Y = "counts", "y"
+    MAG_B_Z = "counts", "z"
+    MAG_W_XX = "-", "soft-iron matrix W, row x (Eq. 4.12 on its diagonal)"
+    MAG_W_XY = "-", ""
+    MAG_W_XZ = "-", ""
+    MAG_W_YX = "-", "row y"
+    MAG_W_YY = "-", ""
+    MAG_W_YZ = "-", ""
+    MAG_W_ZX = "-", "row z"
+    MAG_W_ZY = "-", ""
+    MAG_W_ZZ = "-", ""
+    DECLINATION = "rad", "magnetic north east of true north"
+    CENTRIPETAL = "0/1", "take the turn's u r out of the accelerometer"
+
+
+class CompassState(Fields):
+    """A board's fusion state, one column per board."""
+
+    STARTED = "0/1", "a sample has been taken"
+    LAST_MS = "ms", "the board's clock at the last sample"
+    A_X = "g", "low-passed accelerometer, x (Eq. 4.15)"
+    A_Y = "g", "y"
+    A_Z = "g", "z"
+    M_X = "counts", "low-passed calibrated field, x"
+    M_Y = "counts", "y"
+    M_Z = "counts", "z"
+    PHI = "rad", "roll, complementary filtered (Eq. 4.16)"
+    THETA = "rad", "pitch (Eq. 4.17)"
+    PSI = "rad", "the tilt-compensated heading, declination applied (Eq. 4.20)"
+    HEADING_DEG = "deg", "PSI rounded to 0..359; -1 before the first sample"
+    PREV_GX = "counts", "the last gyro counts, x (stuck detection)"
+    PREV_GY = "counts", "y"
+    PREV_GZ = "counts", "z"
+    SAME_RUN = "samples", "samples in a row the gyro's counts did not change"
+    DROPPED_UNREAD = "samples", "dropped: the stick did not answer"
+    DROPPED_SATURATED = "samples", "dropped: a register at its rail"
+    DROPPED_STUCK_GYRO = "samples", "dropped: the gyro's registers stuck"
+    LAST_DROP = "-", "the last sample's drop reason + 1, 0 when it was taken"
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """One board's constants; the default is an uncalibrated board (nothing subtracted)."""
+
+    acc_offset_g: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    gyro_offset_counts: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mag_hard_iron_counts: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mag_soft_iron: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    declination_rad: float = 0.0
+    centripetal: bool = True
+    extra: dict = field(default_factory=dict, compare=False)  # how it was fitted
+
+    def column(self) -> np.ndarray:
+        return np.array([*self.acc_offset_g, *self.gyro_offset_counts,
+                         *self.mag_hard_iron_counts, *self.mag_soft_iron,
+                         self.declination_rad, float(self.centripetal)])
+
+    def eeprom(self) -> bytes:
+        """The EEPROM block the firmware reads at start-up: magic, the CalField values as
+        little-endian IEEE floats (the AVR's float), an XOR checksum."""
+        body = EEPROM_MAGIC + struct.pack(f"<{len(CalField)}f", *self.column())
+        check = 0
+        for b in body:
+            check ^= b
+        return body + bytes([check])
+
+    def to_json(self) -> dict:
+        return {"acc_offset_g": list(self.acc_offset_g),
+                "gyro_offset_counts": list(self.gyro_offset_counts),
+                "mag_hard_iron_counts": list(self.mag_hard_iron_counts),
+                "mag_soft_iron": list(self.mag_soft_iron),
+                "declination_deg": math.degrees(self.declination_rad),
+                "centripetal": self.centripetal, **self.extra}
+
+    @classmethod
+    def from_json(cls, d: dict) -> Calibration:
+        return cls(tuple(d["acc_offset_g"]), tuple(d["gyro_offset_counts"]),
+                   tuple(d["mag_hard_iron_counts"]), tuple(d["mag_soft_iron"]),
+                   math.radians(d["declination_deg"]), bool(d.get("centripetal", True)))
+
+
+def intel_hex(data: bytes, address: int = 0) -> str:
+    """data as Intel HEX records (an .eep file for avrdude -U eeprom:w:FILE:i)."""
+    lines = []
+    for at in range(0, len(data), 16):
+        chunk = data[at:at + 16]
+        rec = bytes([len(chunk), (address + at) >> 8 & 0xFF, (address + at) & 0xFF, 0]) + chunk
+        lines.append(":" + rec.hex().upper() + f"{-sum(rec) & 0xFF:02X}")
+    return "\n".join([*lines, ":00000001FF"]) + "\n"
+
+
+def compass_tables(calibrations: list[Calibration]) -> tuple[np.ndarray, np.ndarray]:
+    """(CalField, CompassState) tables for boards with these calibrations."""
+    cal = np.column_stack([c.column() for c in calibrations]) if calibrations \
+        else CalField.zeros(0)
+    st = CompassState.zeros(len(calibrations))
+    st[CompassState.HEADING_DEG] = -1
+    return cal, st
+
+
+@leaf
+def _drop(st, k, reason):
+    st[CompassState.DROPPED_UNREAD + reason, k] += 1
+    st[CompassState.LAST_DROP, k] = reason + 1
+    return reason
+
+
+@leaf
+def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
+    """Board k's sample at its clock now_ms (whole ms) with the GPS speed: the nine counts
+    (accelerometer, gyroscope, magnetometer; x, y, z each) in counts[row:row + 9, k]. The
+    fusion's new heading goes into CompassState. Returns -1 when the sample was taken, else
+    the reason it was dropped (DROP_*)."""
+    for a in range(9):
+        if not math.isfinite(counts[row + a, k]):
+            return _drop(st, k, DROP_UNREAD)
+    for a in range(3):
+        if abs(counts[row + a, k]) >= ACC_MAX_COUNTS \
+                or abs(counts[row + 3 + a, k]) >= GYRO_MAX_COUNTS \
+                or counts[row + 6 + a, k] == MAG_OVERFLOW_COUNTS:
+            return _drop(st, k, DROP_SATURATED)
+    acc_x, acc_y, acc_z = counts[row, k], counts[row + 1, k], counts[row + 2, k]
+    gyro_x, gyro_y, gyro_z = counts[row + 3, k], counts[row + 4, k], counts[row + 5, k]
+    mag_x, mag_y, mag_z = counts[row + 6, k], counts[row + 7, k], counts[row + 8, k]
+    if (acc_x == 0.0 and acc_y == 0.0 and acc_z == 0.0) \
+            or (mag_x == 0.0 and mag_y == 0.0 and mag_z == 0.0):
+        return _drop(st, k, DROP_UNREAD)  # no conversion yet: the registers' reset value
+    same = (gyro_x == st[CompassState.PREV_GX, k] and gyro_y == st[CompassState.PREV_GY, k]
+            and gyro_z == st[CompassState.PREV_GZ, k])
+    st[CompassState.SAME_RUN, k] = st[CompassState.SAME_RUN, k] + 1 if same else 0
+    st[CompassState.PREV_GX, k], st[CompassState.PREV_GY, k] = gyro_x, gyro_y
+    st[CompassState.PREV_GZ, k] = gyro_z
+    if st[CompassState.SAME_RUN, k] >= IMU_STUCK_SAMPLES:
+        return _drop(st, k, DROP_STUCK_GYRO)
+    st[CompassState.LAST_DROP, k] = 0
+    # calibration: Eqs. 4.1-4.2, 4.5, 4.13 (W (m - b))
+    ax = acc_x * G_PER_COUNT - cal[CalField.ACC_OFF_X, k]
+    ay = acc_y * G_PER_COUNT - cal[CalField.ACC_OFF_Y, k]
+    az = acc_z * G_PER_COUNT - cal[CalField.ACC_OFF_Z, k]
+    p = (gyro_x - cal[CalField.GYRO_OFF_X, k]) * RAD_S_PER_COUNT
+    q = (gyro_y - cal[CalField.GYRO_OFF_Y, k]) * RAD_S_PER_COUNT
+    r = (gyro_z - cal[CalField.GYRO_OFF_Z, k]) * RAD_S_PER_COUNT
+    mx0 = mag_x - cal[CalField.MAG_B_X, k]
+    my0 = mag_y - cal[CalField.MAG_B_Y, k]
+    mz0 = mag_z - cal[CalField.MAG_B_Z, k]
+    w = CalField.MAG_W_XX
+    mx = cal[w, k] * mx0 + cal[w + 1, k] * my0 + cal[w + 2, k] * mz0
+    my = cal[w + 3, k] * mx0 + cal[w + 4, k] * my0 + cal[w + 5, k] * mz0
+    mz = cal[w + 6, k] * mx0 + cal[w + 7, k] * my0 + cal[w + 8, k] * mz0
+    started = st[CompassState.STARTED, k] != 0.0
+    if started:  # Eq. 4.15
+        ax = ALPHA * ax + (1.0 - ALPHA) * st[CompassState.A_X, k]
+        ay = ALPHA * ay + (1.0 - ALPHA) * st[CompassState.A_Y, k]
+        az = ALPHA * az + (1.0 - ALPHA) * st[CompassState.A_Z, k]
+        mx = ALPHA * mx + (1.0 - ALPHA) * st[CompassState.M_X, k]
+        my = ALPHA * my + (1.0 - ALPHA) * st[CompassState.M_Y, k]
+        mz = ALPHA * mz + (1.0 - ALPHA) * st[CompassState.M_Z, k]
+    st[CompassState.A_X, k], st[CompassState.A_Y, k], st[CompassState.A_Z, k] = ax, ay, az
+    st[CompassState.M_X, k], st[CompassState.M_Y, k], st[CompassState.M_Z, k] = mx, my, mz
+    # Eq. 4.4 on the specific force less the turn's centripetal part (in g)
+    fy = ay - speed_mps * r / G if cal[CalField.CENTRIPETAL, k] != 0.0 else ay
+    roll_acc = math.atan2(-fy, -az)
+    pitch_acc = math.atan2(ax, math.sqrt(fy * fy + az * az))
+    if started:  # Eqs. 4.16-4.17 on the Euler rates
+        dt = (now_ms - st[CompassState.LAST_MS, k]) / 1000.0
+        phi, theta = st[CompassState.PHI, k], st[CompassState.THETA, k]
+        sf, cf = math.sin(phi), math.cos(phi)
+        phi_dot = p + (q * sf + r * cf) * math.tan(theta)
+        theta_dot = q * cf - r * sf
+        phi = BETA * (phi + phi_dot * dt) + (1.0 - BETA) * roll_acc
+        theta = BETA * (theta + theta_dot * dt) + (1.0 - BETA) * pitch_acc
+    else:
+        phi, theta = roll_acc, pitch_acc
+    st[CompassState.PHI, k], st[CompassState.THETA, k] = phi, theta
+    # Eqs. 4.14, 4.18-4.20
+    norm = math.sqrt(mx * mx + my * my + mz * mz)
+    if norm > 0.0:
+        mx, my, mz = mx / norm, my / norm, mz / norm
+    sf, cf, st_, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
+    tcx = mx * ct + my * sf * st_ + mz * cf * st_
+    tcy = my * cf - mz * sf
+    psi = math.atan2(-tcy, tcx) + cal[CalField.DECLINATION, k]
+    st[CompassState.PSI, k] = psi
+    deg = math.floor(math.degrees(psi) + 0.5)
+    st[CompassState.HEADING_DEG, k] = deg - 360.0 * math.floor(deg / 360.0)
+    st[CompassState.STARTED, k] = 1.0
+    st[CompassState.LAST_MS, k] = now_ms
+    return -1

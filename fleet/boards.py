@@ -46,7 +46,7 @@ from vessels.onboard import (
     board_report,
     board_step,
 )
-from vessels.sensors import BoardSensors, SensorSettings
+from vessels.sensors import BoardSensors, GpsEvent, Sensors, SensorSettings
 from vessels.waterjet import Actuation, pot_byte_to_throttle_pct
 
 
@@ -112,6 +112,7 @@ def _step(t, bt, vessels, plant, ir_pulses, plane, due_t):
     n = bt.i.shape[1]
     fired = np.full(n, np.nan)
     dropped = np.full(n, -1)
+    gps = np.full(n, -1)
     truth = np.zeros(9)  # a vessels.imu.Truth row
     eta, world_vel = plant.eta, plant.world_vel
     for k in range(n):
@@ -122,11 +123,11 @@ def _step(t, bt, vessels, plant, ir_pulses, plane, due_t):
         cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
         sog = hypot(world_vel[i, 0], world_vel[i, 1])
         imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
-        fired[k], dropped[k] = board_step(bt, k, t, lat, lon, sog, cog, truth,
-                                          int(ir_pulses[i]))
+        fired[k], dropped[k], gps[k] = board_step(bt, k, t, lat, lon, sog, cog, truth,
+                                                  int(ir_pulses[i]))
         due_t[k] = board_next_due(bt, k, t)
     for k in range(n):
-        board_report(bt, t, k, fired[k], dropped[k])
+        board_report(bt, t, k, fired[k], dropped[k], gps[k])
 
 
 @njit(cache=True)
@@ -146,8 +147,9 @@ class ModelBoards:
     def __init__(self, roles: list[int], vessels: np.ndarray, outputs: np.ndarray,
                  rngs: list[np.random.Generator], sensors: SensorSettings,
                  failsafe_timeout_s: float, origin: Origin, radio,
-                 imu_faults: dict[int, tuple[int, float, float]] | None = None):
-        self.table = Boards(roles, rngs, sensors, failsafe_timeout_s, imu_faults)
+                 imu_faults: dict[int, tuple[int, float, float]] | None = None,
+                 gps_events: dict[int, GpsEvent] | None = None):
+        self.table = Boards(roles, rngs, sensors, failsafe_timeout_s, imu_faults, gps_events)
         self.pins = self.table.pins
         self.vessels, self.outputs, self.origin, self.radio = vessels, outputs, origin, radio
         self.due_t = np.zeros(len(roles))  # each board's next fix, timer or motor step
@@ -181,16 +183,19 @@ class FirmwareBoards:
                  rngs: list[np.random.Generator], sensors: SensorSettings,
                  failsafe_timeout_s: float, origin: Origin, radio,
                  imu_faults: dict[int, tuple[int, float, float]] | None = None,
-                 calibrations=None):
+                 gps_events: dict[int, GpsEvent] | None = None, calibrations=None):
         """calibrations(imu): the boards' constants by board, fitted on the boards' sticks
         (a vessels.imu.Imu of them all, as the model's boards have); none: uncalibrated."""
         self.vessels, self.outputs, self.origin, self.radio = vessels, outputs, origin, radio
         self.boards: list[FirmwareBoard] = []
+        events = gps_events or {}
+        gps = [Sensors([rng], sensors, {0: events[k]} if k in events else None)
+               for k, rng in enumerate(rngs)]
         imu = Imu(list(rngs), sensors.imu, sensors.field_ned_nt, imu_faults)
         cals = calibrations(imu) if calibrations is not None else {}
         try:
-            for k, (role, rng) in enumerate(zip(roles, rngs, strict=True)):
-                self.boards.append(FirmwareBoard(kind, role, BoardSensors(rng, sensors, imu, k),
+            for k, role in enumerate(roles):
+                self.boards.append(FirmwareBoard(kind, role, BoardSensors(gps[k], imu, k),
                                                  failsafe_timeout_s, cals.get(k)))
         except BaseException:
             self.close()
@@ -257,7 +262,7 @@ class FirmwareBoards:
     def headings(self) -> np.ndarray:
         """The SITL's outputs say its heading; the AVR's pins do not (NaN)."""
         imu = [float(b.out.get("heading_deg", -1)) for b in self.boards]
-        course = [float(b.sensors.fix.course_deg) for b in self.boards]
+        course = [float(b.sensors.fix.heading_deg) for b in self.boards]  # the GPS course
         return np.array([[h if h >= 0 else np.nan for h in imu], course])
 
     def close(self) -> None:

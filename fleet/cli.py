@@ -162,10 +162,23 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def cmd_thesis(args: argparse.Namespace) -> int:
+    from fleet.sweep import SweepError, parse_set
     from fleet.thesis import run_thesis
 
+    overrides = {}
+    for text in args.set:
+        try:
+            o = parse_set(text)
+        except SweepError as exc:
+            print(f"fleet thesis: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if len(o.values) != 1:
+            print(f"fleet thesis: --set {text!r}: one value (fleet sweep takes several)",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+        overrides[o.path] = o.values[0]
     out = Path(args.out) if args.out else default_out_dir("thesis")
-    rows = run_thesis(out, progress=not args.quiet)
+    rows = run_thesis(out, progress=not args.quiet, overrides=overrides)
     print(f"{len(rows)} thesis tests: {out / 'table.csv'}, {out / 'report.md'}")
     return EXIT_OK
 
@@ -261,6 +274,9 @@ def build_parser() -> argparse.ArgumentParser:
     th = sub.add_parser("thesis", help="run the twelve simulation tests of thesis Table 6.1")
     th.add_argument("--out", help="output folder (default runs/thesis-TIMESTAMP)")
     th.add_argument("--quiet", action="store_true", help="no progress bars")
+    th.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                    help="override a field of every test, e.g. vessels.rr.autopilot.state="
+                    "estimated (repeatable)")
     th.set_defaults(func=cmd_thesis)
     return p
 

@@ -30,7 +30,14 @@ from numba import njit
 from fleet.autopilot.autopilot import Autopilot, VesselPlan, control_step
 from fleet.autopilot.follow import drop_breadcrumbs
 from fleet.autopilot.tuning import NOMOTO_SPEEDS, nomoto_params
-from fleet.estimation import EstimateField, Estimates, estimates, predict, take_fix
+from fleet.estimation import (
+    HEADING_SOURCES,
+    EstimateField,
+    Estimates,
+    estimates,
+    predict,
+    take_fix,
+)
 from fleet.geo import Origin
 from links import arduino as A
 from links.arduino import BoatData, Op, status_text
@@ -273,6 +280,8 @@ class BoatSpec:
     name: str  # the node's name
     vtype: VesselType
     manual: bool = False
+    heading_source: str = "imu"  # fleet.estimation.HEADING_SOURCES
+    heading_switch_mps: float = 2.0
 
 
 class Controlled:
@@ -344,9 +353,12 @@ class Controller:
         start_eta: the rows' poses at t = 0, the controller's first estimate."""
         n, rows = len(boats), len(plans)
         nomotos, steered = np.zeros((3 * NOMOTO_SPEEDS, rows)), np.zeros(rows)
+        source, switch = np.zeros(rows), np.zeros(rows)
         for b in boats:
             nomotos[:, b.row], steered[b.row] = nomoto_params(b.vtype), 1.0
-        est = estimates(start_eta, nomotos, steered)
+            source[b.row] = HEADING_SOURCES.index(b.heading_source)
+            switch[b.row] = b.heading_switch_mps
+        est = estimates(start_eta, nomotos, steered, source, switch)
         self.eta, self.nu = est.eta, est.nu
         self.autopilot = Autopilot(plans, self.eta, self.nu, mission_capacity)
         self.bf = BoatFloat.zeros(n)

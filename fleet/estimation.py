@@ -1,5 +1,9 @@
 """What the controller host knows of the boats it tracks: an estimate per row, from answers.
 
+Each answer's heading is the IMU's or the GPS course, as the row's heading source says
+(HEADING_SOURCES: the thesis compared the two in Figs. 6.33-6.34 and proposed the IMU at low
+speed and the GPS above it).
+
 Each row of the controller's autopilot (a controlled boat or a tracked leader) has a pose and
 velocity estimate, replaced by each fix that arrives and dead-reckoned between fixes to the
 moment of steering: position along the heading at the speed; for a controlled boat also the
@@ -24,6 +28,10 @@ from fleet.geo import geodetic_to_ned
 from links.table import Fields
 
 YAW_RATE_GAIN = 0.3  # beta of the alpha-beta heading estimate
+# Which heading a fix gives (thesis chapter 4 and 7.2.2): the IMU's (the GPS course when a
+# board has none), the GPS course, or the IMU's below a speed and the course above it.
+HEADING_SOURCES = ("imu", "gps", "switched")
+HEADING_IMU, HEADING_GPS, HEADING_SWITCHED = range(3)
 
 
 class EstimateField(Fields):
@@ -33,6 +41,8 @@ class EstimateField(Fields):
     STEERED = "0/1", "a controlled boat: its heading is predicted under its handlebar"
     HANDLEBAR_RAD = "rad", "the handlebar last commanded (controlled boats)"
     LAST_FIX_T = "s", "when its last fix came (-inf: none yet)"
+    HEADING_SOURCE = "-", "which heading a fix gives: HEADING_SOURCES by index"
+    SWITCH_SPEED = "m/s", "switched: the GPS course at and above this speed, the IMU below"
 
 
 class Estimates(NamedTuple):
@@ -44,14 +54,20 @@ class Estimates(NamedTuple):
     nomoto: np.ndarray  # (3 x NOMOTO_SPEEDS, rows): tuning.nomoto_params of a steered row
 
 
-def estimates(start_eta: np.ndarray, nomoto_params: np.ndarray,
-              steered: np.ndarray) -> Estimates:
+def estimates(start_eta: np.ndarray, nomoto_params: np.ndarray, steered: np.ndarray,
+              heading_source: np.ndarray | None = None,
+              switch_speed_mps: np.ndarray | None = None) -> Estimates:
     """Estimates starting at the rows' poses at rest; nomoto_params (3 x NOMOTO_SPEEDS, rows)
-    and steered (rows,) for the controlled boats' rows."""
+    and steered (rows,) for the controlled boats' rows; each row's heading source (an index
+    of HEADING_SOURCES, default the IMU) and switching speed."""
     eta = np.array(start_eta, dtype=np.float64)
     f = EstimateField.zeros(eta.shape[0])
     f[EstimateField.STEERED] = steered
     f[EstimateField.LAST_FIX_T] = -np.inf
+    if heading_source is not None:
+        f[EstimateField.HEADING_SOURCE] = heading_source
+    if switch_speed_mps is not None:
+        f[EstimateField.SWITCH_SPEED] = switch_speed_mps
     return Estimates(eta, np.zeros_like(eta), f, np.ascontiguousarray(nomoto_params))
 
 
@@ -78,12 +94,15 @@ def predict(est, t, row):
 @njit(cache=True, inline="always")
 def take_fix(est, plane, t, row, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg):
     """A fix (an answer's position, speed, GPS course and IMU heading; imu_deg < 0: none)
-    replaces position, heading and speed; a steered row's yaw rate stays the prediction,
-    corrected by the heading it missed by."""
+    replaces position, heading (from the row's source) and speed; a steered row's yaw rate
+    stays the prediction, corrected by the heading it missed by."""
     predict(est, t, row)
     eta, nu, f = est.eta, est.nu, est.f
     x, y = geodetic_to_ned(plane, lat_e7 / 1e7, lon_e7 / 1e7)
-    heading = math.radians(imu_deg if imu_deg >= 0 else heading_deg)
+    source = f[EstimateField.HEADING_SOURCE, row]
+    use_gps = imu_deg < 0 or source == HEADING_GPS or (
+        source == HEADING_SWITCHED and speed_cms >= 100.0 * f[EstimateField.SWITCH_SPEED, row])
+    heading = math.radians(heading_deg if use_gps else imu_deg)
     if f[EstimateField.STEERED, row]:
         miss = (heading - eta[row, 2] + math.pi) % (2 * math.pi) - math.pi
         since = t - f[EstimateField.LAST_FIX_T, row]

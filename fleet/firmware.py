@@ -13,14 +13,12 @@ relays, the potentiometer byte and the handlebar motor's direction (the BoardPin
 
 from __future__ import annotations
 
-import math
 import os
 import re
 import select
 import socket
 import subprocess
 import time
-from functools import reduce
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +26,7 @@ import numpy as np
 from links.board_config import FAILSAFE_MS, IMU_PERIOD_MS
 from vessels.compass import DROP_REASONS, Calibration
 from vessels.onboard import motor_stop_pulses
-from vessels.sensors import BoardSensors
+from vessels.sensors import FIX_NONE, FIX_OK, BoardSensors
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "build" / "firmware"
@@ -38,7 +36,6 @@ AVR_IMAGES = {"rr": BUILD / "avr" / "rescuerunner.elf", "eb": BUILD / "avr" / "e
 BOOT_MS = 200  # the firmware's clock at t = 0: the AVR's setup() has run by then
 START_TIMEOUT_S = 10.0
 ANSWER_TIMEOUT_S = 30.0  # simavr runs the Mega at about real time: a long T takes a while
-KNOTS_PER_MPS = 3600.0 / 1852.0
 _PORTS = re.compile(rb"protocol 127\.0\.0\.1:(\d+), sim 127\.0\.0\.1:(\d+)")
 
 
@@ -149,26 +146,6 @@ class FirmwareProcess:
         self.close()
 
 
-def nmea(body: str) -> str:
-    """A sentence with its checksum: body is what goes between '$' and '*'."""
-    return f"${body}*{reduce(lambda a, c: a ^ c, body.encode('ascii'), 0):02X}"
-
-
-def _angle(value_deg: float, degree_digits: int, hemispheres: str) -> str:
-    """ddmm.mmmmmm / dddmm.mmmmmm and its hemisphere letter."""
-    v = abs(value_deg)
-    whole = int(v)
-    minutes = round((v - whole) * 60.0, 6)
-    if minutes >= 60.0:
-        whole, minutes = whole + 1, 0.0
-    return f"{whole:0{degree_digits}d}{minutes:09.6f},{hemispheres[value_deg < 0]}"
-
-
-def rmc(lat_deg: float, lon_deg: float, sog_mps: float, course_deg: float) -> str:
-    return nmea(f"GPRMC,000000.00,A,{_angle(lat_deg, 2, 'NS')},{_angle(lon_deg, 3, 'EW')},"
-                f"{sog_mps * KNOTS_PER_MPS:.2f},{course_deg % 360:.1f},010115,,,A")
-
-
 def imu_line(counts: np.ndarray) -> str:
     """The "I" sim line of a sample's nine counts, or of a stick off the bus (NaN)."""
     if not np.all(np.isfinite(counts)):
@@ -195,6 +172,7 @@ class FirmwareBoard:
         self.pulses_fed = 0
         self.next_tick_t = 0.0
         self.dropping: str | None = None  # the reason of the run of dropped IMU samples
+        self.gps_status = FIX_OK
 
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, truth: np.ndarray,
              ir_pulses: int = 0) -> None:
@@ -204,9 +182,12 @@ class FirmwareBoard:
         lines = []
         fix, sample = self.sensors.step(t, lat_deg, lon_deg, sog_mps, cog_rad, truth)
         if fix:
-            d = self.sensors.fix
-            lines.append("G " + rmc(d.lat_e7 / 1e7, d.lon_e7 / 1e7, d.speed_cms / 100.0,
-                                    math.degrees(cog_rad)))
+            lines += ["G " + s for s in self.sensors.sentences(t)]
+            status = self.sensors.status
+            if status != FIX_OK and status != self.gps_status:  # the first of a run
+                self.events.append((t, "gps_no_fix" if status == FIX_NONE else
+                                    "nmea_dropped", {}))
+            self.gps_status = status
         if sample and self.role == "rr":
             lines.append(imu_line(self.sensors.counts))
         lines += [*self._pulses(ir_pulses), f"T {self.fw.clock_ms(t)}"]

@@ -1,7 +1,8 @@
 """One step of the world, as the block diagram of docs/architecture.md, in the order it runs.
 
-    1. autopilot  the ideal loop (fleet.autopilot) on the true state: the leaders' breadcrumbs,
-                  then guidance and control of every vessel it steers, into the command
+    1. autopilot  the ideal loop (fleet.autopilot) on the true state (the sensed vessels' own
+                  estimate of theirs, fleet.sensed): the leaders' breadcrumbs, then guidance
+                  and control of every vessel it steers, into the command
     2. plant      World.step(command): propulsion, hull dynamics, pose and hull contacts
     3. exchange   at the world's new time: datagrams delivered, boards sense and time out,
                   the controller host polls and steers (NetworkedLoop.exchange)
@@ -38,11 +39,12 @@ class StepOutcome(NamedTuple):
 
 class Loop:
     def __init__(self, world: World, autopilot: Autopilot, engine_on: np.ndarray,
-                 networked=None, link_log=None):
+                 networked=None, link_log=None, sensed=None):
         """networked: a fleet.networked.NetworkedLoop or None; link_log receives its radio
-        records (fleet.record.LinkRecorder)."""
+        records (fleet.record.LinkRecorder); sensed: a fleet.sensed.SensedState or None."""
         self.world, self.autopilot, self.networked, self.link_log = (world, autopilot,
                                                                      networked, link_log)
+        self.sensed = sensed
         self.command = actuation(world.n, engine_on)
         self._autopilot_tables = autopilot.tables
         self.external = np.zeros(world.n, dtype=np.bool_)
@@ -53,7 +55,11 @@ class Loop:
     def step(self) -> StepOutcome:
         w, command = self.world, self.command
         t = w.t
-        dropped, events = autopilot_step(*self._autopilot_tables, t, w.eta, w.nu, w.dt,
+        eta, nu = w.eta, w.nu
+        if self.sensed is not None:
+            self.sensed.update(t)
+            eta, nu = self.sensed.eta, self.sensed.nu
+        dropped, events = autopilot_step(*self._autopilot_tables, t, eta, nu, w.dt,
                                          command, self.external)
         contacts = w.step(command)
         if self.networked is not None:  # and what the boards drive, for the next step

@@ -29,7 +29,15 @@ from fleet.autopilot.tables import ApState
 from fleet.boards import BoardSet, FirmwareBoards, ModelBoards, wire
 from fleet.controller import BoatSpec, Controller
 from fleet.geo import Origin
-from fleet.scenario import Links, Scenario, ScenarioError, VesselConfig, start_ned
+from fleet.record import HeadingErrors
+from fleet.scenario import (
+    ControllerMode,
+    Links,
+    Scenario,
+    ScenarioError,
+    VesselConfig,
+    start_ned,
+)
 from fleet.world import World
 from links.board_config import COURSE_MIN_SPEED_CMS, EB_UDP_PORT, RR_UDP_PORT
 from links.network import LogField, NetCount, Node, SimNetwork
@@ -38,7 +46,7 @@ from vessels.calibration import fitted
 from vessels.compass import Calibration
 from vessels.imu import FAULT_KINDS, Imu, ImuSettings, declination_rad, earth_field
 from vessels.onboard import ROLE_EB, ROLE_RR
-from vessels.sensors import SensorSettings
+from vessels.sensors import GpsEvent, SensorSettings
 
 CONTROLLER = "ctl"  # node 0; board k is node 1 + k
 
@@ -125,7 +133,9 @@ def sensor_settings(sc: Scenario) -> SensorSettings:
                       i.gyro_noise_dps, i.gyro_bias_walk_dps, i.mag_hard_iron_counts,
                       i.mag_soft_iron, i.mag_noise_counts)
     return SensorSettings(gps_rate_hz=o.gps_rate_hz, gps_sigma_m=o.gps_sigma_m,
-                          gps_speed_sigma_mps=o.gps_speed_sigma_mps, imu=imu,
+                          gps_speed_sigma_mps=o.gps_speed_sigma_mps,
+                          gps_correlation_s=o.gps_correlation_s, gps_lag_s=o.gps_lag_s,
+                          gps_hdop=o.gps_hdop, gps_satellites=o.gps_satellites, imu=imu,
                           field_ned_nt=earth_field(sc.origin.lat, sc.origin.lon, sc.date))
 
 
@@ -149,22 +159,34 @@ def calibrations(sc: Scenario, vessels: list[VesselConfig], boarded: list[int], 
             from None
 
 
+def _board_of(field: str, vessel: str, vessels: list[VesselConfig], boarded: list[int]) -> int:
+    for k, i in enumerate(boarded):
+        if vessels[i].id == vessel:
+            return k
+    raise ScenarioError([f"links.onboard.{field}: {vessel!r} has no board (not a networked "
+                         f"vessel or a leader the controller polls)"])
+
+
 def imu_faults(sc: Scenario, vessels: list[VesselConfig],
                boarded: list[int]) -> dict[int, tuple[int, float, float]]:
     """links.onboard.imu.faults by board."""
-    board_of = {vessels[i].id: k for k, i in enumerate(boarded)}
-    out = {}
-    for f in sc.links.onboard.imu.faults:
-        if f.vessel not in board_of:
-            raise ScenarioError([f"links.onboard.imu.faults: {f.vessel!r} is not a networked "
-                                 f"Rescuerunner or a polled leader"])
-        out[board_of[f.vessel]] = (FAULT_KINDS.index(f.kind), f.at_s, f.at_s + f.duration_s)
-    return out
+    return {_board_of("imu.faults", f.vessel, vessels, boarded):
+            (FAULT_KINDS.index(f.kind), f.at_s, f.at_s + f.duration_s)
+            for f in sc.links.onboard.imu.faults}
+
+
+def gps_events(sc: Scenario, vessels: list[VesselConfig],
+               boarded: list[int]) -> dict[int, GpsEvent]:
+    """links.onboard.gps_events by board."""
+    return {_board_of("gps_events", e.vessel, vessels, boarded):
+            GpsEvent(e.kind, e.at_s, e.at_s + e.duration_s, e.offset_m)
+            for e in sc.links.onboard.gps_events}
 
 
 def run_streams(sc: Scenario) -> list[np.random.SeedSequence]:
-    """The run's deterministic streams from its seed: the boards', then the links'."""
-    return np.random.SeedSequence(sc.seed).spawn(2)
+    """The run's deterministic streams from its seed: the boards', the links', the sensed
+    vessels' (fleet.sensed)."""
+    return np.random.SeedSequence(sc.seed).spawn(3)
 
 
 def board_generators(sc: Scenario, n: int) -> list[np.random.Generator]:
@@ -182,16 +204,18 @@ def build_boards(sc: Scenario, vessels: list[VesselConfig], top: Topology,
     outputs = np.array([i if i in top.networked else -1 for i in top.boarded], dtype=np.int64)
     egoboat = [vessels[i].type == "egoboat" for i in top.boarded]
     faults = imu_faults(sc, vessels, top.boarded)
+    events = gps_events(sc, vessels, top.boarded)
     if o.firmware == "python":
         boards = ModelBoards([ROLE_EB if eb else ROLE_RR for eb in egoboat], board_vessels,
-                             outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio, faults)
+                             outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio, faults,
+                             events)
         boards.table.calibrate(calibrations(sc, vessels, top.boarded, boards.table.imu,
                                             sensors.field_ned_nt))
         return boards
     return FirmwareBoards(o.firmware, ["eb" if eb else "rr" for eb in egoboat], board_vessels,
                           outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio, faults,
-                          lambda imu: calibrations(sc, vessels, top.boarded, imu,
-                                                   sensors.field_ned_nt))
+                          events, lambda imu: calibrations(sc, vessels, top.boarded, imu,
+                                                           sensors.field_ned_nt))
 
 
 def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, top: Topology,
@@ -208,9 +232,10 @@ def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, to
         if i in top.networked:
             lead = index[v.follow.leader] if v.follow is not None else -1
             plans.append(plan_of(sampled(v, sc.links.controller.rate_hz), row_of.get(lead, -1)))
-            manual = v.controller is not None and v.controller.mode == "manual"
+            mode = v.controller or ControllerMode()
             boats.append(BoatSpec(row_of[i], 1 + top.boarded.index(i), node_name(v),
-                                  world.types[i], manual))
+                                  world.types[i], mode.mode == "manual", mode.heading_source,
+                                  mode.heading_switch_mps))
         else:
             plans.append(plan_of(VesselConfig(id=v.id, type=v.type), -1))  # hold
     leaders = [(row_of[i], 1 + top.boarded.index(i), vessels[i].type == "egoboat")
@@ -258,11 +283,7 @@ class NetworkedLoop:
         # Per link and 10 m range bin: datagrams sent and lost, for loss_pct_by_range.
         self.range_sent = np.zeros((len(top.wifi), 32), dtype=np.int64)
         self.range_lost = np.zeros_like(self.range_sent)
-        # Per board: (IMU heading, GPS course) errors against the true heading, squared and
-        # summed, their largest, and the steps counted (the course only while moving).
-        self.heading_sq = np.zeros((2, len(top.boarded)))
-        self.heading_max = np.zeros((2, len(top.boarded)))
-        self.heading_n = np.zeros((2, len(top.boarded)))
+        self.heading_errors = HeadingErrors(len(top.boarded))  # per board
 
     def close(self) -> None:
         """Stop the firmware processes, if any."""
@@ -302,30 +323,14 @@ class NetworkedLoop:
         """Each board's IMU heading and GPS course against its vessel's true heading now
         (the course counted above COURSE_MIN_SPEED_CMS, where the board takes it)."""
         w, k = self.world, self.board_vessels
-        error = self.boards.headings() - np.degrees(w.eta[k, 2])
-        error = np.abs((error + 180.0) % 360.0 - 180.0)
-        error[1, w.sog[k] < COURSE_MIN_SPEED_CMS / 100.0] = np.nan
-        seen = np.isfinite(error)
-        error = np.where(seen, error, 0.0)
-        self.heading_sq += error * error
-        np.maximum(self.heading_max, error, out=self.heading_max)
-        self.heading_n += seen
+        headings = self.boards.headings()
+        headings[1, w.sog[k] < COURSE_MIN_SPEED_CMS / 100.0] = np.nan
+        self.heading_errors.add(headings, np.degrees(w.eta[k, 2]))
 
-    def heading_metrics(self) -> dict[str, dict]:
-        """metrics.json's heading entries of each boarded vessel: IMU and GPS-course errors
-        against the truth (rms and max, degrees) over the steps each had one."""
-        out = {}
-        for b, i in enumerate(self.board_vessels.tolist()):
-            entry = {}
-            for s, source in enumerate(("imu", "gps_course")):
-                n = self.heading_n[s, b]
-                if n:
-                    entry[f"heading_error_{source}_rms_deg"] = round(
-                        float(np.sqrt(self.heading_sq[s, b] / n)), 3)
-                    entry[f"heading_error_{source}_max_deg"] = round(
-                        float(self.heading_max[s, b]), 3)
-            out[i] = entry
-        return out
+    def heading_metrics(self) -> dict[int, dict]:
+        """metrics.json's heading entries by boarded vessel (fleet.record.HeadingErrors)."""
+        return {i: self.heading_errors.metrics(b)
+                for b, i in enumerate(self.board_vessels.tolist())}
 
     def _collect(self, link_log) -> None:
         """The step's events, and its Wi-Fi records into the range bins and link_log."""

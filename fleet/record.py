@@ -158,6 +158,38 @@ class EventLog:
             self._file = None
 
 
+class HeadingErrors:
+    """Per sensor-carrying vessel: its IMU heading's and GPS course's errors against the true
+    heading, accumulated every step they exist (NaN: none now), for metrics.json."""
+
+    SOURCES = ("imu", "gps_course")
+
+    def __init__(self, n: int):
+        self.sq = np.zeros((2, n))
+        self.max = np.zeros((2, n))
+        self.count = np.zeros((2, n))
+
+    def add(self, headings_deg: np.ndarray, true_deg: np.ndarray) -> None:
+        """headings_deg (2, n): each vessel's IMU heading and GPS course now."""
+        error = np.abs((headings_deg - true_deg + 180.0) % 360.0 - 180.0)
+        seen = np.isfinite(error)
+        error = np.where(seen, error, 0.0)
+        self.sq += error * error
+        np.maximum(self.max, error, out=self.max)
+        self.count += seen
+
+    def metrics(self, k: int) -> dict[str, float]:
+        """Vessel k's entries: heading_error_{imu,gps_course}_{rms,max}_deg."""
+        out = {}
+        for s, source in enumerate(self.SOURCES):
+            n = self.count[s, k]
+            if n:
+                out[f"heading_error_{source}_rms_deg"] = round(
+                    float(np.sqrt(self.sq[s, k] / n)), 3)
+                out[f"heading_error_{source}_max_deg"] = round(float(self.max[s, k]), 3)
+        return out
+
+
 class MetricSum(Fields):
     """Per-vessel accumulators of the metrics, one column per vessel."""
 

@@ -107,7 +107,16 @@ class Run:
         if self.networked is not None:
             self.link_log = LinkRecorder(out_dir / "links.parquet" if out_dir else None,
                                          self.networked.link_names)
-        self.loop = Loop(self.world, self.autopilot, engine_on, self.networked, self.link_log)
+        self.sensed = None
+        sensed = [i for i, v in enumerate(self.vessels)
+                  if v.control_loop == "ideal" and v.autopilot.state == "estimated"]
+        if sensed:
+            from fleet.networked import run_streams
+            from fleet.sensed import SensedState
+
+            self.sensed = SensedState(sc, self.vessels, self.world, sensed, run_streams(sc)[2])
+        self.loop = Loop(self.world, self.autopilot, engine_on, self.networked, self.link_log,
+                         self.sensed)
 
     # -- per step -----------------------------------------------------------------------------
     def _log_events(self, t: float, first: int, count: int) -> None:
@@ -208,6 +217,9 @@ class Run:
             "duration_s": w.t, "steps": w.steps,
             "vessels": self.metrics.summary(ap.count, ap.followers),
         }
+        if self.sensed is not None:
+            for k, i in enumerate(self.sensed.rows.tolist()):
+                metrics["vessels"][self.ids[i]].update(self.sensed.errors.metrics(k))
         if self.networked is not None:
             for i, entry in self.networked.heading_metrics().items():
                 metrics["vessels"][self.ids[i]].update(entry)

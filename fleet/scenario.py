@@ -164,6 +164,11 @@ class ControllerMode(Strict):
         "heading_deg at speed_mps; manual: the rider (relays and steering to manual)")
     heading_deg: float = 0.0
     speed_mps: float = Field(3.0, ge=0)
+    heading_source: Literal["imu", "gps", "switched"] = Field(
+        "imu", description="the heading the controller steers on: the board's IMU "
+        "(tilt-compensated compass), the GPS course, or switched: the IMU below "
+        "heading_switch_mps and the GPS course above (thesis 7.2.2)")
+    heading_switch_mps: float = Field(2.0, gt=0)
 
 
 class ControllerSettings(Strict):
@@ -204,13 +209,31 @@ class ImuConfig(Strict):
     faults: list[ImuFaultSpec] = []
 
 
+class GpsEventSpec(Strict):
+    """What one boat's GPS receiver does for a while: loses its fix (dropout), jumps by
+    offset_m north and east (glitch), or sends corrupt sentences (corrupt)."""
+
+    vessel: str
+    kind: Literal["dropout", "glitch", "corrupt"]
+    at_s: float = Field(ge=0)
+    duration_s: float = Field(math.inf, gt=0)
+    offset_m: tuple[float, float] = (0.0, 0.0)
+
+
 class OnboardSettings(Strict):
     failsafe_timeout_s: float = Field(
         FAILSAFE_MS / 1000.0, gt=0, description="automatic mode without setNav this long: "
         "idle and centre (1.5 s: four commands in a row lost at 3 Hz)")
     gps_rate_hz: float = Field(5.0, gt=0, le=50)
-    gps_sigma_m: float = Field(1.5, ge=0)
+    gps_sigma_m: float = Field(1.5, ge=0, description="horizontal error, 1 sigma per axis")
     gps_speed_sigma_mps: float = Field(0.05, ge=0)
+    gps_correlation_s: float = Field(
+        60.0, ge=0, le=3600, description="how long the horizontal error takes to wander off "
+        "(first-order Gauss-Markov); 0: white")
+    gps_lag_s: float = Field(0.1, ge=0, le=2, description="how late a fix reports the position")
+    gps_hdop: float = Field(0.9, gt=0, le=99.9, description="what its GGA reports")
+    gps_satellites: int = Field(10, ge=0, le=99, description="what its GGA reports")
+    gps_events: list[GpsEventSpec] = []
     imu: ImuConfig = ImuConfig()
     firmware: Literal["python", "sitl", "simavr"] = Field(
         "python", description="what runs the boards: the Python model (vessels/onboard.py), "

@@ -91,22 +91,29 @@ def flatten(metrics: dict) -> dict:
     return row
 
 
+def overridden(text: str, overrides: dict, filename: str, seed: int | None = None):
+    """The scenario of YAML text with overrides (path -> value) applied, and the seed."""
+    from fleet.scenario import parse_scenario
+
+    doc = yaml.safe_load(text)
+    for path, value in overrides.items():
+        apply(doc, path, value)
+    if seed is not None:
+        doc["seed"] = seed
+    return parse_scenario(yaml.safe_dump(doc), filename)
+
+
 def run_one(text: str, overrides: dict, seed: int) -> dict:
     """One run on a worker: returns its results row, never raises. The sweep's parallelism
     is its runs: each keeps to one thread (numba's kernels would otherwise take every core
     in every worker)."""
     from fleet.run import run_scenario
-    from fleet.scenario import ScenarioError, parse_scenario
+    from fleet.scenario import ScenarioError
 
     cap_threads(1)
     row = {**{f"set.{k}": v for k, v in overrides.items()}, "seed": seed}
     try:
-        doc = yaml.safe_load(text)
-        for path, value in overrides.items():
-            apply(doc, path, value)
-        doc["seed"] = seed
-        sc = parse_scenario(yaml.safe_dump(doc), "<sweep>")
-        result = run_scenario(sc, None)
+        result = run_scenario(overridden(text, overrides, "<sweep>", seed), None)
     except (ScenarioError, SweepError) as exc:
         return row | {"status": "failed", "error": str(exc)}
     except Exception as exc:  # a bug in one run must not end the sweep; it is reported

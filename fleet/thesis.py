@@ -1,7 +1,8 @@
 """`fleet thesis`: the twelve simulation tests of thesis Table 6.1, a table and a report.
 
-Runs scenarios/thesis/test01..12.yaml, writes DIR/table.csv, one track and one speed picture per
-test, and DIR/report.md setting the table beside what the thesis found (section 6.1).
+Runs scenarios/thesis/test01..12.yaml (with --set overrides applied to each), writes
+DIR/table.csv, one track and one speed picture per test, and DIR/report.md setting the table
+beside what the thesis found (section 6.1).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pathlib import Path
 
 from fleet.run import run_scenario
 from fleet.scenario import load_scenario
+from fleet.sweep import overridden
 
 THESIS_DIR = Path(__file__).resolve().parent.parent / "scenarios" / "thesis"
 COLUMNS = ("test", "path", "v_max", "r_a", "waypoints", "reached", "missed",
@@ -53,11 +55,15 @@ def thesis_scenarios() -> list[Path]:
     return sorted(THESIS_DIR.glob("test[0-9][0-9].yaml"))
 
 
-def run_thesis(out_dir: Path, progress: bool = False) -> list[Row]:
+def run_thesis(out_dir: Path, progress: bool = False,
+               overrides: dict | None = None) -> list[Row]:
+    """overrides: scenario path -> value, applied to every test (fleet thesis --set)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = []
     for path in thesis_scenarios():
         sc = load_scenario(path)
+        if overrides:
+            sc = overridden(path.read_text(encoding="utf-8"), overrides, str(path))
         test = int(re.search(r"(\d+)", path.stem).group(1))
         result = run_scenario(sc, out_dir / path.stem, progress=progress)
         m = result.metrics["vessels"]["rr"]

@@ -12,7 +12,7 @@ import pytest
 from conftest import ROOT, needs_firmware
 
 from fleet.environment import build_sea
-from fleet.firmware import FirmwareProcess, rmc
+from fleet.firmware import FirmwareProcess
 from fleet.scenario import Environment, Waves, Wind
 from fleet.world import World
 from vessels.calibration import calibrate, mag_fit_thesis, true_constants
@@ -30,6 +30,7 @@ from vessels.imu import (
     imu_read,
     imu_truth,
 )
+from vessels.sensors import FIX_OK, fix_sentences, nmea_speed_cms
 from vessels.waterjet import Actuation
 
 VECTORS = json.loads((ROOT / "tests" / "vectors" / "imu_fusion.json").read_text())
@@ -64,7 +65,8 @@ def firmware_headings(kind: str, every: int) -> dict[int, int]:
     it or before it)."""
     out = {}
     with FirmwareProcess(kind, "rr", eeprom=bytes.fromhex(VECTORS["eeprom_hex"])) as fw:
-        lines = [f"G {rmc(57.6742, 11.8385, VECTORS['speed_mps'], 45.0)}"]  # its GPS speed
+        lines = ["G " + s for s in fix_sentences(118385000, 576742000, nmea_speed_cms(
+            VECTORS["speed_mps"]), 45, 9, 10, FIX_OK, 0.0)]  # the GPS speed it compensates with
         for j, s in enumerate(VECTORS["samples"]):
             c = s["counts"]
             line = "I off" if c is None else "I " + " ".join(map(str, c))

@@ -13,11 +13,11 @@ import pytest
 from conftest import ROOT, needs_firmware
 from handlebar import Handlebar
 
-from fleet.firmware import FirmwareProcess, rmc
+from fleet.firmware import FirmwareProcess
 from links.arduino import MAX_DATAGRAM
 from vessels.imu import ImuSettings, at_rest
 from vessels.onboard import EgoBoatBoard, RescuerunnerBoard
-from vessels.sensors import SensorSettings
+from vessels.sensors import FIX_OK, SensorSettings, fix_sentences, nmea_angle_e7, nmea_speed_cms
 
 SEQUENCES = json.loads((ROOT / "tests" / "vectors" / "onboard_sequences.json").read_text())
 PROTOCOL = json.loads((ROOT / "tests" / "vectors" / "arduino_protocol.json").read_text())
@@ -95,8 +95,10 @@ class Firmware(Implementation):
         self.exposes_rejected = kind == "sitl"
         self.out = {}
         self.pulses_fed = 0
-        self.fw.command(["G " + rmc(POS["lat"], POS["lon"], POS["sog_mps"], POS["cog_deg"]),
-                         f"T {self.fw.clock_ms(SENSORS_S)}"])
+        fix = fix_sentences(nmea_angle_e7(POS["lon"]), nmea_angle_e7(POS["lat"]),
+                            nmea_speed_cms(POS["sog_mps"]), round(POS["cog_deg"]) % 360, 9, 10,
+                            FIX_OK, 0.0)
+        self.fw.command([*("G " + s for s in fix), f"T {self.fw.clock_ms(SENSORS_S)}"])
 
     def _step(self, t, pulses):
         lines = [f"P {pulses - self.pulses_fed}", f"T {self.fw.clock_ms(t + SENSORS_S)}"]

@@ -74,7 +74,8 @@ def test_failsafe_is_an_event_with_its_silence():
 
 
 def test_gps_fixes_come_at_their_rate_with_noise_and_course_only_when_moving():
-    b = RescuerunnerBoard(np.random.default_rng(1), SensorSettings(gps_rate_hz=2.0))
+    b = RescuerunnerBoard(np.random.default_rng(1),
+                          SensorSettings(gps_rate_hz=2.0, gps_correlation_s=0.0))  # white
     fixes = set()
     for k in range(100):  # 10 s at 10 Hz, moving north-east at 3 m/s, then still
         moving = k < 50

@@ -97,6 +97,7 @@ class CompassState(Fields):
     THETA = "rad", "pitch (Eq. 4.17)"
     PSI = "rad", "the tilt-compensated heading, declination applied (Eq. 4.20)"
     HEADING_DEG = "deg", "PSI rounded to 0..359; -1 before the first sample"
+    YAW_RATE = "rad/s", "the calibrated gyro's z: the body's yaw rate"
     PREV_GX = "counts", "the last gyro counts, x (stuck detection)"
     PREV_GY = "counts", "y"
     PREV_GZ = "counts", "z"
@@ -250,6 +251,7 @@ def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
     tcy = my * cf - mz * sf
     psi = math.atan2(-tcy, tcx) + cal[CalField.DECLINATION, k]
     st[CompassState.PSI, k] = psi
+    st[CompassState.YAW_RATE, k] = r
     deg = math.floor(math.degrees(psi) + 0.5)
     st[CompassState.HEADING_DEG, k] = deg - 360.0 * math.floor(deg / 360.0)
     st[CompassState.STARTED, k] = 1.0

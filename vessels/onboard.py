@@ -48,7 +48,18 @@ from vessels.compass import (
     compass_update,
 )
 from vessels.imu import Imu, ImuState, ImuTables, imu_read
-from vessels.sensors import SensorFix, SensorFloat, Sensors, SensorSettings, SensorTables, sense
+from vessels.sensors import (
+    FIX_CORRUPT,
+    FIX_NONE,
+    FIX_OK,
+    GpsEvent,
+    SensorFix,
+    SensorFloat,
+    Sensors,
+    SensorSettings,
+    SensorTables,
+    sense,
+)
 from vessels.waterjet import throttle_pct_to_pot_byte
 
 ROLE_RR, ROLE_EB = 0, 1
@@ -88,6 +99,7 @@ class BoardInt(Fields):
     SPEED_CMS = "cm/s", "the last fix's speed over ground"
     COURSE_DEG = "deg", "the last GPS course (held while too slow to have one)"
     IMU_DEG = "deg", "the tilt-compensated compass's heading (vessels.compass)"
+    NMEA_DROPPED = "sentences", "GPS sentences dropped: a bad checksum, cut in half"
 
 
 class BoardReject(Fields):
@@ -130,9 +142,11 @@ class BoardTables(NamedTuple):
     reply: np.ndarray  # uint8: a board's answer
 
 
-# Events: rows (t, kind, board, value) of a float buffer; IMU_DROPPED's value is the reason
-# (vessels.compass.DROP_REASONS), at the first of a run of dropped samples.
-FAILSAFE_ACTIVE, FAILSAFE_CLEARED, IMU_DROPPED = 0, 1, 2
+# Events: rows (t, kind, board, value) of a float buffer, each at the first of a run: a
+# failsafe firing or clearing, IMU samples dropped (value: the reason, one of
+# vessels.compass.DROP_REASONS), the GPS without a fix, corrupt GPS sentences dropped.
+FAILSAFE_ACTIVE, FAILSAFE_CLEARED, IMU_DROPPED, GPS_NO_FIX, NMEA_DROPPED = range(5)
+SENTENCES_PER_FIX = 3  # RMC, GGA and VTG (fleet.firmware feeds the firmware the same)
 
 
 # -- compiled ---------------------------------------------------------------------------------
@@ -297,7 +311,8 @@ def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, truth, ir_pulses):
     the timers, a GPS fix on the true position, the IMU stick on what it sees (truth, a
     vessels.imu.Truth row) fused into the heading, the outputs. Returns (the silence in s
     when the failsafe fires now, else NaN; the drop reason when a run of dropped IMU samples
-    begins now, else -1): the caller records the events (so boards can step in parallel)."""
+    begins now, else -1; the event when the GPS loses its fix or sends corrupt sentences
+    now, else -1): the caller records the events (so boards can step in parallel)."""
     board_count_pulses(b, k, ir_pulses)
     bf, bi = b.f, b.i
     fired = np.nan
@@ -319,13 +334,22 @@ def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, truth, ir_pulses):
         bi[BoardInt.FAILSAFE, k] = 1
         fired = silence
     s = b.sensors
-    if sense(s, k, t, lat_deg, lon_deg, sog_mps, cog_rad):  # a fix, as parsed
-        fix = s.fix
-        bi[BoardInt.LON_E7, k], bi[BoardInt.LAT_E7, k] = fix[SensorFix.LON_E7, k], \
-            fix[SensorFix.LAT_E7, k]
-        bi[BoardInt.SPEED_CMS, k] = fix[SensorFix.SPEED_CMS, k]
-        if fix[SensorFix.SPEED_CMS, k] >= COURSE_MIN_SPEED_CMS:
-            bi[BoardInt.COURSE_DEG, k] = fix[SensorFix.COURSE_DEG, k]
+    fix = s.fix
+    gps = -1
+    was = fix[SensorFix.STATUS, k]
+    if sense(s, k, t, lat_deg, lon_deg, sog_mps, cog_rad):
+        status = fix[SensorFix.STATUS, k]
+        if status == FIX_OK:  # as parsed
+            bi[BoardInt.LON_E7, k], bi[BoardInt.LAT_E7, k] = fix[SensorFix.LON_E7, k], \
+                fix[SensorFix.LAT_E7, k]
+            bi[BoardInt.SPEED_CMS, k] = fix[SensorFix.SPEED_CMS, k]
+            if fix[SensorFix.SPEED_CMS, k] >= COURSE_MIN_SPEED_CMS:
+                bi[BoardInt.COURSE_DEG, k] = fix[SensorFix.COURSE_DEG, k]
+        else:
+            if status == FIX_CORRUPT:
+                bi[BoardInt.NMEA_DROPPED, k] += SENTENCES_PER_FIX
+            if status != was:
+                gps = GPS_NO_FIX if status == FIX_NONE else NMEA_DROPPED
     dropped = -1
     if bi[BoardInt.ROLE, k] == ROLE_RR and imu_read(b.imu, k, t, truth):
         was = b.compass[CompassState.LAST_DROP, k]
@@ -337,16 +361,18 @@ def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, truth, ir_pulses):
         if heading >= 0:
             bi[BoardInt.IMU_DEG, k] = heading
     _drive_outputs(b, k)
-    return fired, dropped
+    return fired, dropped, gps
 
 
 @njit(cache=True, inline="always")
-def board_report(b, t, k, fired, dropped):
-    """The events of board_step's answer (fired, dropped) at t."""
+def board_report(b, t, k, fired, dropped, gps):
+    """The events of board_step's answer (fired, dropped, gps) at t."""
     if not math.isnan(fired):
         board_event(b, t, FAILSAFE_ACTIVE, k, fired)
     if dropped >= 0:
         board_event(b, t, IMU_DROPPED, k, dropped)
+    if gps >= 0:
+        board_event(b, t, gps, k, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -372,16 +398,19 @@ def board_next_due(b, k, t):
 # -- the table --------------------------------------------------------------------------------
 class Boards:
     """Every board of a run, one column each, with its sensors. Its events (a failsafe firing
-    at a step, clearing at a setNav, a run of IMU samples dropped) are at most three per board
-    between two take_events calls: the buffer holds that."""
+    at a step, clearing at a setNav, a run of IMU samples dropped, of GPS fixes lost or
+    corrupt) are at most four per board between two take_events calls: the buffer holds
+    that."""
 
     def __init__(self, roles: list[int], rngs: list[np.random.Generator],
                  sensors: SensorSettings, failsafe_timeout_s: float = FAILSAFE_MS / 1000.0,
-                 imu_faults: dict[int, tuple[int, float, float]] | None = None):
+                 imu_faults: dict[int, tuple[int, float, float]] | None = None,
+                 gps_events: dict[int, GpsEvent] | None = None):
         """The sticks start uncalibrated (`calibrate`); imu_faults: board -> (a
-        vessels.imu.FAULT_KINDS index, from, to in s)."""
+        vessels.imu.FAULT_KINDS index, from, to in s); gps_events: board -> what its GPS
+        does for a while."""
         n = len(roles)
-        self.sensors = Sensors(rngs, sensors)
+        self.sensors = Sensors(rngs, sensors, gps_events)
         self.imu = Imu(rngs, sensors.imu, sensors.field_ned_nt, imu_faults)
         self.cal, self.compass = compass_tables([Calibration()] * n)
         f = BoardFloat.zeros(n)
@@ -392,7 +421,7 @@ class Boards:
         self.f, self.i = f, i
         self.rejects = BoardReject.zeros(n, dtype=np.int64)
         self.pins = BoardPin.zeros(n, dtype=np.int64)
-        self.events = np.zeros((3 * n + 16, 4))
+        self.events = np.zeros((4 * n + 16, 4))
         self.event_count = np.zeros(1, dtype=np.int64)
         self.tables = BoardTables(f, i, self.rejects, self.pins, self.sensors.tables,
                                   self.imu.tables, self.cal, self.compass,
@@ -414,11 +443,15 @@ class Boards:
         """(t, type, board, fields) of the events since the last call."""
         n = int(self.event_count[0])
         if n > self.events.shape[0]:
-            raise RuntimeError(f"{n} board events in one exchange: more than three a board")
+            raise RuntimeError(f"{n} board events in one exchange: more than four a board")
         out = []
         for t, kind, k, value in self.events[:n].tolist():
             if kind == IMU_DROPPED:
                 out.append((t, "imu_dropped", int(k), {"reason": DROP_REASONS[int(value)]}))
+                continue
+            if kind == GPS_NO_FIX or kind == NMEA_DROPPED:
+                out.append((t, "gps_no_fix" if kind == GPS_NO_FIX else "nmea_dropped", int(k),
+                            {}))
                 continue
             fields = ({"state": "active", "silence_s": round(value, 3)}
                       if kind == FAILSAFE_ACTIVE else {"state": "cleared"})
@@ -464,9 +497,9 @@ class _Board:
         sensor counts turns, not their direction)."""
         self.table.refill()
         b = self.table.tables
-        fired, dropped = board_step(b, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, truth,
-                                    ir_pulses)
-        board_report(b, t, 0, fired, dropped)
+        fired, dropped, gps = board_step(b, 0, t, lat_deg, lon_deg, sog_mps, cog_rad, truth,
+                                         ir_pulses)
+        board_report(b, t, 0, fired, dropped, gps)
         self._collect()
 
     def _collect(self) -> None:
@@ -493,9 +526,11 @@ class RescuerunnerBoard(_Board):
     """One Rescuerunner's Arduino."""
 
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None,
-                 failsafe_timeout_s: float = FAILSAFE_MS / 1000.0):
+                 failsafe_timeout_s: float = FAILSAFE_MS / 1000.0,
+                 gps_event: GpsEvent | None = None):
         super().__init__(Boards([ROLE_RR], [rng], sensors or SensorSettings(),
-                                failsafe_timeout_s))
+                                failsafe_timeout_s,
+                                gps_events={0: gps_event} if gps_event else None))
 
     def _flag(self, field: BoardInt) -> bool:
         return bool(self.table.i[field, 0])

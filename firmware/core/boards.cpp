@@ -14,7 +14,8 @@ uint8_t throttlePctToPotByte(uint8_t throttle_pct) {
 
 void Board::readSensors() {
   for (int c = hw_.gpsRead(); c >= 0; c = hw_.gpsRead()) {
-    if (gps_reader_.feed((char)c, &fix_) == SENTENCE_RMC && fix_.speed_cms >= COURSE_MIN_SPEED_CMS)
+    Sentence s = gps_reader_.feed((char)c, &fix_);
+    if ((s == SENTENCE_RMC || s == SENTENCE_VTG) && fix_.speed_cms >= COURSE_MIN_SPEED_CMS)
       course_deg_ = fix_.course_deg;
   }
 }

@@ -78,7 +78,8 @@ bool parseDegrees(const char* text, int16_t* out) {
 }  // namespace
 
 Sentence NmeaReader::feed(char c, Fix* fix) {
-  if (c == '$') {  // a new sentence always starts over
+  if (c == '$') {  // a new sentence always starts over; one cut short is dropped
+    if (length_ > 0 && dropped_ < 0xffff) ++dropped_;
     length_ = 0;
     buffer_[length_++] = c;
     return SENTENCE_NONE;
@@ -87,7 +88,7 @@ Sentence NmeaReader::feed(char c, Fix* fix) {
   if (c == '\r' || c == '\n') {
     buffer_[length_] = '\0';
     Sentence s = apply(fix);
-    if (s == SENTENCE_NONE) ++dropped_;
+    if (s == SENTENCE_NONE && dropped_ < 0xffff) ++dropped_;
     length_ = -1;
     return s;
   }
@@ -122,7 +123,8 @@ Sentence NmeaReader::apply(Fix* fix) {
   }
   const char* type = fields[0];
   if (strcmp(type, "RMC") == 0 && count >= 9) {
-    if (strcmp(fields[2], "A") != 0) return SENTENCE_NONE;  // V: the receiver has no fix
+    if (strcmp(fields[2], "V") == 0) return SENTENCE_NO_FIX;
+    if (strcmp(fields[2], "A") != 0) return SENTENCE_NONE;
     Fix f = *fix;
     int32_t knots_e2;
     if (!parseAngle(fields[3], fields[4], 2, 90, &f.lat_e7) ||
@@ -135,15 +137,32 @@ Sentence NmeaReader::apply(Fix* fix) {
     *fix = f;
     return SENTENCE_RMC;
   }
-  if (strcmp(type, "GGA") == 0 && count >= 7) {
-    if (strcmp(fields[6], "0") == 0 || !*fields[6]) return SENTENCE_NONE;  // no fix
+  if (strcmp(type, "GGA") == 0 && count >= 9) {
+    if (strcmp(fields[6], "0") == 0) return SENTENCE_NO_FIX;
     Fix f = *fix;
-    if (!parseAngle(fields[2], fields[3], 2, 90, &f.lat_e7) ||
-        !parseAngle(fields[4], fields[5], 3, 180, &f.lon_e7))
+    int32_t satellites, hdop_e1;
+    if (!*fields[6] || !parseAngle(fields[2], fields[3], 2, 90, &f.lat_e7) ||
+        !parseAngle(fields[4], fields[5], 3, 180, &f.lon_e7) ||
+        !parseScaled(fields[7], 0, &satellites) || satellites > 99 ||
+        !parseScaled(fields[8], 1, &hdop_e1) || hdop_e1 > 999)
       return SENTENCE_NONE;
+    f.satellites = (uint8_t)satellites;
+    f.hdop_e1 = (uint16_t)hdop_e1;
     f.position_valid = true;
     *fix = f;
     return SENTENCE_GGA;
+  }
+  if (strcmp(type, "VTG") == 0 && count >= 9) {  // course T, -, M, knots N, km/h K, mode
+    if (count >= 10 && strcmp(fields[9], "N") == 0) return SENTENCE_NO_FIX;
+    Fix f = *fix;
+    int32_t knots_e2;
+    if (strcmp(fields[2], "T") != 0 || strcmp(fields[6], "N") != 0 ||
+        !parseScaled(fields[5], 2, &knots_e2) || knots_e2 > 99999)
+      return SENTENCE_NONE;
+    if (*fields[1] && !parseDegrees(fields[1], &f.course_deg)) return SENTENCE_NONE;
+    f.speed_cms = (knots_e2 * 5144 + 5000) / 10000;
+    *fix = f;
+    return SENTENCE_VTG;
   }
   if (strcmp(type, "HDT") == 0 && count >= 3) {
     int16_t heading;

@@ -34,6 +34,7 @@ BREADCRUMB_CAPACITY = 256
 TURN_RAMP_START = math.radians(15.0)  # heading error where the turn throttle starts to apply
 TURN_RAMP_WIDTH = math.radians(30.0)  # and over which it ramps to turn_throttle_pct
 COURSE_CARROT_M = 10_000.0  # the COURSE mode steers to a point this far along its heading
+SIDESLIP_MIN_SPEED = 1.0  # m/s: below it a boat's sideslip is not steered out
 
 
 class ApTables(NamedTuple):
@@ -130,6 +131,7 @@ class Autopilot:
         s[ApState.DROP_T] = -math.inf
         si[ApInt.LEADER] = [p.leader_index for p in plans]
         si[ApInt.SLOW_OFF_COURSE] = [p.settings.slow_off_course for p in plans]
+        si[ApInt.STEER_COURSE] = [p.settings.sideslip_compensation for p in plans]
         si[ApInt.CAPTURE_LINE] = [
             (p.settings.switching or ("capture_line" if p.follow else "radius"))
             == "capture_line" for p in plans]
@@ -244,9 +246,15 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
         psi_los = los_angle(tx - x, ty - y)
         s[ApState.LOS_ACC, i] = unwrap(s[ApState.LOS_ACC, i], s[ApState.LOS_PREV, i], psi_los)
         s[ApState.LOS_PREV, i] = psi_los
+        # Steering the course: a boat that slides sideways (beta = atan2(v, u)) points its
+        # bow beta off the line it runs on (the thesis's future work, 7.3)
+        steered = psi
+        if si[ApInt.STEER_COURSE, i] and sog > SIDESLIP_MIN_SPEED:
+            steered = psi + math.atan2(nu[i, 1], nu[i, 0])
         if si[ApInt.SLOW_OFF_COURSE, i]:  # off course, slow down (thesis 3.4)
-            desired = min(desired, gaussian_speed(abs(wrap_pi(psi_los - psi)), p[ApParam.V_MIN, i],
-                                                  p[ApParam.V_MAX, i], p[ApParam.SIGMA, i]))
+            desired = min(desired, gaussian_speed(abs(wrap_pi(psi_los - steered)),
+                                                  p[ApParam.V_MIN, i], p[ApParam.V_MAX, i],
+                                                  p[ApParam.SIGMA, i]))
         s[ApState.DESIRED_SPEED, i] = desired
 
         psi_ref = ref3_step(s, ApState.HEAD_REF, i, s[ApState.LOS_ACC, i], p[ApParam.HEAD_A1, i],
@@ -259,7 +267,7 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
                                                         i] - p[ApParam.U_DISPLACEMENT, i])
         blend = min(max(blend, 0.0), 1.0)
 
-        e_psi = wrap_pi(psi_ref - psi)
+        e_psi = wrap_pi(psi_ref - steered)
         bar_max = p[ApParam.MAX_HANDLEBAR, i]
         handlebar, s[ApState.INT_HEADING, i] = pid_step(
             e_psi, s[ApState.HEAD_REF_RATE, i] - r, s[ApState.INT_HEADING, i], blend,

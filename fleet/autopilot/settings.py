@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 
 class LoopTuning(BaseModel):
@@ -39,8 +39,22 @@ class AutopilotSettings(BaseModel):
         15.0, ge=0, le=100, description="a water jet steers with thrust: with the heading off "
         "by 45 degrees or more keep at least this throttle (ramped in from 15 degrees); "
         "0 as in the thesis's simulations")
+    sideslip_compensation: bool = Field(
+        False, description="steer the course rather than the heading: the sideslip "
+        "atan2(v, u) taken out of the heading error (the thesis's future work: keep the RR "
+        "from sliding sideways)")
+    state: Literal["true", "estimated"] = Field(
+        "true", description="the ideal loop on the true state, or on what the vessel's own "
+        "sensors tell it (fleet/sensed.py: GPS position and speed, compass heading, gyro yaw "
+        "rate, sideslip from GPS course against heading); a networked vessel steers on its "
+        "board's answers either way")
     max_handlebar_deg: float | None = Field(
         None, gt=0, description="steering saturation; default the vessel's mechanical stop")
+    @field_validator("state", mode="before")
+    @classmethod
+    def _yaml_true(cls, v):
+        return "true" if v is True else v  # `state: true` in YAML is a boolean
+
     heading: LoopTuning = LoopTuning(omega_b=0.8, zeta=0.8, reference_omega=2.0)
     speed: LoopTuning = LoopTuning(omega_b=0.4, zeta=1.0, reference_omega=0.5)
     displacement_speed_mps: float = Field(

@@ -88,6 +88,7 @@ class ApInt(Fields):
     LEADER = "-", "row of the vessel followed; -1: none"
     CAPTURE_LINE = "0/1", "the capture-line switch is on"
     SLOW_OFF_COURSE = "0/1", "Eq. 3.12 applies to the heading error too"
+    STEER_COURSE = "0/1", "the sideslip taken out: the course, not the heading, steered"
 
 
 class ApMode(IntEnum):

@@ -1,0 +1,132 @@
+"""What a vessel's own sensors tell its autopilot: the ideal loop on estimated state
+(`autopilot.state: estimated`).
+
+Each such vessel carries the boards' sensors (vessels.sensors' GPS, vessels.imu's stick with
+its calibration, vessels.compass's fusion) without the boards and the link: every world step
+its estimate is
+- heading: the tilt-compensated compass (a Rescuerunner's IMU), else the GPS course while
+  moving (an ego boat has no stick);
+- yaw rate: the calibrated gyro (what the heading controller's derivative term then uses:
+  the thesis's future work), else the true rate's absence: 0;
+- position and speed: the last GPS fix, dead-reckoned along its course at its speed to now;
+- sway: the sideslip, the GPS course against the heading, while moving (what
+  `sideslip_compensation` steers out).
+Its draws come from their own stream of the run's seed (fleet.networked.run_streams).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from fleet.geo import geodetic_to_ned, ned_to_geodetic
+from fleet.record import HeadingErrors
+from fleet.scenario import Scenario, VesselConfig
+from links.compiled import hypot
+from links.table import Fields
+from vessels.calibration import fitted
+from vessels.compass import Calibration, CompassState, compass_tables, compass_update
+from vessels.imu import Imu, ImuState, declination_rad, imu_read, imu_truth
+from vessels.sensors import FIX_OK, SensorFix, Sensors, sense
+
+MOVING_MPS = 1.0  # below this the GPS course says nothing of the heading
+
+
+class Sensed(Fields):
+    """A sensed vessel's last fix, one column per sensed vessel."""
+
+    FIX_T = "s", "when the last GPS fix came (-inf: none yet)"
+    FIX_X = "m", "its position, north"
+    FIX_Y = "m", "east"
+    SPEED = "m/s", "its speed over ground"
+    COURSE = "rad", "its course over ground"
+    HAS_STICK = "0/1", "the vessel carries an IMU stick (a Rescuerunner)"
+
+
+@njit(cache=True)
+def _sense(t, rows, plant, plane, gps, imu, cal, compass, f, eta_seen, nu_seen):
+    """Every sensed vessel's sensors at t and its estimate into eta_seen and nu_seen."""
+    truth = np.zeros(9)
+    eta, world_vel = plant.eta, plant.world_vel
+    for k in range(rows.size):
+        i = rows[k]
+        lat, lon = ned_to_geodetic(plane, eta[i, 0], eta[i, 1])
+        sog = hypot(world_vel[i, 0], world_vel[i, 1])
+        cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
+        if sense(gps, k, t, lat, lon, sog, cog) and gps.fix[SensorFix.STATUS, k] == FIX_OK:
+            x, y = geodetic_to_ned(plane, gps.fix[SensorFix.LAT_E7, k] / 1e7,
+                                   gps.fix[SensorFix.LON_E7, k] / 1e7)
+            f[Sensed.FIX_T, k], f[Sensed.FIX_X, k], f[Sensed.FIX_Y, k] = t, x, y
+            f[Sensed.SPEED, k] = gps.fix[SensorFix.SPEED_CMS, k] / 100.0
+            f[Sensed.COURSE, k] = math.radians(gps.fix[SensorFix.COURSE_DEG, k])
+        speed, course = f[Sensed.SPEED, k], f[Sensed.COURSE, k]
+        heading, rate = eta_seen[i, 2], 0.0
+        if f[Sensed.HAS_STICK, k] != 0.0:
+            imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
+            if imu_read(imu, k, t, truth):
+                compass_update(cal, compass, k, imu.s[ImuState.SAMPLE_MS, k], imu.s,
+                               ImuState.AX, speed)
+            if compass[CompassState.STARTED, k] != 0.0:
+                heading = compass[CompassState.PSI, k]
+                rate = compass[CompassState.YAW_RATE, k]
+        elif speed >= MOVING_MPS:
+            heading = course
+        if f[Sensed.FIX_T, k] > -np.inf:
+            age = t - f[Sensed.FIX_T, k]
+            eta_seen[i, 0] = f[Sensed.FIX_X, k] + speed * math.cos(course) * age
+            eta_seen[i, 1] = f[Sensed.FIX_Y, k] + speed * math.sin(course) * age
+        eta_seen[i, 2] = heading
+        slip = 0.0
+        if speed >= MOVING_MPS:
+            slip = (course - heading + math.pi) % (2.0 * math.pi) - math.pi
+        nu_seen[i, 0] = speed * math.cos(slip)
+        nu_seen[i, 1] = speed * math.sin(slip)
+        nu_seen[i, 2] = rate
+
+
+class SensedState:
+    """The sensed vessels of a run, and the state the autopilot sees: theirs estimated, every
+    other vessel's true."""
+
+    def __init__(self, sc: Scenario, vessels: list[VesselConfig], world, rows: list[int],
+                 stream: np.random.SeedSequence):
+        from fleet.networked import sensor_settings  # the boards' settings, the same sensors
+
+        self.world, self.plane = world, sc.origin_frame().plane
+        self.rows = np.array(rows, dtype=np.int64)
+        rngs = [np.random.default_rng(s) for s in stream.spawn(len(rows))]
+        settings = sensor_settings(sc)
+        self.gps = Sensors(rngs, settings)
+        self.imu = Imu(rngs, settings.imu, settings.field_ned_nt)
+        stick = [k for k, i in enumerate(rows) if vessels[i].type == "rescuerunner"]
+        how = sc.links.onboard.imu.calibration
+        cals = {} if how == "none" else fitted(
+            self.imu, stick, "thesis" if how == "thesis" else "ellipsoid",
+            declination_rad(settings.field_ned_nt), sc.seed)
+        self.cal, self.compass = compass_tables([cals.get(k, Calibration())
+                                                 for k in range(len(rows))])
+        self.f = Sensed.zeros(len(rows))
+        self.f[Sensed.FIX_T] = -np.inf
+        self.f[Sensed.HAS_STICK, stick] = 1.0
+        self.eta = world.eta.copy()
+        self.nu = world.nu.copy()
+        self.errors = HeadingErrors(len(rows))
+
+    def update(self, t: float) -> None:
+        """The state seen at t: the true one, the sensed vessels' replaced by estimates."""
+        w = self.world
+        keep = self.eta[self.rows], self.nu[self.rows]
+        np.copyto(self.eta, w.eta)
+        np.copyto(self.nu, w.nu)
+        self.eta[self.rows], self.nu[self.rows] = keep
+        self.gps.refill()
+        self.imu.refill()
+        _sense(t, self.rows, w.plant, self.plane, self.gps.tables, self.imu.tables, self.cal,
+               self.compass, self.f, self.eta, self.nu)
+        course = np.where(self.f[Sensed.SPEED] >= MOVING_MPS, np.degrees(self.f[Sensed.COURSE]),
+                          np.nan)
+        imu = np.where(self.compass[CompassState.STARTED] != 0.0,
+                       np.degrees(self.compass[CompassState.PSI]), np.nan)
+        self.errors.add(np.array([imu, course]), np.degrees(w.eta[self.rows, 2]))

@@ -21,11 +21,12 @@ def _tracks(out_dir: Path) -> dict[str, dict[str, np.ndarray]]:
     path = out_dir / "tracks.parquet"
     if not path.exists():
         return {}
-    table = pq.read_table(path, columns=["t", "vessel", "x", "y", "sog", "desired_speed"])
+    columns = ("t", "x", "y", "sog", "desired_speed", "psi", "heading_imu", "course_gps")
+    table = pq.read_table(path, columns=["vessel", *columns])
     vessel = table.column("vessel").combine_chunks()
     codes = vessel.indices.to_numpy()
     names = vessel.dictionary.to_pylist()
-    cols = {c: table.column(c).to_numpy() for c in ("t", "x", "y", "sog", "desired_speed")}
+    cols = {c: table.column(c).to_numpy() for c in columns}
     order = np.argsort(codes, kind="stable")
     bounds = np.searchsorted(codes[order], np.arange(len(names) + 1))
     return {names[k]: {c: v[order[bounds[k]:bounds[k + 1]]] for c, v in cols.items()}
@@ -91,7 +92,38 @@ def plot_run(out_dir: Path, sc: Scenario) -> list[Path]:
         written.append(plots / f"speed-{vid}.png")
         fig.savefig(written[-1], dpi=110, bbox_inches="tight")
         plt.close(fig)
+        tr = tracks[vid]
+        if np.isfinite(tr["heading_imu"]).any() or np.isfinite(tr["course_gps"]).any():
+            written.append(plot_headings(tr, plots / f"heading-{vid}.png", f"{sc.name}: {vid}"))
     return written
+
+
+def _wrapped(deg: np.ndarray) -> np.ndarray:
+    return (deg + 180.0) % 360.0 - 180.0
+
+
+def plot_headings(tr: dict, out: Path, title: str) -> Path:
+    """A boat's IMU heading and GPS course against its true heading (thesis Fig. 6.33), and
+    their errors below."""
+    t, true = tr["t"], np.degrees(tr["psi"]) % 360.0
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    a1.plot(t, true, "k.", ms=1.5, label="true heading")
+    a1.plot(t, tr["heading_imu"], "r.", ms=1.5, label="IMU (tilt-compensated compass)")
+    a1.plot(t, tr["course_gps"], "b.", ms=1.5, label="GPS course")
+    a1.set_ylabel("deg from north")
+    a1.set_ylim(0, 360)
+    a1.set_title(f"{title}: heading from the boat's sensors", fontsize=10)
+    a1.legend(fontsize=7, markerscale=6)
+    a2.plot(t, _wrapped(tr["heading_imu"] - true), "r.", ms=1.5, label="IMU - true")
+    a2.plot(t, _wrapped(tr["course_gps"] - true), "b.", ms=1.5, label="GPS course - true")
+    a2.set_xlabel("t [s]")
+    a2.set_ylabel("error [deg]")
+    a2.legend(fontsize=7, markerscale=6)
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
 
 
 def plot_links(path: Path, out: Path, name: str) -> Path:

@@ -24,7 +24,8 @@ from links.network import LogField
 from links.table import Fields
 
 TRACK_FIELDS = ("x", "y", "psi", "u", "v", "r", "sog", "throttle", "steering",
-                "active_waypoint", "desired_speed", "z", "phi", "theta", "wave_elevation")
+                "active_waypoint", "desired_speed", "z", "phi", "theta", "wave_elevation",
+                "heading_imu", "course_gps")
 CHUNK_SAMPLES = 256
 
 

@@ -161,8 +161,18 @@ class Run:
             "throttle": cmd[Actuation.THROTTLE_PCT], "steering": np.degrees(w.prop.handlebar),
             "active_waypoint": ap.active, "desired_speed": desired,
             "z": w.vert[:, 0], "phi": w.vert[:, 1], "theta": w.vert[:, 2],
-            "wave_elevation": w.wave_elevation(),
+            "wave_elevation": w.wave_elevation(), **self._sensor_headings(),
         })
+
+    def _sensor_headings(self) -> dict[str, np.ndarray]:
+        """What the boats' own sensors say of their heading now (deg): the IMU's and the GPS
+        course, where a board or a sensed vessel's sensors say one (NaN elsewhere)."""
+        out = np.full((2, self.world.n), np.nan)
+        if self.networked is not None:
+            out[:, self.networked.board_vessels] = self.networked.boards.headings()
+        if self.sensed is not None:
+            out[:, self.sensed.rows] = self.sensed.headings()
+        return {"heading_imu": out[0], "course_gps": out[1]}
 
     # -- the loop -----------------------------------------------------------------------------
     def execute(self, duration: float, progress: bool = False,

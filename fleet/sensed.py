@@ -8,8 +8,10 @@ its estimate is
   moving (an ego boat has no stick);
 - yaw rate: the calibrated gyro (what the heading controller's derivative term then uses:
   the thesis's future work), else the true rate's absence: 0;
-- position and speed: the last GPS fix, dead-reckoned along its course at its speed to now;
-- sway: the sideslip, the GPS course against the heading, while moving (what
+- position and speed: the last GPS fix moved on by the receiver's lag along its course, then
+  dead-reckoned every step at its speed along the compass heading plus the fix's sideslip
+  (so the estimate bends with the boat in a turn);
+- sway: the sideslip, the GPS course against the heading at the fix, while moving (what
   `sideslip_compensation` steers out).
 Its draws come from their own stream of the run's seed (fleet.networked.run_streams).
 """
@@ -35,18 +37,18 @@ MOVING_MPS = 1.0  # below this the GPS course says nothing of the heading
 
 
 class Sensed(Fields):
-    """A sensed vessel's last fix, one column per sensed vessel."""
+    """A sensed vessel's last fix and estimate, one column per sensed vessel."""
 
-    FIX_T = "s", "when the last GPS fix came (-inf: none yet)"
-    FIX_X = "m", "its position, north"
-    FIX_Y = "m", "east"
-    SPEED = "m/s", "its speed over ground"
-    COURSE = "rad", "its course over ground"
+    HAS_FIX = "0/1", "a GPS fix has come"
+    SPEED = "m/s", "the last fix's speed over ground"
+    COURSE = "rad", "the last fix's course over ground"
+    SLIP = "rad", "the course against the heading at the last fix (0 below MOVING_MPS)"
+    LAST_T = "s", "the time of the estimate (-inf: none yet)"
     HAS_STICK = "0/1", "the vessel carries an IMU stick (a Rescuerunner)"
 
 
 @njit(cache=True)
-def _sense(t, rows, plant, plane, gps, imu, cal, compass, f, eta_seen, nu_seen):
+def _sense(t, rows, plant, plane, lag, gps, imu, cal, compass, f, eta_seen, nu_seen):
     """Every sensed vessel's sensors at t and its estimate into eta_seen and nu_seen."""
     truth = np.zeros(9)
     eta, world_vel = plant.eta, plant.world_vel
@@ -55,34 +57,38 @@ def _sense(t, rows, plant, plane, gps, imu, cal, compass, f, eta_seen, nu_seen):
         lat, lon = ned_to_geodetic(plane, eta[i, 0], eta[i, 1])
         sog = hypot(world_vel[i, 0], world_vel[i, 1])
         cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
-        if sense(gps, k, t, lat, lon, sog, cog) and gps.fix[SensorFix.STATUS, k] == FIX_OK:
-            x, y = geodetic_to_ned(plane, gps.fix[SensorFix.LAT_E7, k] / 1e7,
-                                   gps.fix[SensorFix.LON_E7, k] / 1e7)
-            f[Sensed.FIX_T, k], f[Sensed.FIX_X, k], f[Sensed.FIX_Y, k] = t, x, y
-            f[Sensed.SPEED, k] = gps.fix[SensorFix.SPEED_CMS, k] / 100.0
-            f[Sensed.COURSE, k] = math.radians(gps.fix[SensorFix.COURSE_DEG, k])
-        speed, course = f[Sensed.SPEED, k], f[Sensed.COURSE, k]
         heading, rate = eta_seen[i, 2], 0.0
         if f[Sensed.HAS_STICK, k] != 0.0:
             imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
             if imu_read(imu, k, t, truth):
                 compass_update(cal, compass, k, imu.s[ImuState.SAMPLE_MS, k], imu.s,
-                               ImuState.AX, speed)
+                               ImuState.AX, f[Sensed.SPEED, k])
             if compass[CompassState.STARTED, k] != 0.0:
                 heading = compass[CompassState.PSI, k]
                 rate = compass[CompassState.YAW_RATE, k]
-        elif speed >= MOVING_MPS:
-            heading = course
-        if f[Sensed.FIX_T, k] > -np.inf:
-            age = t - f[Sensed.FIX_T, k]
-            eta_seen[i, 0] = f[Sensed.FIX_X, k] + speed * math.cos(course) * age
-            eta_seen[i, 1] = f[Sensed.FIX_Y, k] + speed * math.sin(course) * age
+        elif f[Sensed.SPEED, k] >= MOVING_MPS:
+            heading = f[Sensed.COURSE, k]
+        dt = t - f[Sensed.LAST_T, k]
+        if f[Sensed.HAS_FIX, k] != 0.0 and dt > 0.0:  # dead reckoning since the last step
+            along = heading + f[Sensed.SLIP, k]
+            eta_seen[i, 0] += f[Sensed.SPEED, k] * math.cos(along) * dt
+            eta_seen[i, 1] += f[Sensed.SPEED, k] * math.sin(along) * dt
+        if sense(gps, k, t, lat, lon, sog, cog) and gps.fix[SensorFix.STATUS, k] == FIX_OK:
+            x, y = geodetic_to_ned(plane, gps.fix[SensorFix.LAT_E7, k] / 1e7,
+                                   gps.fix[SensorFix.LON_E7, k] / 1e7)
+            speed = gps.fix[SensorFix.SPEED_CMS, k] / 100.0
+            course = math.radians(gps.fix[SensorFix.COURSE_DEG, k])
+            eta_seen[i, 0] = x + speed * math.cos(course) * lag  # where it is now
+            eta_seen[i, 1] = y + speed * math.sin(course) * lag
+            f[Sensed.HAS_FIX, k], f[Sensed.SPEED, k], f[Sensed.COURSE, k] = 1.0, speed, course
+            slip = 0.0
+            if speed >= MOVING_MPS and (f[Sensed.HAS_STICK, k] != 0.0):
+                slip = (course - heading + math.pi) % (2.0 * math.pi) - math.pi
+            f[Sensed.SLIP, k] = slip
+        f[Sensed.LAST_T, k] = t
         eta_seen[i, 2] = heading
-        slip = 0.0
-        if speed >= MOVING_MPS:
-            slip = (course - heading + math.pi) % (2.0 * math.pi) - math.pi
-        nu_seen[i, 0] = speed * math.cos(slip)
-        nu_seen[i, 1] = speed * math.sin(slip)
+        nu_seen[i, 0] = f[Sensed.SPEED, k] * math.cos(f[Sensed.SLIP, k])
+        nu_seen[i, 1] = f[Sensed.SPEED, k] * math.sin(f[Sensed.SLIP, k])
         nu_seen[i, 2] = rate
 
 
@@ -108,8 +114,9 @@ class SensedState:
         self.cal, self.compass = compass_tables([cals.get(k, Calibration())
                                                  for k in range(len(rows))])
         self.f = Sensed.zeros(len(rows))
-        self.f[Sensed.FIX_T] = -np.inf
+        self.f[Sensed.LAST_T] = -np.inf
         self.f[Sensed.HAS_STICK, stick] = 1.0
+        self.lag = settings.gps_lag_s
         self.eta = world.eta.copy()
         self.nu = world.nu.copy()
         self.errors = HeadingErrors(len(rows))
@@ -123,10 +130,15 @@ class SensedState:
         self.eta[self.rows], self.nu[self.rows] = keep
         self.gps.refill()
         self.imu.refill()
-        _sense(t, self.rows, w.plant, self.plane, self.gps.tables, self.imu.tables, self.cal,
-               self.compass, self.f, self.eta, self.nu)
+        _sense(t, self.rows, w.plant, self.plane, self.lag, self.gps.tables, self.imu.tables,
+               self.cal, self.compass, self.f, self.eta, self.nu)
+        self.errors.add(self.headings(), np.degrees(w.eta[self.rows, 2]))
+
+    def headings(self) -> np.ndarray:
+        """Per sensed vessel: (its IMU heading, its GPS course while moving), degrees; NaN
+        where it has none."""
         course = np.where(self.f[Sensed.SPEED] >= MOVING_MPS, np.degrees(self.f[Sensed.COURSE]),
                           np.nan)
         imu = np.where(self.compass[CompassState.STARTED] != 0.0,
-                       np.degrees(self.compass[CompassState.PSI]), np.nan)
-        self.errors.add(np.array([imu, course]), np.degrees(w.eta[self.rows, 2]))
+                       np.degrees(self.compass[CompassState.PSI]) % 360.0, np.nan)
+        return np.array([imu, course])

@@ -19,6 +19,7 @@ void ArduinoHardware::begin() {
   pinMode(PIN_MOTOR_LEFT, OUTPUT);
   pinMode(PIN_MOTOR_RIGHT, OUTPUT);
   pinMode(PIN_POT_CS, OUTPUT);
+  pinMode(PIN_HEARTBEAT, OUTPUT);
   digitalWrite(PIN_POT_CS, HIGH);
   SPI.begin();
   pinMode(PIN_STEERING_PULSE, INPUT);
@@ -66,6 +67,8 @@ bool ArduinoHardware::i2cRead(uint8_t address, uint8_t reg, uint8_t* data, uint8
   for (uint8_t i = 0; i < length; ++i) data[i] = (uint8_t)Wire.read();
   return true;
 }
+
+void ArduinoHardware::heartbeat() { PORTA ^= _BV(PA6); }  // a port write: two cycles
 
 void ArduinoHardware::eepromRead(uint16_t offset, uint8_t* data, uint16_t length) {
   eeprom_read_block(data, (const void*)(uintptr_t)offset, length);

@@ -17,6 +17,7 @@ const uint8_t PIN_RELAY[RELAY_COUNT] = {22, 23, 24, 25};  // ignition, starter, 
 const uint8_t PIN_MOTOR_LEFT = 26;      // relay board: handlebar left
 const uint8_t PIN_MOTOR_RIGHT = 27;     // relay board: handlebar right
 const uint8_t PIN_POT_CS = 53;          // digital potentiometer (MCP41xxx) on hardware SPI
+const uint8_t PIN_HEARTBEAT = 28;       // PA6: toggled every loop (a scope sees the loop time)
 const uint8_t POT_WRITE_COMMAND = 0x11;  // MCP41xxx: write data, potentiometer 0
 
 class ArduinoHardware : public Hardware {
@@ -32,6 +33,7 @@ class ArduinoHardware : public Hardware {
   bool i2cWrite(uint8_t address, uint8_t reg, uint8_t value) override;
   bool i2cRead(uint8_t address, uint8_t reg, uint8_t* data, uint8_t length) override;
   void eepromRead(uint16_t offset, uint8_t* data, uint16_t length) override;
+  void heartbeat() override;
   int receive(char* buffer, int capacity) override;
   void reply(const char* data, int length) override;
 

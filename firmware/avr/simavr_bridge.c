@@ -37,7 +37,8 @@
 
 /* Mega 2560 pins of avr/arduino_hardware.h: relays on PA0..PA3, motor left PA4, right PA5;
  * the steering pulse input is digital pin 2 = PE4. */
-enum { RELAY_IGNITION, RELAY_STARTER, RELAY_THROTTLE, RELAY_PULLEY, MOTOR_LEFT, MOTOR_RIGHT };
+enum { RELAY_IGNITION, RELAY_STARTER, RELAY_THROTTLE, RELAY_PULLEY, MOTOR_LEFT, MOTOR_RIGHT,
+       HEARTBEAT };
 
 typedef struct {
   unsigned char data[PENDING];
@@ -59,6 +60,7 @@ static char g_frame[1100];             /* the reply frame being read off UART0 *
 static int g_frame_len;
 static int g_pot = -1, g_spi_last = -1;
 static imu_chips_t g_imu;
+static unsigned long g_loops; /* heartbeat toggles: loop() passes */
 static avr_irq_t* g_twi_in; /* the AVR's TWI input: the slaves' ACKs and data */
 static int g_twi_chip = -1, g_twi_index; /* the addressed chip; bytes into its transfer */
 static uint8_t g_twi_reg;
@@ -96,6 +98,11 @@ static void on_uart0(struct avr_irq_t* irq, uint32_t value, void* param) {
   if (g_have_sender)
     sendto(g_fd, colon + 1, (size_t)length, 0, (struct sockaddr*)&g_sender, g_sender_len);
   g_frame_len = 0;
+}
+
+static void on_heartbeat(struct avr_irq_t* irq, uint32_t value, void* param) {
+  (void)irq; (void)value; (void)param;
+  ++g_loops;
 }
 
 /* SPI: the potentiometer's byte follows its write command (0x11). */
@@ -176,9 +183,10 @@ static int outputs(char* out, int cap) {
   for (int k = 0; k < 6; ++k) bit[k] = (porta >> k) & 1;
   int motor = bit[MOTOR_LEFT] ? -1 : (bit[MOTOR_RIGHT] ? 1 : 0);
   return snprintf(out, (size_t)cap,
-                  "t=%llu ignition=%d starter=%d throttle_auto=%d steering_auto=%d pot=%d "
-                  "motor=%d\n",
-                  (unsigned long long)(g_avr->cycle * 1000ull / F_CPU), bit[RELAY_IGNITION],
+                  "t=%llu cycles=%llu loops=%lu ignition=%d starter=%d throttle_auto=%d "
+                  "steering_auto=%d pot=%d motor=%d\n",
+                  (unsigned long long)(g_avr->cycle * 1000ull / F_CPU),
+                  (unsigned long long)g_avr->cycle, g_loops, bit[RELAY_IGNITION],
                   bit[RELAY_STARTER], bit[RELAY_THROTTLE], bit[RELAY_PULLEY], g_pot, motor);
 }
 
@@ -230,6 +238,8 @@ int main(int argc, char** argv) {
   avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_SPI_GETIRQ(0), SPI_IRQ_OUTPUT), on_spi,
                           NULL);
   avr_irq_t* pulse = avr_io_getirq(g_avr, AVR_IOCTL_IOPORT_GETIRQ('E'), 4);
+  avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_IOPORT_GETIRQ('A'), HEARTBEAT),
+                          on_heartbeat, NULL);
   imu_chips_init(&g_imu);
   g_twi_in = avr_io_getirq(g_avr, AVR_IOCTL_TWI_GETIRQ(0), TWI_IRQ_INPUT);
   avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_TWI_GETIRQ(0), TWI_IRQ_OUTPUT), on_twi,

@@ -48,6 +48,7 @@ void Rescuerunner::begin() {  // initRealy(): every relay to manual, throttle to
 }
 
 void Rescuerunner::loop() {
+  hw_.heartbeat();
   readSensors();
   uint32_t now = hw_.millis();
   readImu(now);
@@ -201,6 +202,7 @@ const char* Rescuerunner::status(char* out) const {
 // -- EgoBoat -------------------------------------------------------------------------------
 
 void EgoBoat::loop() {
+  hw_.heartbeat();
   readSensors();
   for (int k = 0; k < MAX_DATAGRAMS_PER_LOOP && receiveOne(); ++k) {
   }

@@ -34,6 +34,8 @@ class Hardware {
   virtual bool i2cRead(uint8_t address, uint8_t reg, uint8_t* data, uint8_t length) = 0;
   // The board's EEPROM (the IMU's calibration constants, compass.h).
   virtual void eepromRead(uint16_t offset, uint8_t* data, uint16_t length) = 0;
+  // Once a loop: toggles a spare pin, so that a scope (or simavr) sees the loop's time.
+  virtual void heartbeat() = 0;
   // The packet transport: one datagram in, the reply to its sender.
   virtual int receive(char* buffer, int capacity) = 0;  // length, -1 when none waits
   virtual void reply(const char* data, int length) = 0;

@@ -22,6 +22,7 @@ struct OneDatagram : fleet::Hardware {
   bool i2cWrite(uint8_t, uint8_t, uint8_t) override { return false; }
   bool i2cRead(uint8_t, uint8_t, uint8_t*, uint8_t) override { return false; }
   void eepromRead(uint16_t, uint8_t* out, uint16_t length) override { memset(out, 0xff, length); }
+  void heartbeat() override {}
   int receive(char* buffer, int capacity) override {
     if (!pending) return -1;
     pending = false;

@@ -104,6 +104,7 @@ class HostHardware : public fleet::Hardware {
     for (int i = 0; chip >= 0 && i < length; ++i) data[i] = imu_chip_read(&imu_, chip, reg + i);
     return chip >= 0;
   }
+  void heartbeat() override { ++loops_; }
   void eepromRead(uint16_t offset, uint8_t* data, uint16_t length) override {
     for (uint16_t i = 0; i < length; ++i) data[i] = eeprom_[(offset + i) % sizeof eeprom_];
   }
@@ -119,7 +120,7 @@ class HostHardware : public fleet::Hardware {
 
   int fd_;
   bool sim_clock_;
-  uint32_t start_ms_ = 0, sim_ms_ = 0, pulses_ = 0;
+  uint32_t start_ms_ = 0, sim_ms_ = 0, pulses_ = 0, loops_ = 0;
   bool relays_[fleet::RELAY_COUNT] = {false};
   uint8_t pot_ = 0;
   int8_t motor_ = 0;
@@ -141,7 +142,7 @@ int rejectedText(const fleet::Board& b, char* out, int cap) {
 // The outputs line answered to every "T": key=value pairs, see docs/firmware.md.
 int outputs(const HostHardware& hw, const fleet::Board& b, const fleet::Rescuerunner* rr,
             char* out, int cap) {
-  int n = snprintf(out, (size_t)cap, "t=%u", (unsigned)hw.now());
+  int n = snprintf(out, (size_t)cap, "t=%u loops=%u", (unsigned)hw.now(), (unsigned)hw.loops_);
   if (rr) {
     char flags[8];
     n += snprintf(out + n, (size_t)(cap - n),

@@ -40,6 +40,8 @@ struct FakeHardware : fleet::Hardware {
     for (int i = 0; i < length; ++i) data[i] = imu[chip(address)][(reg + i) & 63];
     return true;
   }
+  int heartbeats = 0;
+  void heartbeat() override { ++heartbeats; }
   void eepromRead(uint16_t offset, uint8_t* data, uint16_t length) override {
     for (uint16_t i = 0; i < length; ++i) data[i] = eeprom[(offset + i) % eeprom.size()];
   }

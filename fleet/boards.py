@@ -147,8 +147,8 @@ class ModelBoards:
     def __init__(self, roles: list[int], vessels: np.ndarray, outputs: np.ndarray,
                  rngs: list[np.random.Generator], sensors: SensorSettings,
                  failsafe_timeout_s: float, origin: Origin, radio,
-                 imu_faults: dict[int, tuple[int, float, float]] | None = None,
-                 gps_events: dict[int, GpsEvent] | None = None):
+                 imu_faults: dict[int, list[tuple[int, float, float]]] | None = None,
+                 gps_events: dict[int, list[GpsEvent]] | None = None):
         self.table = Boards(roles, rngs, sensors, failsafe_timeout_s, imu_faults, gps_events)
         self.pins = self.table.pins
         self.vessels, self.outputs, self.origin, self.radio = vessels, outputs, origin, radio
@@ -182,15 +182,14 @@ class FirmwareBoards:
     def __init__(self, kind: str, roles: list[str], vessels: np.ndarray, outputs: np.ndarray,
                  rngs: list[np.random.Generator], sensors: SensorSettings,
                  failsafe_timeout_s: float, origin: Origin, radio,
-                 imu_faults: dict[int, tuple[int, float, float]] | None = None,
-                 gps_events: dict[int, GpsEvent] | None = None, calibrations=None):
+                 imu_faults: dict[int, list[tuple[int, float, float]]] | None = None,
+                 gps_events: dict[int, list[GpsEvent]] | None = None, calibrations=None):
         """calibrations(imu): the boards' constants by board, fitted on the boards' sticks
         (a vessels.imu.Imu of them all, as the model's boards have); none: uncalibrated."""
         self.vessels, self.outputs, self.origin, self.radio = vessels, outputs, origin, radio
         self.boards: list[FirmwareBoard] = []
         events = gps_events or {}
-        gps = [Sensors([rng], sensors, {0: events[k]} if k in events else None)
-               for k, rng in enumerate(rngs)]
+        gps = [Sensors([rng], sensors, {0: events.get(k, [])}) for k, rng in enumerate(rngs)]
         imu = Imu(list(rngs), sensors.imu, sensors.field_ned_nt, imu_faults)
         cals = calibrations(imu) if calibrations is not None else {}
         try:

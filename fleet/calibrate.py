@@ -27,7 +27,8 @@ from fleet.networked import Topology, board_generators, sensor_settings
 from fleet.scenario import Scenario, ScenarioError
 from vessels.calibration import calibrate
 from vessels.compass import G_PER_COUNT, RAD_S_PER_COUNT, Calibration, intel_hex
-from vessels.imu import Imu, declination_rad
+from vessels.imu import declination_rad
+from vessels.onboard import ROLE_EB, ROLE_RR, Boards
 
 
 def calibrate_scenario(sc: Scenario, out: Path, vessel: str | None = None,
@@ -45,7 +46,9 @@ def calibrate_scenario(sc: Scenario, out: Path, vessel: str | None = None,
     if not rr:
         raise ScenarioError([f"{sc.name}: no networked Rescuerunner, so no board to calibrate"])
     settings = sensor_settings(sc)
-    imu = Imu(board_generators(sc, len(top.boarded)), settings.imu, settings.field_ned_nt)
+    roles = [ROLE_RR if vessels[i].type == "rescuerunner" else ROLE_EB for i in top.boarded]
+    # the boards as a run builds them (their generators draw in the same order)
+    imu = Boards(roles, board_generators(sc, len(top.boarded)), settings).imu
     declination = declination_rad(settings.field_ned_nt)
     out.mkdir(parents=True, exist_ok=True)
     saved = {}

@@ -44,6 +44,7 @@ from links.network import LogField, NetCount, Node, SimNetwork
 from links.radio import RadioLinks, link_generators
 from vessels.calibration import fitted
 from vessels.compass import Calibration
+from vessels.episodes import MAX_EPISODES
 from vessels.imu import FAULT_KINDS, Imu, ImuSettings, declination_rad, earth_field
 from vessels.onboard import ROLE_EB, ROLE_RR
 from vessels.sensors import GpsEvent, SensorSettings
@@ -168,19 +169,32 @@ def _board_of(field: str, vessel: str, vessels: list[VesselConfig], boarded: lis
 
 
 def imu_faults(sc: Scenario, vessels: list[VesselConfig],
-               boarded: list[int]) -> dict[int, tuple[int, float, float]]:
+               boarded: list[int]) -> dict[int, list[tuple[int, float, float]]]:
     """links.onboard.imu.faults by board."""
-    return {_board_of("imu.faults", f.vessel, vessels, boarded):
-            (FAULT_KINDS.index(f.kind), f.at_s, f.at_s + f.duration_s)
-            for f in sc.links.onboard.imu.faults}
+    out: dict[int, list] = {}
+    for f in sc.links.onboard.imu.faults:
+        out.setdefault(_board_of("imu.faults", f.vessel, vessels, boarded), []).append(
+            (FAULT_KINDS.index(f.kind), f.at_s, f.at_s + f.duration_s))
+    return _at_most("imu.faults", out, vessels, boarded)
 
 
 def gps_events(sc: Scenario, vessels: list[VesselConfig],
-               boarded: list[int]) -> dict[int, GpsEvent]:
+               boarded: list[int]) -> dict[int, list[GpsEvent]]:
     """links.onboard.gps_events by board."""
-    return {_board_of("gps_events", e.vessel, vessels, boarded):
-            GpsEvent(e.kind, e.at_s, e.at_s + e.duration_s, e.offset_m)
-            for e in sc.links.onboard.gps_events}
+    out: dict[int, list] = {}
+    for e in sc.links.onboard.gps_events:
+        out.setdefault(_board_of("gps_events", e.vessel, vessels, boarded), []).append(
+            GpsEvent(e.kind, e.at_s, e.at_s + e.duration_s, e.offset_m))
+    return _at_most("gps_events", out, vessels, boarded)
+
+
+def _at_most(field: str, by_board: dict[int, list], vessels: list[VesselConfig],
+             boarded: list[int]) -> dict[int, list]:
+    for k, rows in by_board.items():
+        if len(rows) > MAX_EPISODES:
+            raise ScenarioError([f"links.onboard.{field}: {len(rows)} for "
+                                 f"{vessels[boarded[k]].id!r}, at most {MAX_EPISODES}"])
+    return by_board
 
 
 def run_streams(sc: Scenario) -> list[np.random.SeedSequence]:

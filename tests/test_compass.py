@@ -159,17 +159,15 @@ def test_a_calibrated_rescuerunner_in_waves_holds_its_heading_and_an_uncalibrate
     assert np.sqrt(np.mean(bad**2)) > 3.0
 
 
-def test_faults_are_counted_and_dropped_and_the_heading_held():
+def test_faults_are_counted_and_dropped_and_a_stuck_gyro_only_loses_its_rates():
     imu = Imu([np.random.default_rng(5)], ImuSettings(), GOTHENBURG,
-              {0: (FAULT_STUCK_GYRO, 1.0, 3.0)})
+              {0: [(FAULT_STUCK_GYRO, 1.0, 3.0), (FAULT_UNREAD, 4.0, 4.5)]})
     cals, st = compass_tables([Calibration()])
     truth = np.zeros(len(Truth))
     truth[Truth.FZ] = -9.80665
     reasons = []
     for j in range(250):
         t = 0.02 * j
-        if j == 200:
-            imu.tables.p[-3:, 0] = FAULT_UNREAD, 4.0, 4.5
         imu.refill()
         imu_read(imu.tables, 0, t, truth)
         reasons.append(compass_update(cals, st, 0, imu.tables.s[ImuState.SAMPLE_MS, 0],

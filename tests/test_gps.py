@@ -95,7 +95,7 @@ def test_dropouts_glitches_and_corrupt_sentences_in_the_python_board():
               "corrupt": GpsEvent("corrupt", 2.0, 2.5)}
     seen = {}
     for kind, e in events.items():
-        b = RescuerunnerBoard(np.random.default_rng(1), quiet(), gps_event=e)
+        b = RescuerunnerBoard(np.random.default_rng(1), quiet(), gps_events=[e])
         answers = drive(b, 5.0)
         lat = [int(a.split(b"/")[1].replace(b".", b"")) for a in answers]
         seen[kind] = (lat, [(ev[1], ev[0]) for ev in b.events], b.table.i)
@@ -119,9 +119,9 @@ def test_the_sitl_firmware_reads_the_same_fixes_and_counts_the_same_bad_sentence
     events."""
     event = GpsEvent(kind, 2.0, 2.5)
     settings = SensorSettings(gps_lag_s=0.1)  # noisy, wandering: the fixes differ each time
-    py = RescuerunnerBoard(np.random.default_rng(8), settings, gps_event=event)
+    py = RescuerunnerBoard(np.random.default_rng(8), settings, gps_events=[event])
     rng = np.random.default_rng(8)
-    gps = Sensors([rng], settings, {0: event})
+    gps = Sensors([rng], settings, {0: [event]})
     fw = FirmwareBoard("sitl", "rr", BoardSensors(gps, Imu([rng], settings.imu,
                                                            settings.field_ned_nt), 0))
     try:

@@ -21,8 +21,10 @@ Eq. 4.20 is atan2(-TCy, TCx), and Eq. 4.16 filters the integrated angle of the l
 
 A sample is dropped, counted by reason (DROP_REASONS) and the heading held when the stick did
 not answer (NaN counts) or has not converted yet (an all-zero accelerometer or magnetometer,
-their registers' reset value), a register sits at its rail, or the gyro's registers have not
-changed for IMU_STUCK_SAMPLES samples (a live ITG3200 always shows noise).
+their registers' reset value) or a register sits at its rail. A gyro whose registers have not
+changed for IMU_STUCK_SAMPLES samples (a live ITG3200 always shows noise) is stuck: its rates
+are dropped and counted, roll and pitch come from the accelerometer alone, and the heading
+goes on.
 """
 
 from __future__ import annotations
@@ -139,14 +141,15 @@ class Calibration:
                 "gyro_offset_counts": list(self.gyro_offset_counts),
                 "mag_hard_iron_counts": list(self.mag_hard_iron_counts),
                 "mag_soft_iron": list(self.mag_soft_iron),
-                "declination_deg": math.degrees(self.declination_rad),
+                "declination_rad": self.declination_rad,  # exact: from_json reads this
+                "declination_deg": math.degrees(self.declination_rad),  # for people
                 "centripetal": self.centripetal, **self.extra}
 
     @classmethod
     def from_json(cls, d: dict) -> Calibration:
         return cls(tuple(d["acc_offset_g"]), tuple(d["gyro_offset_counts"]),
                    tuple(d["mag_hard_iron_counts"]), tuple(d["mag_soft_iron"]),
-                   math.radians(d["declination_deg"]), bool(d.get("centripetal", True)))
+                   d["declination_rad"], bool(d.get("centripetal", True)))
 
 
 def intel_hex(data: bytes, address: int = 0) -> str:
@@ -180,7 +183,7 @@ def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
     """Board k's sample at its clock now_ms (whole ms) with the GPS speed: the nine counts
     (accelerometer, gyroscope, magnetometer; x, y, z each) in counts[row:row + 9, k]. The
     fusion's new heading goes into CompassState. Returns -1 when the sample was taken, else
-    the reason it was dropped (DROP_*)."""
+    the reason it was dropped (DROP_*; DROP_STUCK_GYRO: its gyro's part only)."""
     for a in range(9):
         if not math.isfinite(counts[row + a, k]):
             return _drop(st, k, DROP_UNREAD)
@@ -200,9 +203,11 @@ def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
     st[CompassState.SAME_RUN, k] = st[CompassState.SAME_RUN, k] + 1 if same else 0
     st[CompassState.PREV_GX, k], st[CompassState.PREV_GY, k] = gyro_x, gyro_y
     st[CompassState.PREV_GZ, k] = gyro_z
-    if st[CompassState.SAME_RUN, k] >= IMU_STUCK_SAMPLES:
-        return _drop(st, k, DROP_STUCK_GYRO)
-    st[CompassState.LAST_DROP, k] = 0
+    gyro_ok = st[CompassState.SAME_RUN, k] < IMU_STUCK_SAMPLES
+    if gyro_ok:
+        st[CompassState.LAST_DROP, k] = 0
+    else:
+        _drop(st, k, DROP_STUCK_GYRO)
     # calibration: Eqs. 4.1-4.2, 4.5, 4.13 (W (m - b))
     ax = acc_x * G_PER_COUNT - cal[CalField.ACC_OFF_X, k]
     ay = acc_y * G_PER_COUNT - cal[CalField.ACC_OFF_Y, k]
@@ -228,10 +233,11 @@ def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
     st[CompassState.A_X, k], st[CompassState.A_Y, k], st[CompassState.A_Z, k] = ax, ay, az
     st[CompassState.M_X, k], st[CompassState.M_Y, k], st[CompassState.M_Z, k] = mx, my, mz
     # Eq. 4.4 on the specific force less the turn's centripetal part (in g)
-    fy = ay - speed_mps * r / G if cal[CalField.CENTRIPETAL, k] != 0.0 else ay
+    compensate = cal[CalField.CENTRIPETAL, k] != 0.0 and gyro_ok  # a stuck r is no rate
+    fy = ay - speed_mps * r / G if compensate else ay
     roll_acc = math.atan2(-fy, -az)
     pitch_acc = math.atan2(ax, math.sqrt(fy * fy + az * az))
-    if started:  # Eqs. 4.16-4.17 on the Euler rates
+    if started and gyro_ok:  # Eqs. 4.16-4.17 on the Euler rates
         dt = (now_ms - st[CompassState.LAST_MS, k]) / 1000.0
         phi, theta = st[CompassState.PHI, k], st[CompassState.THETA, k]
         sf, cf = math.sin(phi), math.cos(phi)
@@ -251,9 +257,9 @@ def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
     tcy = my * cf - mz * sf
     psi = math.atan2(-tcy, tcx) + cal[CalField.DECLINATION, k]
     st[CompassState.PSI, k] = psi
-    st[CompassState.YAW_RATE, k] = r
+    st[CompassState.YAW_RATE, k] = r if gyro_ok else 0.0
     deg = math.floor(math.degrees(psi) + 0.5)
     st[CompassState.HEADING_DEG, k] = deg - 360.0 * math.floor(deg / 360.0)
     st[CompassState.STARTED, k] = 1.0
     st[CompassState.LAST_MS, k] = now_ms
-    return -1
+    return -1 if gyro_ok else DROP_STUCK_GYRO

@@ -40,6 +40,7 @@ from links.board_config import (
 )
 from links.compiled import leaf
 from links.table import Fields
+from vessels.episodes import KIND, episode_at, episodes
 
 G = 9.80665  # standard gravity: the accelerometer's g
 ACC_G_PER_LSB = ACC_E7_G_PER_LSB * 1e-7
@@ -50,11 +51,11 @@ NOISE_RING = 2 * NOISE_BLOCK
 NORMALS = 12  # a sample's normals: 9 white noises, 3 steps of the gyro's bias walk
 
 
-# The faults a stick can be given (ImuParam.FAULT_KIND): none; the gyroscope's registers hold
-# the value they had when it began; the stick does not answer on the bus (NaN counts in the
-# Python model); the accelerometer reads its rail on every axis.
-FAULT_KINDS = ("none", "stuck_gyro", "unread", "saturated")
-FAULT_NONE, FAULT_STUCK_GYRO, FAULT_UNREAD, FAULT_SATURATED = range(4)
+# The faults a stick can be given (ImuTables.faults, vessels.episodes): the gyroscope's
+# registers hold the value they had when it began; the stick does not answer on the bus (NaN
+# counts in the Python model); the accelerometer reads its rail on every axis.
+FAULT_KINDS = ("stuck_gyro", "unread", "saturated")
+FAULT_STUCK_GYRO, FAULT_UNREAD, FAULT_SATURATED = range(3)
 
 
 @dataclass(frozen=True)
@@ -102,9 +103,6 @@ class ImuParam(Fields):
     FIELD_N = "counts", "the Earth's field, north (true), at the chip's gain"
     FIELD_E = "counts", "east"
     FIELD_D = "counts", "down"
-    FAULT_KIND = "-", "one of FAULT_KINDS, by index"
-    FAULT_FROM = "s", "when it begins"
-    FAULT_TO = "s", "when it ends"
 
 
 class ImuState(Fields):
@@ -135,6 +133,7 @@ class ImuTables(NamedTuple):
     p: np.ndarray  # ImuParam
     s: np.ndarray  # ImuState
     noise: np.ndarray  # (boards, NOISE_RING, NORMALS)
+    faults: np.ndarray  # vessels.episodes (kind: a FAULT_KINDS index)
 
 
 class Truth(Fields):
@@ -255,9 +254,9 @@ def imu_read(it, k, t, truth):
     walk = p[ImuParam.GYRO_WALK, k]
     for a in range(3):
         s[ImuState.GYRO_BIAS_X + a, k] += walk * n[9 + a]
-    fault = int(p[ImuParam.FAULT_KIND, k])
-    active = fault != FAULT_NONE and p[ImuParam.FAULT_FROM, k] <= t < p[ImuParam.FAULT_TO, k]
-    if active and fault == FAULT_UNREAD:
+    slot = episode_at(it.faults, k, t)
+    fault = int(it.faults[k, slot, KIND]) if slot >= 0 else -1
+    if fault == FAULT_UNREAD:
         for a in range(9):
             s[ImuState.AX + a, k] = np.nan
         return True
@@ -266,11 +265,11 @@ def imu_read(it, k, t, truth):
         f = truth[Truth.FX + a] / G / ACC_G_PER_LSB
         x = (f * p[ImuParam.ACC_SCALE_X + a, k] + p[ImuParam.ACC_OFF_X + a, k]
              + p[ImuParam.ACC_NOISE, k] * n[a])
-        if active and fault == FAULT_SATURATED:
+        if fault == FAULT_SATURATED:
             x = ACC_MAX_COUNTS
         s[ImuState.AX + a, k] = _clip_round(x, -ACC_MAX_COUNTS - 1, ACC_MAX_COUNTS)
     # gyroscope
-    if not (active and fault == FAULT_STUCK_GYRO):
+    if fault != FAULT_STUCK_GYRO:
         for a in range(3):
             x = (math.degrees(truth[Truth.P + a]) * GYRO_LSB_PER_DPS
                  + s[ImuState.GYRO_BIAS_X + a, k] + p[ImuParam.GYRO_NOISE, k] * n[3 + a])
@@ -304,8 +303,8 @@ class Imu:
 
     def __init__(self, rngs: list[np.random.Generator], settings: ImuSettings,
                  field_ned_nt: tuple[float, float, float],
-                 faults: dict[int, tuple[int, float, float]] | None = None):
-        """faults: board -> (a FAULT_KINDS index, from, to in s)."""
+                 faults: dict[int, list[tuple[int, float, float]]] | None = None):
+        """faults: board -> its (a FAULT_KINDS index, from, to in s)."""
         n = len(rngs)
         self.rngs = rngs
         p = ImuParam.zeros(n)
@@ -331,9 +330,8 @@ class Imu:
         p[ImuParam.MAG_NOISE] = settings.mag_noise_counts
         gain = MAG_LSB_PER_GAUSS / NANOTESLA_PER_GAUSS
         p[ImuParam.FIELD_N:ImuParam.FIELD_D + 1] = np.multiply(field_ned_nt, gain)[:, None]
-        for k, (kind, start, end) in (faults or {}).items():
-            p[ImuParam.FAULT_KIND:ImuParam.FAULT_TO + 1, k] = kind, start, end
-        self.tables = ImuTables(p, s, np.zeros((n, NOISE_RING, NORMALS)))
+        self.tables = ImuTables(p, s, np.zeros((n, NOISE_RING, NORMALS)),
+                                episodes(n, faults or {}))
         self.refill()
 
     def refill(self) -> None:
@@ -356,9 +354,8 @@ class Imu:
         s[ImuState.NEXT_MS] = -1
         s[ImuState.GYRO_BIAS_X:ImuState.GYRO_BIAS_Z + 1, 0] = \
             imu.tables.s[ImuState.GYRO_BIAS_X:ImuState.GYRO_BIAS_Z + 1, k]
-        p = imu.tables.p[:, k:k + 1].copy()
-        p[ImuParam.FAULT_KIND] = FAULT_NONE
-        copy.tables = ImuTables(p, s, np.zeros((1, NOISE_RING, NORMALS)))
+        copy.tables = ImuTables(imu.tables.p[:, k:k + 1].copy(), s,
+                                np.zeros((1, NOISE_RING, NORMALS)), episodes(1, {}))
         copy.refill()
         return copy
 

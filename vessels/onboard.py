@@ -404,9 +404,9 @@ class Boards:
 
     def __init__(self, roles: list[int], rngs: list[np.random.Generator],
                  sensors: SensorSettings, failsafe_timeout_s: float = FAILSAFE_MS / 1000.0,
-                 imu_faults: dict[int, tuple[int, float, float]] | None = None,
-                 gps_events: dict[int, GpsEvent] | None = None):
-        """The sticks start uncalibrated (`calibrate`); imu_faults: board -> (a
+                 imu_faults: dict[int, list[tuple[int, float, float]]] | None = None,
+                 gps_events: dict[int, list[GpsEvent]] | None = None):
+        """The sticks start uncalibrated (`calibrate`); imu_faults: board -> its (a
         vessels.imu.FAULT_KINDS index, from, to in s); gps_events: board -> what its GPS
         does for a while."""
         n = len(roles)
@@ -527,10 +527,9 @@ class RescuerunnerBoard(_Board):
 
     def __init__(self, rng: np.random.Generator, sensors: SensorSettings | None = None,
                  failsafe_timeout_s: float = FAILSAFE_MS / 1000.0,
-                 gps_event: GpsEvent | None = None):
+                 gps_events: list[GpsEvent] | None = None):
         super().__init__(Boards([ROLE_RR], [rng], sensors or SensorSettings(),
-                                failsafe_timeout_s,
-                                gps_events={0: gps_event} if gps_event else None))
+                                failsafe_timeout_s, gps_events={0: gps_events or []}))
 
     def _flag(self, field: BoardInt) -> bool:
         return bool(self.table.i[field, 0])

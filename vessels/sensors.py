@@ -28,6 +28,7 @@ import numpy as np
 from links.arduino import BoatData
 from links.compiled import leaf
 from links.table import Fields
+from vessels.episodes import KIND, A, B, episode_at, episodes
 from vessels.imu import Imu, ImuSettings, ImuState, imu_read
 
 M_PER_DEG_LAT = 111_320.0
@@ -38,6 +39,7 @@ NOISE_RING = 2 * NOISE_BLOCK
 # What a due fix is (SensorFix.STATUS); GpsEvent kinds by index.
 FIX_OK, FIX_NONE, FIX_CORRUPT = 0, 1, 2
 GPS_EVENT_KINDS = ("dropout", "glitch", "corrupt")
+GPS_DROPOUT, GPS_GLITCH, GPS_CORRUPT = range(3)
 KNOTS_PER_MPS = 3600.0 / 1852.0
 
 
@@ -78,11 +80,6 @@ class SensorFloat(Fields):
     LAG = "s", "how late a fix reports the position"
     ERR_N = "m", "the wandering error now, north"
     ERR_E = "m", "east"
-    EVENT_KIND = "-", "a GpsEvent kind by index, -1: none"
-    EVENT_FROM = "s", "when it begins"
-    EVENT_TO = "s", "when it ends"
-    GLITCH_N = "m", "a glitch's offset, north"
-    GLITCH_E = "m", "east"
 
 
 class SensorFix(Fields):
@@ -105,6 +102,8 @@ class SensorTables(NamedTuple):
     f: np.ndarray  # SensorFloat
     fix: np.ndarray  # SensorFix
     noise: np.ndarray  # (boards, NOISE_RING, 3): each board's normals
+    events: np.ndarray  # vessels.episodes: GpsEvents (kind: a GPS_EVENT_KINDS index; a, b:
+    # a glitch's offset north and east)
 
 
 @leaf
@@ -144,18 +143,18 @@ def sense(st, k, t, lat_deg, lon_deg, sog_mps, cog_rad):
     drive = f[SensorFloat.GPS_SIGMA, k] * math.sqrt(1.0 - a * a)
     f[SensorFloat.ERR_N, k] = a * f[SensorFloat.ERR_N, k] + drive * n[0]
     f[SensorFloat.ERR_E, k] = a * f[SensorFloat.ERR_E, k] + drive * n[1]
-    kind = int(f[SensorFloat.EVENT_KIND, k])
-    active = kind >= 0 and f[SensorFloat.EVENT_FROM, k] <= t < f[SensorFloat.EVENT_TO, k]
-    if active and kind != 1:  # a dropout (0) or corrupt sentences (2)
-        fix[SensorFix.STATUS, k] = FIX_NONE if kind == 0 else FIX_CORRUPT
+    slot = episode_at(st.events, k, t)
+    kind = int(st.events[k, slot, KIND]) if slot >= 0 else -1
+    if kind == GPS_DROPOUT or kind == GPS_CORRUPT:
+        fix[SensorFix.STATUS, k] = FIX_NONE if kind == GPS_DROPOUT else FIX_CORRUPT
         return True
     fix[SensorFix.STATUS, k] = FIX_OK
     back = f[SensorFloat.LAG, k] * sog_mps
     north = f[SensorFloat.ERR_N, k] - back * math.cos(cog_rad)
     east = f[SensorFloat.ERR_E, k] - back * math.sin(cog_rad)
-    if active:  # a glitch
-        north += f[SensorFloat.GLITCH_N, k]
-        east += f[SensorFloat.GLITCH_E, k]
+    if kind == GPS_GLITCH:
+        north += st.events[k, slot, A]
+        east += st.events[k, slot, B]
     lat = lat_deg + north / M_PER_DEG_LAT
     lon = lon_deg + east / (M_PER_DEG_LAT * math.cos(math.radians(lat)))
     speed = max(0.0, sog_mps + n[2] * f[SensorFloat.SPEED_SIGMA, k])
@@ -215,7 +214,7 @@ class Sensors:
     """The sensors of N boards, each with its noise generator."""
 
     def __init__(self, rngs: list[np.random.Generator], settings: SensorSettings,
-                 events: dict[int, GpsEvent] | None = None):
+                 events: dict[int, list[GpsEvent]] | None = None):
         """events: board -> what its receiver does for a while."""
         n = len(rngs)
         self.rngs = rngs
@@ -226,18 +225,16 @@ class Sensors:
         tau = settings.gps_correlation_s
         f[SensorFloat.GPS_DECAY] = math.exp(-period / tau) if tau > 0 else 0.0
         f[SensorFloat.LAG] = settings.gps_lag_s
-        f[SensorFloat.EVENT_KIND] = -1
         for k, rng in enumerate(rngs):  # the wandering error starts from its spread
             f[SensorFloat.ERR_N:SensorFloat.ERR_E + 1, k] = rng.normal(0.0, 1.0, 2) \
                 * settings.gps_sigma_m
-        for k, e in (events or {}).items():
-            f[SensorFloat.EVENT_KIND:SensorFloat.GLITCH_E + 1, k] = (
-                GPS_EVENT_KINDS.index(e.kind), e.from_s, e.to_s, *e.offset_m)
+        table = episodes(n, {k: [(GPS_EVENT_KINDS.index(e.kind), e.from_s, e.to_s, *e.offset_m)
+                                 for e in es] for k, es in (events or {}).items()})
         f[SensorFloat.SPEED_SIGMA] = settings.gps_speed_sigma_mps
         fix = SensorFix.zeros(n, dtype=np.int64)
         fix[SensorFix.HDOP_E1] = round(10 * settings.gps_hdop)
         fix[SensorFix.SATELLITES] = settings.gps_satellites
-        self.tables = SensorTables(f, fix, np.zeros((n, NOISE_RING, 3)))
+        self.tables = SensorTables(f, fix, np.zeros((n, NOISE_RING, 3)), table)
         self._head = self.tables.fix[SensorFix.NOISE_HEAD]  # views, for refill
         self._left = self.tables.fix[SensorFix.NOISE_LEFT]
         self.refill()

@@ -88,7 +88,8 @@ ImuDrop TiltCompass::update(uint32_t now_ms, bool answered, const int16_t raw[9]
   same_run_ = same ? same_run_ + 1 : 0;
   if (same_run_ > IMU_STUCK_SAMPLES) same_run_ = IMU_STUCK_SAMPLES;
   for (int a = 0; a < 3; ++a) prev_gyro_[a] = raw[3 + a];
-  if (same_run_ >= IMU_STUCK_SAMPLES) return drop(DROP_STUCK_GYRO);
+  bool gyro_ok = same_run_ < IMU_STUCK_SAMPLES;  // stuck: its rates dropped, the heading goes on
+  if (!gyro_ok) drop(DROP_STUCK_GYRO);
   // calibration: Eqs. 4.1-4.2, 4.5, 4.13 (W (m - b))
   float ax = raw[0] * G_PER_COUNT - cal_.acc_off_g[0];
   float ay = raw[1] * G_PER_COUNT - cal_.acc_off_g[1];
@@ -113,10 +114,11 @@ ImuDrop TiltCompass::update(uint32_t now_ms, bool answered, const int16_t raw[9]
   a_[0] = ax, a_[1] = ay, a_[2] = az;
   m_[0] = mx, m_[1] = my, m_[2] = mz;
   // Eq. 4.4 on the specific force less the turn's centripetal part (in g)
-  float fy = cal_.centripetal != 0.0f ? ay - speed_mps * r / G : ay;
+  bool compensate = cal_.centripetal != 0.0f && gyro_ok;  // a stuck r is no rate
+  float fy = compensate ? ay - speed_mps * r / G : ay;
   float roll_acc = atan2f(-fy, -az);
   float pitch_acc = atan2f(ax, sqrtf(fy * fy + az * az));
-  if (started_) {  // Eqs. 4.16-4.17 on the Euler rates
+  if (started_ && gyro_ok) {  // Eqs. 4.16-4.17 on the Euler rates
     float dt = (now_ms - last_ms_) / 1000.0f;
     float sf = sinf(phi_), cf = cosf(phi_);
     float phi_dot = p + (q * sf + r * cf) * tanf(theta_);
@@ -142,7 +144,7 @@ ImuDrop TiltCompass::update(uint32_t now_ms, bool answered, const int16_t raw[9]
   heading_deg_ = (int16_t)(((deg % 360) + 360) % 360);
   started_ = true;
   last_ms_ = now_ms;
-  return DROP_COUNT;
+  return gyro_ok ? DROP_COUNT : DROP_STUCK_GYRO;
 }
 
 }  // namespace fleet

@@ -43,7 +43,8 @@ class TiltCompass {
  public:
   Calibration& calibration() { return cal_; }  // loadCalibration() fills it at start-up
   // A sample at the board's clock now_ms with the GPS speed; answered=false when the stick did
-  // not answer. Returns DROP_COUNT when taken, else why it was dropped.
+  // not answer. Returns DROP_COUNT when taken, else why it was dropped (DROP_STUCK_GYRO: the
+  // gyro's rates only; roll and pitch from the accelerometer alone, the heading goes on).
   ImuDrop update(uint32_t now_ms, bool answered, const int16_t raw[9], float speed_mps);
   int16_t headingDeg() const { return heading_deg_; }  // 0..359, -1 before the first
   float roll() const { return phi_; }

@@ -52,17 +52,14 @@ def motion(t: float) -> np.ndarray:
 
 def main() -> None:
     field = earth_field(57.6742, 11.8385, datetime.date(2015, 6, 1))
-    faults = {0: (FAULT_STUCK_GYRO, 3.0, 4.5)}
+    faults = {0: [(FAULT_STUCK_GYRO, 3.0, 4.5), (FAULT_UNREAD, 6.0, 6.3),
+                  (FAULT_SATURATED, 7.0, 7.2)]}
     imu = Imu([np.random.default_rng(2015)], ImuSettings(), field, faults)
     cal, _ = calibrate(imu, 0, declination_rad(field))
     cals, state = compass_tables([cal])
     samples = []
     for j in range(SAMPLES):
         t = j * 0.02
-        if j == 300:  # later faults, one at a time
-            imu.tables.p[-3:, 0] = FAULT_UNREAD, 6.0, 6.3
-        if j == 350:
-            imu.tables.p[-3:, 0] = FAULT_SATURATED, 7.0, 7.2
         imu.refill()
         imu_read(imu.tables, 0, t, motion(t))
         compass_update(cals, state, 0, imu.tables.s[ImuState.SAMPLE_MS, 0], imu.tables.s,

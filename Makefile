@@ -61,7 +61,7 @@ sketches:
 # The fuzzers for a bounded time each, from the vectors' seed corpus.
 fuzz: firmware $(STAMP)
 	rm -rf $(FW)/fuzz/corpus && $(BIN)/python firmware/fuzz/seed_corpus.py $(FW)/fuzz/corpus
-	cd $(FW)/fuzz && for f in protocol nmea; do \
+	cd $(FW)/fuzz && for f in protocol nmea compass; do \
 	  ./fuzz_$$f -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 corpus/$$f 2>&1 \
 	    | grep -E 'Done|ERROR|SUMMARY|stat::number_of_executed_units' ; \
 	  test $${PIPESTATUS[0]} -eq 0 || exit 1; done

@@ -1,7 +1,8 @@
 # One tree, three builds (docs/firmware.md; `make firmware` runs all three):
 #   host  (g++):     the core as a library, GoogleTest suite, the SITL process, the simavr harness
 #   avr   (avr-gcc, -DCMAKE_TOOLCHAIN_FILE=cmake/avr-gcc.cmake): rescuerunner.elf, egoboat.elf
-#   fuzz  (clang++, -DFLEET_FUZZ=ON): libFuzzer targets on the protocol parser and NMEA reader
+#   fuzz  (clang++, -DFLEET_FUZZ=ON): libFuzzer targets on the protocol parser, the NMEA reader
+#                                     and the IMU's calibration and fusion
 cmake_minimum_required(VERSION 3.16)
 project(fleet_firmware CXX C)
 
@@ -13,7 +14,7 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")  # AVR
 elseif(FLEET_FUZZ)
   set(CMAKE_CXX_STANDARD 11)
   set(SAN -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
-  foreach(target fuzz_protocol fuzz_nmea)
+  foreach(target fuzz_protocol fuzz_nmea fuzz_compass)
     add_executable(${target} fuzz/${target}.cpp ${CORE_SOURCES})
     target_include_directories(${target} PRIVATE core)
     target_compile_options(${target} PRIVATE -g -O1 ${SAN})
@@ -37,7 +38,8 @@ else()  # host
 
   enable_testing()
   find_package(GTest CONFIG REQUIRED)
-  add_executable(firmware_tests tests/test_protocol.cpp tests/test_nmea.cpp tests/test_boards.cpp)
+  add_executable(firmware_tests tests/test_protocol.cpp tests/test_nmea.cpp tests/test_boards.cpp
+    tests/test_compass.cpp)
   target_link_libraries(firmware_tests fleet_core GTest::gtest_main)
   target_compile_options(firmware_tests PRIVATE ${WARNINGS})
   include(GoogleTest)

@@ -59,9 +59,10 @@ class BoardSet(Protocol):
         """The step's deliveries (to the boards and the controller host), the boards' steps,
         the controller's tick, and the pins into command."""
     def take_events(self) -> list[tuple[float, str, int, dict]]: ...  # (t, type, board, fields)
-    def headings(self) -> np.ndarray:
-        """Per board: (the IMU's heading, the GPS course) in degrees as it would answer them
-        now, (2, boards); NaN where it has none or does not say."""
+    def readings(self, origin: Origin) -> np.ndarray:
+        """Per board, as it would answer now: the IMU's heading and the GPS course (deg), its
+        last fix north and east of origin (m); (4, boards), NaN where it has none or does
+        not say."""
     def close(self) -> None: ...
 
 
@@ -80,6 +81,14 @@ def wire(pins, outputs, command):
         command[Actuation.MOTOR, i] = (float(pins[BoardPin.MOTOR, k])
                                        if pins[BoardPin.STEERING_AUTO, k] else 0.0)
         command[Actuation.MOTOR_STOP, i] = pins[BoardPin.MOTOR_STOP, k]
+
+
+def _readings(origin: Origin, imu_deg, course_deg, lat_e7, lon_e7) -> np.ndarray:
+    """BoardSet.readings's rows; a board that has had no fix (0, 0) has no position."""
+    north, east = origin.to_ned_many(lat_e7 / 1e7, lon_e7 / 1e7)
+    none = (lat_e7 == 0) & (lon_e7 == 0)
+    return np.array([imu_deg, course_deg, np.where(none, np.nan, north),
+                     np.where(none, np.nan, east)], dtype=np.float64)
 
 
 # -- the model ------------------------------------------------------------------------------
@@ -164,12 +173,12 @@ class ModelBoards:
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         return self.table.take_events()
 
-    def headings(self) -> np.ndarray:
+    def readings(self, origin: Origin) -> np.ndarray:
         i = self.table.i
         imu = np.where(self.table.compass[CompassState.HEADING_DEG] >= 0,
                        i[BoardInt.IMU_DEG], np.nan)
-        return np.array([np.where(i[BoardInt.ROLE] == ROLE_RR, imu, np.nan),
-                         i[BoardInt.COURSE_DEG]], dtype=np.float64)
+        return _readings(origin, np.where(i[BoardInt.ROLE] == ROLE_RR, imu, np.nan),
+                         i[BoardInt.COURSE_DEG], i[BoardInt.LAT_E7], i[BoardInt.LON_E7])
 
     def close(self) -> None:
         pass
@@ -258,11 +267,14 @@ class FirmwareBoards:
         out, self.events = self.events, []
         return out
 
-    def headings(self) -> np.ndarray:
-        """The SITL's outputs say its heading; the AVR's pins do not (NaN)."""
+    def readings(self, origin: Origin) -> np.ndarray:
+        """The SITL's outputs say its heading; the AVR's pins do not (NaN). The fixes are
+        the ones the firmware was sent."""
         imu = [float(b.out.get("heading_deg", -1)) for b in self.boards]
-        course = [float(b.sensors.fix.heading_deg) for b in self.boards]  # the GPS course
-        return np.array([[h if h >= 0 else np.nan for h in imu], course])
+        fixes = [b.sensors.fix for b in self.boards]
+        return _readings(origin, np.array([h if h >= 0 else np.nan for h in imu]),
+                         np.array([f.heading_deg for f in fixes]),  # the GPS course
+                         np.array([f.lat_e7 for f in fixes]), np.array([f.lon_e7 for f in fixes]))
 
     def close(self) -> None:
         for b in self.boards:

@@ -74,6 +74,12 @@ def _to_geodetic(plane, x, y, lat, lon):
         lat[k], lon[k] = ned_to_geodetic(plane, x[k], y[k])
 
 
+@njit(cache=True)
+def _to_ned(plane, lat, lon, north, east):
+    for k in range(lat.size):
+        north[k], east[k] = geodetic_to_ned(plane, lat[k], lon[k])
+
+
 @dataclass(frozen=True)
 class Origin:
     lat: float  # degrees
@@ -86,6 +92,14 @@ class Origin:
 
     def to_ned(self, lat: float, lon: float) -> tuple[float, float]:
         return geodetic_to_ned(self.plane, float(lat), float(lon))
+
+    def to_ned_many(self, lat: np.ndarray, lon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """North and east (m) of geodetic points (degrees), as arrays."""
+        lat = np.ascontiguousarray(lat, dtype=np.float64).ravel()
+        lon = np.ascontiguousarray(lon, dtype=np.float64).ravel()
+        north, east = np.empty_like(lat), np.empty_like(lat)
+        _to_ned(self.plane, lat, lon, north, east)
+        return north, east
 
     def to_geodetic(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """lat, lon in degrees of NED points on the sea surface (z = 0 at the origin)."""

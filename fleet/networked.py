@@ -29,7 +29,7 @@ from fleet.autopilot.tables import ApState
 from fleet.boards import BoardSet, FirmwareBoards, ModelBoards, wire
 from fleet.controller import BoatSpec, Controller
 from fleet.geo import Origin
-from fleet.record import HeadingErrors
+from fleet.record import SensorErrors
 from fleet.scenario import (
     ControllerMode,
     Links,
@@ -297,7 +297,7 @@ class NetworkedLoop:
         # Per link and 10 m range bin: datagrams sent and lost, for loss_pct_by_range.
         self.range_sent = np.zeros((len(top.wifi), 32), dtype=np.int64)
         self.range_lost = np.zeros_like(self.range_sent)
-        self.heading_errors = HeadingErrors(len(top.boarded))  # per board
+        self.sensor_errors = SensorErrors(len(top.boarded))  # per board
 
     def close(self) -> None:
         """Stop the firmware processes, if any."""
@@ -330,20 +330,20 @@ class NetworkedLoop:
         self.radio.refill()
         self.boards.exchange(t, net, self.controller, w, command)
         net.check()
-        self._heading_errors()
+        self._sensor_errors()
         self._collect(link_log)
 
-    def _heading_errors(self) -> None:
-        """Each board's IMU heading and GPS course against its vessel's true heading now
-        (the course counted above COURSE_MIN_SPEED_CMS, where the board takes it)."""
+    def _sensor_errors(self) -> None:
+        """Each board's readings against its vessel's truth now (the course counted above
+        COURSE_MIN_SPEED_CMS, where the board takes it)."""
         w, k = self.world, self.board_vessels
-        headings = self.boards.headings()
-        headings[1, w.sog[k] < COURSE_MIN_SPEED_CMS / 100.0] = np.nan
-        self.heading_errors.add(headings, np.degrees(w.eta[k, 2]))
+        r = self.boards.readings(self.origin)
+        r[1, w.sog[k] < COURSE_MIN_SPEED_CMS / 100.0] = np.nan
+        self.sensor_errors.add(r, np.degrees(w.eta[k, 2]), w.eta[k, 0], w.eta[k, 1])
 
-    def heading_metrics(self) -> dict[int, dict]:
-        """metrics.json's heading entries by boarded vessel (fleet.record.HeadingErrors)."""
-        return {i: self.heading_errors.metrics(b)
+    def sensor_metrics(self) -> dict[int, dict]:
+        """metrics.json's sensor entries by boarded vessel (fleet.record.SensorErrors)."""
+        return {i: self.sensor_errors.metrics(b)
                 for b, i in enumerate(self.board_vessels.tolist())}
 
     def _collect(self, link_log) -> None:

@@ -159,20 +159,26 @@ class EventLog:
             self._file = None
 
 
-class HeadingErrors:
-    """Per sensor-carrying vessel: its IMU heading's and GPS course's errors against the true
-    heading, accumulated every step they exist (NaN: none now), for metrics.json."""
+class SensorErrors:
+    """Per sensor-carrying vessel: what its sensors say against the truth, every step they
+    say it (NaN: nothing now), for metrics.json: the IMU heading's and the GPS course's error
+    against the true heading, the last GPS fix's distance from the true position."""
 
-    SOURCES = ("imu", "gps_course")
+    NAMES = ("heading_error_imu_{}_deg", "heading_error_gps_course_{}_deg",
+             "gps_position_error_{}_m")
 
     def __init__(self, n: int):
-        self.sq = np.zeros((2, n))
-        self.max = np.zeros((2, n))
-        self.count = np.zeros((2, n))
+        self.sq = np.zeros((3, n))
+        self.max = np.zeros((3, n))
+        self.count = np.zeros((3, n))
 
-    def add(self, headings_deg: np.ndarray, true_deg: np.ndarray) -> None:
-        """headings_deg (2, n): each vessel's IMU heading and GPS course now."""
-        error = np.abs((headings_deg - true_deg + 180.0) % 360.0 - 180.0)
+    def add(self, readings: np.ndarray, true_heading_deg: np.ndarray, true_north: np.ndarray,
+            true_east: np.ndarray) -> None:
+        """readings (4, n): each vessel's IMU heading and GPS course (deg), its last fix
+        north and east (m) now."""
+        error = np.empty((3, readings.shape[1]))
+        error[:2] = np.abs((readings[:2] - true_heading_deg + 180.0) % 360.0 - 180.0)
+        error[2] = np.hypot(readings[2] - true_north, readings[3] - true_east)
         seen = np.isfinite(error)
         error = np.where(seen, error, 0.0)
         self.sq += error * error
@@ -180,14 +186,13 @@ class HeadingErrors:
         self.count += seen
 
     def metrics(self, k: int) -> dict[str, float]:
-        """Vessel k's entries: heading_error_{imu,gps_course}_{rms,max}_deg."""
+        """Vessel k's entries: each name's rms and max."""
         out = {}
-        for s, source in enumerate(self.SOURCES):
+        for s, name in enumerate(self.NAMES):
             n = self.count[s, k]
             if n:
-                out[f"heading_error_{source}_rms_deg"] = round(
-                    float(np.sqrt(self.sq[s, k] / n)), 3)
-                out[f"heading_error_{source}_max_deg"] = round(float(self.max[s, k]), 3)
+                out[name.format("rms")] = round(float(np.sqrt(self.sq[s, k] / n)), 3)
+                out[name.format("max")] = round(float(self.max[s, k]), 3)
         return out
 
 

@@ -169,9 +169,10 @@ class Run:
         course, where a board or a sensed vessel's sensors say one (NaN elsewhere)."""
         out = np.full((2, self.world.n), np.nan)
         if self.networked is not None:
-            out[:, self.networked.board_vessels] = self.networked.boards.headings()
+            n = self.networked
+            out[:, n.board_vessels] = n.boards.readings(n.origin)[:2]
         if self.sensed is not None:
-            out[:, self.sensed.rows] = self.sensed.headings()
+            out[:, self.sensed.rows] = self.sensed.readings()[:2]
         return {"heading_imu": out[0], "course_gps": out[1]}
 
     # -- the loop -----------------------------------------------------------------------------
@@ -231,7 +232,7 @@ class Run:
             for k, i in enumerate(self.sensed.rows.tolist()):
                 metrics["vessels"][self.ids[i]].update(self.sensed.errors.metrics(k))
         if self.networked is not None:
-            for i, entry in self.networked.heading_metrics().items():
+            for i, entry in self.networked.sensor_metrics().items():
                 metrics["vessels"][self.ids[i]].update(entry)
             metrics["links"] = self.networked.link_metrics()
             metrics["datagrams_truncated"] = self.networked.net.truncated

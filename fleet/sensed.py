@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from fleet.geo import geodetic_to_ned, ned_to_geodetic
-from fleet.record import HeadingErrors
+from fleet.record import SensorErrors
 from fleet.scenario import Scenario, VesselConfig
 from links.compiled import hypot
 from links.table import Fields
@@ -100,7 +100,8 @@ class SensedState:
                  stream: np.random.SeedSequence):
         from fleet.networked import sensor_settings  # the boards' settings, the same sensors
 
-        self.world, self.plane = world, sc.origin_frame().plane
+        self.world, self.origin = world, sc.origin_frame()
+        self.plane = self.origin.plane
         self.rows = np.array(rows, dtype=np.int64)
         rngs = [np.random.default_rng(s) for s in stream.spawn(len(rows))]
         settings = sensor_settings(sc)
@@ -119,7 +120,7 @@ class SensedState:
         self.lag = settings.gps_lag_s
         self.eta = world.eta.copy()
         self.nu = world.nu.copy()
-        self.errors = HeadingErrors(len(rows))
+        self.errors = SensorErrors(len(rows))
 
     def update(self, t: float) -> None:
         """The state seen at t: the true one, the sensed vessels' replaced by estimates."""
@@ -132,13 +133,18 @@ class SensedState:
         self.imu.refill()
         _sense(t, self.rows, w.plant, self.plane, self.lag, self.gps.tables, self.imu.tables,
                self.cal, self.compass, self.f, self.eta, self.nu)
-        self.errors.add(self.headings(), np.degrees(w.eta[self.rows, 2]))
+        k = self.rows
+        self.errors.add(self.readings(), np.degrees(w.eta[k, 2]), w.eta[k, 0], w.eta[k, 1])
 
-    def headings(self) -> np.ndarray:
-        """Per sensed vessel: (its IMU heading, its GPS course while moving), degrees; NaN
-        where it has none."""
+    def readings(self) -> np.ndarray:
+        """Per sensed vessel: its IMU heading and GPS course while moving (deg), its last
+        fix north and east (m); NaN where it has none."""
         course = np.where(self.f[Sensed.SPEED] >= MOVING_MPS, np.degrees(self.f[Sensed.COURSE]),
                           np.nan)
         imu = np.where(self.compass[CompassState.STARTED] != 0.0,
                        np.degrees(self.compass[CompassState.PSI]) % 360.0, np.nan)
-        return np.array([imu, course])
+        fix = self.gps.tables.fix
+        north, east = self.origin.to_ned_many(fix[SensorFix.LAT_E7] / 1e7,
+                                              fix[SensorFix.LON_E7] / 1e7)
+        got = self.f[Sensed.HAS_FIX] != 0.0
+        return np.array([imu, course, np.where(got, north, np.nan), np.where(got, east, np.nan)])

@@ -181,6 +181,13 @@ def test_faults_are_counted_and_dropped_and_a_stuck_gyro_only_loses_its_rates():
     assert reasons[150] == -1  # taken again as soon as the gyro moves
 
 
+def test_implausible_constants_are_refused_as_the_firmware_refuses_them():
+    with pytest.raises(ValueError, match="out of range"):
+        Calibration(mag_soft_iron=(1e30, 0, 0, 0, 1, 0, 0, 0, 1))
+    with pytest.raises(ValueError, match="out of range"):
+        Calibration(declination_rad=float("nan"))
+
+
 @pytest.mark.parametrize("date, declination", [("2015-06-01", 3.1), ("2026-12-17", 5.3)])
 def test_the_world_magnetic_model_gives_gothenburgs_declination(date, declination):
     f = earth_field(57.6742, 11.8385, datetime.date.fromisoformat(date))

@@ -58,6 +58,8 @@ def test_a_networked_follower_steers_on_its_calibrated_compass_in_waves(tmp_path
     assert bad["heading_error_imu_rms_deg"] > 3.0
     assert good["waypoints_missed"] == 0
     assert good["mean_follow_distance_m"] == pytest.approx(25, rel=0.25)
+    # 1.5 m per axis (2.1 m in the plane), the 0.1 s lag and up to a 0.2 s old fix at ~5 m/s
+    assert 1.5 < good["gps_position_error_rms_m"] < 4.0
     _, gps = run(tmp_path, "on-the-gps-course", source="gps")
     assert gps["mean_follow_distance_m"] == pytest.approx(25, rel=0.3)
     assert gps["heading_error_gps_course_rms_deg"] > 0

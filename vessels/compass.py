@@ -56,6 +56,9 @@ G = 9.80665
 DROP_REASONS = ("unread", "saturated", "stuck_gyro")
 DROP_UNREAD, DROP_SATURATED, DROP_STUCK_GYRO = 0, 1, 2
 EEPROM_MAGIC = b"FLC1"
+# What a stick's constants can be, in CalField order (firmware/core/compass.cpp holds a
+# block beyond them corrupt): offsets in g, counts; the soft-iron matrix; rad; 0/1.
+CALIBRATION_LIMITS = (2.0,) * 3 + (32768.0,) * 3 + (4096.0,) * 3 + (10.0,) * 9 + (3.15, 1.0)
 
 
 class CalField(Fields):
@@ -126,6 +129,11 @@ class Calibration:
         return np.array([*self.acc_offset_g, *self.gyro_offset_counts,
                          *self.mag_hard_iron_counts, *self.mag_soft_iron,
                          self.declination_rad, float(self.centripetal)])
+
+    def __post_init__(self) -> None:
+        c = self.column()
+        if c.size != len(CalField) or not np.all(np.abs(c) <= CALIBRATION_LIMITS):
+            raise ValueError("calibration constants out of range (CALIBRATION_LIMITS)")
 
     def eeprom(self) -> bytes:
         """The EEPROM block the firmware reads at start-up: magic, the CalField values as
@@ -256,6 +264,9 @@ def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
     tcx = mx * ct + my * sf * st_ + mz * cf * st_
     tcy = my * cf - mz * sf
     psi = math.atan2(-tcy, tcx) + cal[CalField.DECLINATION, k]
+    if not (math.isfinite(psi) and math.isfinite(phi) and math.isfinite(theta)):
+        st[CompassState.STARTED, k] = 0.0  # overflowed: as at a rail, the filter restarts
+        return _drop(st, k, DROP_SATURATED)
     st[CompassState.PSI, k] = psi
     st[CompassState.YAW_RATE, k] = r if gyro_ok else 0.0
     deg = math.floor(math.degrees(psi) + 0.5)

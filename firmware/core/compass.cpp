@@ -14,6 +14,12 @@ const float RAD_S_PER_COUNT = 3.14159265358979f / 180.0f / (GYRO_E3_LSB_PER_DPS 
 const float ALPHA = IMU_LP_ALPHA_PERMILLE / 1000.0f;
 const float BETA = IMU_COMPLEMENTARY_PERMILLE / 1000.0f;
 const float DEG_PER_RAD = 180.0f / 3.14159265358979f;
+// What a stick's constants can be (vessels.compass.CALIBRATION_LIMITS): accelerometer offsets
+// in g, gyro offsets and hard iron in counts, the soft-iron matrix, the declination in rad,
+// the centripetal switch.
+const float CALIBRATION_LIMIT[CALIBRATION_FLOATS] = {
+    2, 2, 2, 32768, 32768, 32768, 4096, 4096, 4096, 10, 10, 10, 10, 10, 10, 10, 10, 10,
+    3.15f, 1};
 
 // Chip registers (the data sheets)
 const uint8_t ADXL345_POWER_CTL = 0x2D, ADXL345_DATA_FORMAT = 0x31, ADXL345_BW_RATE = 0x2C;
@@ -42,7 +48,7 @@ bool loadCalibration(Hardware& hw, Calibration* cal) {
   float values[CALIBRATION_FLOATS];
   memcpy(values, block + 4, sizeof values);  // both targets are little-endian IEEE
   for (int i = 0; i < CALIBRATION_FLOATS; ++i)
-    if (!isfinite(values[i])) return false;
+    if (!(fabsf(values[i]) <= CALIBRATION_LIMIT[i])) return false;  // NaN fails too
   memcpy(cal, values, sizeof values);
   return true;
 }
@@ -140,6 +146,10 @@ ImuDrop TiltCompass::update(uint32_t now_ms, bool answered, const int16_t raw[9]
   float tcx = mx * ct + my * sf * st + mz * cf * st;
   float tcy = my * cf - mz * sf;
   float psi = atan2f(-tcy, tcx) + cal_.declination_rad;
+  if (!isfinite(psi) || !isfinite(phi_) || !isfinite(theta_)) {  // overflowed: as at a rail
+    started_ = false;
+    return drop(DROP_SATURATED);
+  }
   int32_t deg = (int32_t)floorf(psi * DEG_PER_RAD + 0.5f);
   heading_deg_ = (int16_t)(((deg % 360) + 360) % 360);
   started_ = true;

@@ -1,12 +1,16 @@
-"""Writes the fuzzers' seed corpora from the shared protocol vectors and a few NMEA sentences.
+"""Writes the fuzzers' seed corpora from the shared vectors: the protocol's datagrams, a few
+NMEA sentences, and the IMU stream of tests/vectors/imu_fusion.json as the compass fuzzer
+reads bytes (the EEPROM block, then per sample each chip's six register bytes and an answer
+byte, and a speed byte).
 
-    python firmware/fuzz/seed_corpus.py OUT_DIR    -> OUT_DIR/protocol/*, OUT_DIR/nmea/*
+    python firmware/fuzz/seed_corpus.py OUT_DIR    -> OUT_DIR/{protocol,nmea,compass}/*
 
-Inputs that once found a bug stay in firmware/fuzz/regressions/ (named protocol-* or nmea-*)
-and join their corpus.
+Inputs that once found a bug stay in firmware/fuzz/regressions/ (named protocol-*, nmea-* or
+compass-*) and join their corpus.
 """
 
 import json
+import struct
 import sys
 from pathlib import Path
 
@@ -30,6 +34,15 @@ def main(out: Path) -> None:
         (out / "protocol" / f"vector{k:03d}").write_bytes(d)
     for k, s in enumerate(NMEA):
         (out / "nmea" / f"sentence{k}").write_bytes(s.encode("ascii"))
+    imu = json.loads((ROOT / "tests" / "vectors" / "imu_fusion.json").read_text())
+    (out / "compass").mkdir(parents=True, exist_ok=True)
+    stream = bytearray(bytes.fromhex(imu["eeprom_hex"]))
+    for sample in imu["samples"][:200]:
+        c = sample["counts"] or [0] * 9
+        stream += b"".join(struct.pack("<h", v) for v in c[0:3]) + b"\x01"
+        stream += b"".join(struct.pack(">h", v) for v in c[3:6]) + b"\x01"
+        stream += b"".join(struct.pack(">h", v) for v in c[6:9]) + b"\x01" + b"\x50"
+    (out / "compass" / "stream").write_bytes(bytes(stream))
     for found in sorted((ROOT / "firmware" / "fuzz" / "regressions").iterdir()):
         (out / found.name.split("-")[0] / found.name).write_bytes(found.read_bytes())
 

@@ -10,9 +10,9 @@ moment of steering: position along the heading at the speed; for a controlled bo
 heading and yaw rate, by the first-order Nomoto model under the handlebar last commanded
 (r -> K delta with time constant T, Eq. 3.26). Without it an answer lost during a turn
 leaves the heading 10-20 degrees stale and the loop overshoots; a leader's heading is held.
-A controlled boat's yaw rate is never differenced from fixes (2-degree IMU noise at 3 Hz
-would give ~9 deg/s of noise): each fix's heading error against the prediction corrects it
-(an alpha-beta filter with gain YAW_RATE_GAIN).
+A controlled boat's yaw rate is never differenced from fixes (whole-degree headings, 1-2
+degrees of compass error, at 3 Hz would give several deg/s of noise): each fix's heading
+error against the prediction corrects it (an alpha-beta filter with gain YAW_RATE_GAIN).
 """
 
 from __future__ import annotations

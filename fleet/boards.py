@@ -8,9 +8,10 @@
 Either one, every world step (`exchange`; with the model, one compiled call): every datagram
 due goes to the controller host or to its board (answers are sent at once; a board counts its
 handlebar's IR pulses first, as the firmware's loop does), the boards with a fix, a timer or
-a moving handlebar due step on their vessel's true pose and IR pulses, the controller host
-ticks, and what the boards drive goes into the actuator command; `take_events` gives what
-they reported (failsafes). What each board drives is a column of a vessels.onboard.BoardPin
+a moving handlebar due step on their vessel's true pose and IR pulses (a Rescuerunner's IMU
+stick is read every 20 ms, on what it sees of the hull), the controller host ticks, and what
+the boards drive goes into the actuator command; `take_events` gives what they reported
+(failsafes, sensor faults). What each board drives is a column of a vessels.onboard.BoardPin
 table, as firmware/core/hardware.h drives it: relays, the potentiometer byte, the handlebar
 motor. `wire` turns the pins into the world's actuator command, the same for both: the
 engine runs with the ignition on and the starter off, the throttle is the potentiometer's
@@ -42,9 +43,11 @@ from vessels.onboard import (
     BoardPin,
     Boards,
     board_handle,
+    board_imu,
+    board_imu_due,
     board_next_due,
     board_report,
-    board_step,
+    board_timers_and_gps,
 )
 from vessels.sensors import BoardSensors, GpsEvent, Sensors, SensorSettings
 from vessels.waterjet import Actuation, pot_byte_to_throttle_pct
@@ -124,17 +127,20 @@ def _step(t, bt, vessels, plant, ir_pulses, plane, due_t):
     gps = np.full(n, -1)
     truth = np.zeros(9)  # a vessels.imu.Truth row
     eta, world_vel = plant.eta, plant.world_vel
-    for k in range(n):
+    for k in range(n):  # board_step in its parts: first the fixes and timers due ...
         if due_t[k] > t + 1e-9:
             continue
         i = vessels[k]
         lat, lon = ned_to_geodetic(plane, eta[i, 0], eta[i, 1])
         cog = math.atan2(world_vel[i, 1], world_vel[i, 0])
         sog = hypot(world_vel[i, 0], world_vel[i, 1])
-        imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
-        fired[k], dropped[k], gps[k] = board_step(bt, k, t, lat, lon, sog, cog, truth,
-                                                  int(ir_pulses[i]))
+        fired[k], gps[k] = board_timers_and_gps(bt, k, t, lat, lon, sog, cog, int(ir_pulses[i]))
         due_t[k] = board_next_due(bt, k, t)
+    for k in range(n):  # ... then the IMU sticks, read far more often
+        if board_imu_due(bt, k, t):
+            i = vessels[k]
+            imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
+            dropped[k] = board_imu(bt, k, t, truth)
     for k in range(n):
         board_report(bt, t, k, fired[k], dropped[k], gps[k])
 

@@ -330,16 +330,18 @@ class NetworkedLoop:
         self.radio.refill()
         self.boards.exchange(t, net, self.controller, w, command)
         net.check()
-        self._sensor_errors()
         self._collect(link_log)
 
-    def _sensor_errors(self) -> None:
-        """Each board's readings against its vessel's truth now (the course counted above
-        COURSE_MIN_SPEED_CMS, where the board takes it)."""
+    def sample_sensors(self) -> np.ndarray:
+        """Each board's readings now (BoardSet.readings), counted against its vessel's truth
+        into the sensor metrics (the course above COURSE_MIN_SPEED_CMS, where the board takes
+        it); the run calls this at every track sample."""
         w, k = self.world, self.board_vessels
         r = self.boards.readings(self.origin)
-        r[1, w.sog[k] < COURSE_MIN_SPEED_CMS / 100.0] = np.nan
-        self.sensor_errors.add(r, np.degrees(w.eta[k, 2]), w.eta[k, 0], w.eta[k, 1])
+        counted = r.copy()
+        counted[1, w.sog[k] < COURSE_MIN_SPEED_CMS / 100.0] = np.nan
+        self.sensor_errors.add(counted, np.degrees(w.eta[k, 2]), w.eta[k, 0], w.eta[k, 1])
+        return r
 
     def sensor_metrics(self) -> dict[int, dict]:
         """metrics.json's sensor entries by boarded vessel (fleet.record.SensorErrors)."""

@@ -160,9 +160,10 @@ class EventLog:
 
 
 class SensorErrors:
-    """Per sensor-carrying vessel: what its sensors say against the truth, every step they
-    say it (NaN: nothing now), for metrics.json: the IMU heading's and the GPS course's error
-    against the true heading, the last GPS fix's distance from the true position."""
+    """Per sensor-carrying vessel: what its sensors say against the truth, at every track
+    sample where they say it (NaN: nothing now), for metrics.json: the IMU heading's and the
+    GPS course's error against the true heading, the last GPS fix's distance from the true
+    position."""
 
     NAMES = ("heading_error_imu_{}_deg", "heading_error_gps_course_{}_deg",
              "gps_position_error_{}_m")

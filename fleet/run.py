@@ -166,13 +166,13 @@ class Run:
 
     def _sensor_headings(self) -> dict[str, np.ndarray]:
         """What the boats' own sensors say of their heading now (deg): the IMU's and the GPS
-        course, where a board or a sensed vessel's sensors say one (NaN elsewhere)."""
+        course, where a board or a sensed vessel's sensors say one (NaN elsewhere); their
+        errors go into the sensor metrics as they are sampled."""
         out = np.full((2, self.world.n), np.nan)
         if self.networked is not None:
-            n = self.networked
-            out[:, n.board_vessels] = n.boards.readings(n.origin)[:2]
+            out[:, self.networked.board_vessels] = self.networked.sample_sensors()[:2]
         if self.sensed is not None:
-            out[:, self.sensed.rows] = self.sensed.readings()[:2]
+            out[:, self.sensed.rows] = self.sensed.sample_sensors()[:2]
         return {"heading_imu": out[0], "course_gps": out[1]}
 
     # -- the loop -----------------------------------------------------------------------------

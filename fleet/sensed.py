@@ -133,12 +133,11 @@ class SensedState:
         self.imu.refill()
         _sense(t, self.rows, w.plant, self.plane, self.lag, self.gps.tables, self.imu.tables,
                self.cal, self.compass, self.f, self.eta, self.nu)
-        k = self.rows
-        self.errors.add(self.readings(), np.degrees(w.eta[k, 2]), w.eta[k, 0], w.eta[k, 1])
 
-    def readings(self) -> np.ndarray:
+    def sample_sensors(self) -> np.ndarray:
         """Per sensed vessel: its IMU heading and GPS course while moving (deg), its last
-        fix north and east (m); NaN where it has none."""
+        fix north and east (m), NaN where it has none; counted against its truth into the
+        sensor metrics (the run calls this at every track sample)."""
         course = np.where(self.f[Sensed.SPEED] >= MOVING_MPS, np.degrees(self.f[Sensed.COURSE]),
                           np.nan)
         imu = np.where(self.compass[CompassState.STARTED] != 0.0,
@@ -147,4 +146,7 @@ class SensedState:
         north, east = self.origin.to_ned_many(fix[SensorFix.LAT_E7] / 1e7,
                                               fix[SensorFix.LON_E7] / 1e7)
         got = self.f[Sensed.HAS_FIX] != 0.0
-        return np.array([imu, course, np.where(got, north, np.nan), np.where(got, east, np.nan)])
+        r = np.array([imu, course, np.where(got, north, np.nan), np.where(got, east, np.nan)])
+        w, k = self.world, self.rows
+        self.errors.add(r, np.degrees(w.eta[k, 2]), w.eta[k, 0], w.eta[k, 1])
+        return r

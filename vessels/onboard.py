@@ -307,12 +307,21 @@ def board_handle(b, k, t, buf, n, ir_pulses):
 
 @leaf
 def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, truth, ir_pulses):
+    fired, gps = board_timers_and_gps(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, ir_pulses)
+    return fired, board_imu(b, k, t, truth), gps
+
+
+@leaf
+def board_timers_and_gps(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, ir_pulses):
+    """board_step but the IMU, for the boards with a fix, a timer or a motor due (the pins
+    do not depend on the IMU): (fired, gps) as board_step returns them."""
     """Board k at t (Rescuerunner::loop): the handlebar's IR pulses since power-up counted,
     the timers, a GPS fix on the true position, the IMU stick on what it sees (truth, a
-    vessels.imu.Truth row) fused into the heading, the outputs. Returns (the silence in s
-    when the failsafe fires now, else NaN; the drop reason when a run of dropped IMU samples
-    begins now, else -1; the event when the GPS loses its fix or sends corrupt sentences
-    now, else -1): the caller records the events (so boards can step in parallel)."""
+    vessels.imu.Truth row) fused into the heading (board_imu), the outputs. Returns (the
+    silence in s when the failsafe fires now, else NaN; the drop reason when a run of
+    dropped IMU samples begins now, else -1; the event when the GPS loses its fix or sends
+    corrupt sentences now, else -1): the caller records the events (so boards can step in
+    parallel)."""
     board_count_pulses(b, k, ir_pulses)
     bf, bi = b.f, b.i
     fired = np.nan
@@ -350,18 +359,35 @@ def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, truth, ir_pulses):
                 bi[BoardInt.NMEA_DROPPED, k] += SENTENCES_PER_FIX
             if status != was:
                 gps = GPS_NO_FIX if status == FIX_NONE else NMEA_DROPPED
-    dropped = -1
-    if bi[BoardInt.ROLE, k] == ROLE_RR and imu_read(b.imu, k, t, truth):
-        was = b.compass[CompassState.LAST_DROP, k]
-        dropped = compass_update(b.cal, b.compass, k, b.imu.s[ImuState.SAMPLE_MS, k], b.imu.s,
-                                 ImuState.AX, bi[BoardInt.SPEED_CMS, k] / 100.0)
-        if dropped >= 0 and was == dropped + 1:
-            dropped = -1  # the run goes on: reported at its first sample
-        heading = b.compass[CompassState.HEADING_DEG, k]
-        if heading >= 0:
-            bi[BoardInt.IMU_DEG, k] = heading
     _drive_outputs(b, k)
-    return fired, dropped, gps
+    return fired, gps
+
+
+@leaf
+def board_imu(b, k, t, truth):
+    """A Rescuerunner board's IMU stick read and fused at t when its read is due (every
+    IMU_PERIOD_MS, after the GPS as the firmware's loop reads them): the drop reason when a
+    run of dropped samples begins now, else -1. Touches nothing the pins depend on."""
+    bi = b.i
+    if bi[BoardInt.ROLE, k] != ROLE_RR or not imu_read(b.imu, k, t, truth):
+        return -1
+    was = b.compass[CompassState.LAST_DROP, k]
+    dropped = compass_update(b.cal, b.compass, k, b.imu.s[ImuState.SAMPLE_MS, k], b.imu.s,
+                             ImuState.AX, bi[BoardInt.SPEED_CMS, k] / 100.0)
+    if dropped >= 0 and was == dropped + 1:
+        dropped = -1  # the run goes on: reported at its first sample
+    heading = b.compass[CompassState.HEADING_DEG, k]
+    if heading >= 0:
+        bi[BoardInt.IMU_DEG, k] = heading
+    return dropped
+
+
+@njit(cache=True, inline="always")
+def board_imu_due(b, k, t):
+    """Whether board k's IMU stick is read at t (a Rescuerunner's, every IMU_PERIOD_MS)."""
+    next_ms = b.imu.s[ImuState.NEXT_MS, k]
+    return b.i[BoardInt.ROLE, k] == ROLE_RR and (
+        next_ms < 0 or math.floor(1000.0 * t + 0.5) >= next_ms)
 
 
 @njit(cache=True, inline="always")
@@ -377,12 +403,11 @@ def board_report(b, t, k, fired, dropped, gps):
 
 @njit(cache=True, inline="always")
 def board_next_due(b, k, t):
-    """The earliest time after t at which board_step has something to do: a fix, a timer,
-    or the next world step (t) while the handlebar motor runs or has a target to chase."""
+    """The earliest time after t at which board_timers_and_gps has something to do: a fix, a
+    timer, or the next world step (t) while the handlebar motor runs or has a target to
+    chase. The IMU's reads have their own schedule (board_imu_due)."""
     bf, bi = b.f, b.i
     due = b.sensors.f[SensorFloat.NEXT_FIX_T, k]
-    if bi[BoardInt.ROLE, k] == ROLE_RR:
-        due = min(due, max(b.imu.s[ImuState.NEXT_MS, k], 0.0) / 1000.0)
     if bi[BoardInt.MOTOR, k] != 0 or bi[BoardInt.INIT_PHASE, k] != INIT_NONE:
         return t
     if bi[BoardInt.STEERING_AUTO, k] and abs(1000 * board_handlebar_deg(bi, k)

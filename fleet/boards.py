@@ -181,7 +181,7 @@ class ModelBoards:
 
     def readings(self, origin: Origin) -> np.ndarray:
         i = self.table.i
-        imu = np.where(self.table.compass[CompassState.HEADING_DEG] >= 0,
+        imu = np.where(self.table.compass[:, CompassState.HEADING_DEG] >= 0,
                        i[BoardInt.IMU_DEG], np.nan)
         return _readings(origin, np.where(i[BoardInt.ROLE] == ROLE_RR, imu, np.nan),
                          i[BoardInt.COURSE_DEG], i[BoardInt.LAT_E7], i[BoardInt.LON_E7])

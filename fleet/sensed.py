@@ -61,11 +61,11 @@ def _sense(t, rows, plant, plane, lag, gps, imu, cal, compass, f, eta_seen, nu_s
         if f[Sensed.HAS_STICK, k] != 0.0:
             imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
             if imu_read(imu, k, t, truth):
-                compass_update(cal, compass, k, imu.s[ImuState.SAMPLE_MS, k], imu.s,
+                compass_update(cal, compass, k, imu.s[k, ImuState.SAMPLE_MS], imu.s,
                                ImuState.AX, f[Sensed.SPEED, k])
-            if compass[CompassState.STARTED, k] != 0.0:
-                heading = compass[CompassState.PSI, k]
-                rate = compass[CompassState.YAW_RATE, k]
+            if compass[k, CompassState.STARTED] != 0.0:
+                heading = compass[k, CompassState.PSI]
+                rate = compass[k, CompassState.YAW_RATE]
         elif f[Sensed.SPEED, k] >= MOVING_MPS:
             heading = f[Sensed.COURSE, k]
         dt = t - f[Sensed.LAST_T, k]
@@ -140,8 +140,8 @@ class SensedState:
         sensor metrics (the run calls this at every track sample)."""
         course = np.where(self.f[Sensed.SPEED] >= MOVING_MPS, np.degrees(self.f[Sensed.COURSE]),
                           np.nan)
-        imu = np.where(self.compass[CompassState.STARTED] != 0.0,
-                       np.degrees(self.compass[CompassState.PSI]) % 360.0, np.nan)
+        imu = np.where(self.compass[:, CompassState.STARTED] != 0.0,
+                       np.degrees(self.compass[:, CompassState.PSI]) % 360.0, np.nan)
         fix = self.gps.tables.fix
         north, east = self.origin.to_ned_many(fix[SensorFix.LAT_E7] / 1e7,
                                               fix[SensorFix.LON_E7] / 1e7)

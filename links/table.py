@@ -13,7 +13,8 @@ A member is its field's row index (an IntEnum, which numba compiles to a constan
 read `s[LinkState.SHADOW_DB, k]`; `len(LinkState)` is the field count, `LinkState.zeros(n)`
 the table, and `LinkState.markdown()` the table's rows in docs/tables.md. Names are namespaced
 by their table: a board's THROTTLE_PCT and an actuator command's cannot be mixed up.
-The few tables laid out record-major (a row per datagram) declare their columns the same way.
+The few tables laid out record-major (a row per datagram; a row per board for the IMU's,
+which a kernel reads a hundred fields of at a time) declare their columns the same way.
 """
 
 from __future__ import annotations
@@ -38,6 +39,12 @@ class Fields(IntEnum):
     def zeros(cls, n: int, dtype=np.float64) -> np.ndarray:
         """A (fields, n) table of zeros."""
         return np.zeros((len(cls), n), dtype=dtype)
+
+    @classmethod
+    def records(cls, n: int, dtype=np.float64) -> np.ndarray:
+        """An (n, fields) table of zeros, record-major: `table[k, FIELD]`, for state that
+        compiled code reads one record at a time, many fields of it (the IMU's)."""
+        return np.zeros((n, len(cls)), dtype=dtype)
 
     @classmethod
     def markdown(cls) -> str:

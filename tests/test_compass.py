@@ -38,9 +38,9 @@ GOTHENBURG = earth_field(57.6742, 11.8385, datetime.date(2015, 6, 1))
 
 
 def counts_table(sample) -> np.ndarray:
-    """One sample's counts as a (9, 1) table (NaN: the stick did not answer)."""
+    """One sample's counts as a (1, 9) table (NaN: the stick did not answer)."""
     c = sample["counts"]
-    return np.full((9, 1), np.nan) if c is None else np.array(c, dtype=float)[:, None]
+    return np.full((1, 9), np.nan) if c is None else np.array(c, dtype=float)[None, :]
 
 
 def python_headings() -> list[int]:
@@ -49,7 +49,7 @@ def python_headings() -> list[int]:
     out = []
     for s in VECTORS["samples"]:
         compass_update(cals, st, 0, s["t_ms"], counts_table(s), 0, VECTORS["speed_mps"])
-        out.append(int(st[CompassState.HEADING_DEG, 0]))
+        out.append(int(st[0, CompassState.HEADING_DEG]))
     return out
 
 
@@ -115,7 +115,7 @@ def test_the_calibration_finds_the_boats_iron_and_offsets():
     ws = np.array(cal.mag_soft_iron).reshape(3, 3) @ truth["soft_iron"]
     assert np.allclose(ws / ws[0, 0], np.eye(3), atol=0.01)
     assert np.allclose(cal.gyro_offset_counts, truth["gyro_bias"], atol=1.0)
-    assert imu.tables.s[ImuState.NEXT_MS, 0] == -1  # the board's own stick was not touched
+    assert imu.tables.s[0, ImuState.NEXT_MS] == -1  # the board's own stick was not touched
     b, _ = mag_fit_thesis(raw["mag"])  # the thesis's min/max fit finds the centre too
     assert np.allclose(b, truth["hard_iron"], atol=15.0)
 
@@ -142,10 +142,10 @@ def _wave_run(calibrated: bool, seconds: float = 60.0) -> np.ndarray:
         imu.refill()
         imu_truth(world.eta, world.nu, world.nu_dot, world.vert, world.heave_acc, 0, truth)
         if imu_read(imu.tables, 0, world.t, truth):
-            compass_update(cals, st, 0, imu.tables.s[ImuState.SAMPLE_MS, 0], imu.tables.s,
+            compass_update(cals, st, 0, imu.tables.s[0, ImuState.SAMPLE_MS], imu.tables.s,
                            ImuState.AX, float(world.sog[0]))
         if world.t > 10.0:
-            e = st[CompassState.PSI, 0] - world.eta[0, 2]
+            e = st[0, CompassState.PSI] - world.eta[0, 2]
             errors.append(math.degrees((e + math.pi) % (2 * math.pi) - math.pi))
             rolls.append(math.degrees(world.vert[0, 1]))
     assert np.std(rolls) > 2.0  # the sea rolls the boat: tilt compensation has work to do
@@ -170,14 +170,14 @@ def test_faults_are_counted_and_dropped_and_a_stuck_gyro_only_loses_its_rates():
         t = 0.02 * j
         imu.refill()
         imu_read(imu.tables, 0, t, truth)
-        reasons.append(compass_update(cals, st, 0, imu.tables.s[ImuState.SAMPLE_MS, 0],
+        reasons.append(compass_update(cals, st, 0, imu.tables.s[0, ImuState.SAMPLE_MS],
                                       imu.tables.s, ImuState.AX, 0.0))
-        assert 0 <= st[CompassState.HEADING_DEG, 0] < 360
+        assert 0 <= st[0, CompassState.HEADING_DEG] < 360
     # stuck for samples 50..149 (1 s to 3 s) at the value of sample 49: the 50th repeat
     # (sample 99) on is dropped
     assert reasons.count(2) == 51
     assert reasons.count(0) == 25  # the silent stick, 4 s to 4.5 s
-    assert st[CompassState.DROPPED_STUCK_GYRO, 0] == 51
+    assert st[0, CompassState.DROPPED_STUCK_GYRO] == 51
     assert reasons[150] == -1  # taken again as soon as the gyro moves
 
 

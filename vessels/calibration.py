@@ -36,7 +36,7 @@ def _hold(it, k, phi, theta, psi, samples, t0, out):
     for j in range(samples):
         imu_read(it, k, t, truth)
         for a in range(9):
-            out[j, a] = it.s[ImuState.AX + a, k]
+            out[j, a] = it.s[k, ImuState.AX + a]
         t += 0.02
     return t
 
@@ -117,12 +117,12 @@ def calibrate(board_imu: Imu, k: int, declination_rad: float, method: str = "ell
 
 def true_constants(imu: Imu, k: int) -> dict[str, np.ndarray]:
     """What the fit should find on board k: its chips' offsets and iron (for tests)."""
-    p = imu.tables.p[:, k]
+    p = imu.tables.p[k]
     soft = p[ImuParam.MAG_SOFT_XX:ImuParam.MAG_SOFT_ZZ + 1].reshape(3, 3)
     return {"hard_iron": p[ImuParam.MAG_HARD_X:ImuParam.MAG_HARD_Z + 1].copy(),
-            "soft_iron": soft, "gyro_bias": imu.tables.s[ImuState.GYRO_BIAS_X:
-                                                         ImuState.GYRO_BIAS_Z + 1, k].copy(),
-            "raw": imu.tables.s[RAW, k].copy()}
+            "soft_iron": soft, "gyro_bias": imu.tables.s[k, ImuState.GYRO_BIAS_X:
+                                                         ImuState.GYRO_BIAS_Z + 1].copy(),
+            "raw": imu.tables.s[k, RAW].copy()}
 
 
 def fitted(imu: Imu, boards: list[int], method: str, declination_rad: float,

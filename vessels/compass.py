@@ -63,7 +63,7 @@ CALIBRATION_LIMITS = (2.0,) * 3 + (32768.0,) * 3 + (4096.0,) * 3 + (10.0,) * 9 +
 
 class CalField(Fields):
     """A board's calibration constants (what `fleet calibrate` fits and the firmware reads
-    from its EEPROM), one column per board."""
+    from its EEPROM), one row per board (record-major)."""
 
     ACC_OFF_X = "g", "accelerometer offset, x (Eq. 4.2)"
     ACC_OFF_Y = "g", "y"
@@ -88,7 +88,7 @@ class CalField(Fields):
 
 
 class CompassState(Fields):
-    """A board's fusion state, one column per board."""
+    """A board's fusion state, one row per board (record-major)."""
 
     STARTED = "0/1", "a sample has been taken"
     LAST_MS = "ms", "the board's clock at the last sample"
@@ -171,83 +171,83 @@ def intel_hex(data: bytes, address: int = 0) -> str:
 
 
 def compass_tables(calibrations: list[Calibration]) -> tuple[np.ndarray, np.ndarray]:
-    """(CalField, CompassState) tables for boards with these calibrations."""
-    cal = np.column_stack([c.column() for c in calibrations]) if calibrations \
-        else CalField.zeros(0)
-    st = CompassState.zeros(len(calibrations))
-    st[CompassState.HEADING_DEG] = -1
+    """(CalField, CompassState) tables for boards with these calibrations, record-major (a
+    row per board: the fusion reads most of a board's fields at once)."""
+    cal = np.array([c.column() for c in calibrations]) if calibrations else CalField.records(0)
+    st = CompassState.records(len(calibrations))
+    st[:, CompassState.HEADING_DEG] = -1
     return cal, st
 
 
 @leaf
 def _drop(st, k, reason):
-    st[CompassState.DROPPED_UNREAD + reason, k] += 1
-    st[CompassState.LAST_DROP, k] = reason + 1
+    st[k, CompassState.DROPPED_UNREAD + reason] += 1
+    st[k, CompassState.LAST_DROP] = reason + 1
     return reason
 
 
 @leaf
 def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
     """Board k's sample at its clock now_ms (whole ms) with the GPS speed: the nine counts
-    (accelerometer, gyroscope, magnetometer; x, y, z each) in counts[row:row + 9, k]. The
+    (accelerometer, gyroscope, magnetometer; x, y, z each) in counts[k, row:row + 9]. The
     fusion's new heading goes into CompassState. Returns -1 when the sample was taken, else
     the reason it was dropped (DROP_*; DROP_STUCK_GYRO: its gyro's part only)."""
     for a in range(9):
-        if not math.isfinite(counts[row + a, k]):
+        if not math.isfinite(counts[k, row + a]):
             return _drop(st, k, DROP_UNREAD)
     for a in range(3):
-        if abs(counts[row + a, k]) >= ACC_MAX_COUNTS \
-                or abs(counts[row + 3 + a, k]) >= GYRO_MAX_COUNTS \
-                or counts[row + 6 + a, k] == MAG_OVERFLOW_COUNTS:
+        if abs(counts[k, row + a]) >= ACC_MAX_COUNTS \
+                or abs(counts[k, row + 3 + a]) >= GYRO_MAX_COUNTS \
+                or counts[k, row + 6 + a] == MAG_OVERFLOW_COUNTS:
             return _drop(st, k, DROP_SATURATED)
-    acc_x, acc_y, acc_z = counts[row, k], counts[row + 1, k], counts[row + 2, k]
-    gyro_x, gyro_y, gyro_z = counts[row + 3, k], counts[row + 4, k], counts[row + 5, k]
-    mag_x, mag_y, mag_z = counts[row + 6, k], counts[row + 7, k], counts[row + 8, k]
+    acc_x, acc_y, acc_z = counts[k, row], counts[k, row + 1], counts[k, row + 2]
+    gyro_x, gyro_y, gyro_z = counts[k, row + 3], counts[k, row + 4], counts[k, row + 5]
+    mag_x, mag_y, mag_z = counts[k, row + 6], counts[k, row + 7], counts[k, row + 8]
     if (acc_x == 0.0 and acc_y == 0.0 and acc_z == 0.0) \
             or (mag_x == 0.0 and mag_y == 0.0 and mag_z == 0.0):
         return _drop(st, k, DROP_UNREAD)  # no conversion yet: the registers' reset value
-    same = (gyro_x == st[CompassState.PREV_GX, k] and gyro_y == st[CompassState.PREV_GY, k]
-            and gyro_z == st[CompassState.PREV_GZ, k])
-    st[CompassState.SAME_RUN, k] = st[CompassState.SAME_RUN, k] + 1 if same else 0
-    st[CompassState.PREV_GX, k], st[CompassState.PREV_GY, k] = gyro_x, gyro_y
-    st[CompassState.PREV_GZ, k] = gyro_z
-    gyro_ok = st[CompassState.SAME_RUN, k] < IMU_STUCK_SAMPLES
+    same = (gyro_x == st[k, CompassState.PREV_GX] and gyro_y == st[k, CompassState.PREV_GY]
+            and gyro_z == st[k, CompassState.PREV_GZ])
+    st[k, CompassState.SAME_RUN] = st[k, CompassState.SAME_RUN] + 1 if same else 0
+    st[k, CompassState.PREV_GX], st[k, CompassState.PREV_GY] = gyro_x, gyro_y
+    st[k, CompassState.PREV_GZ] = gyro_z
+    gyro_ok = st[k, CompassState.SAME_RUN] < IMU_STUCK_SAMPLES
     if gyro_ok:
-        st[CompassState.LAST_DROP, k] = 0
+        st[k, CompassState.LAST_DROP] = 0
     else:
         _drop(st, k, DROP_STUCK_GYRO)
     # calibration: Eqs. 4.1-4.2, 4.5, 4.13 (W (m - b))
-    ax = acc_x * G_PER_COUNT - cal[CalField.ACC_OFF_X, k]
-    ay = acc_y * G_PER_COUNT - cal[CalField.ACC_OFF_Y, k]
-    az = acc_z * G_PER_COUNT - cal[CalField.ACC_OFF_Z, k]
-    p = (gyro_x - cal[CalField.GYRO_OFF_X, k]) * RAD_S_PER_COUNT
-    q = (gyro_y - cal[CalField.GYRO_OFF_Y, k]) * RAD_S_PER_COUNT
-    r = (gyro_z - cal[CalField.GYRO_OFF_Z, k]) * RAD_S_PER_COUNT
-    mx0 = mag_x - cal[CalField.MAG_B_X, k]
-    my0 = mag_y - cal[CalField.MAG_B_Y, k]
-    mz0 = mag_z - cal[CalField.MAG_B_Z, k]
+    ax = acc_x * G_PER_COUNT - cal[k, CalField.ACC_OFF_X]
+    ay = acc_y * G_PER_COUNT - cal[k, CalField.ACC_OFF_Y]
+    az = acc_z * G_PER_COUNT - cal[k, CalField.ACC_OFF_Z]
+    p = (gyro_x - cal[k, CalField.GYRO_OFF_X]) * RAD_S_PER_COUNT
+    q = (gyro_y - cal[k, CalField.GYRO_OFF_Y]) * RAD_S_PER_COUNT
+    r = (gyro_z - cal[k, CalField.GYRO_OFF_Z]) * RAD_S_PER_COUNT
+    mx0 = mag_x - cal[k, CalField.MAG_B_X]
+    my0 = mag_y - cal[k, CalField.MAG_B_Y]
+    mz0 = mag_z - cal[k, CalField.MAG_B_Z]
     w = CalField.MAG_W_XX
-    mx = cal[w, k] * mx0 + cal[w + 1, k] * my0 + cal[w + 2, k] * mz0
-    my = cal[w + 3, k] * mx0 + cal[w + 4, k] * my0 + cal[w + 5, k] * mz0
-    mz = cal[w + 6, k] * mx0 + cal[w + 7, k] * my0 + cal[w + 8, k] * mz0
-    started = st[CompassState.STARTED, k] != 0.0
+    mx = cal[k, w] * mx0 + cal[k, w + 1] * my0 + cal[k, w + 2] * mz0
+    my = cal[k, w + 3] * mx0 + cal[k, w + 4] * my0 + cal[k, w + 5] * mz0
+    mz = cal[k, w + 6] * mx0 + cal[k, w + 7] * my0 + cal[k, w + 8] * mz0
+    started = st[k, CompassState.STARTED] != 0.0
     if started:  # Eq. 4.15
-        ax = ALPHA * ax + (1.0 - ALPHA) * st[CompassState.A_X, k]
-        ay = ALPHA * ay + (1.0 - ALPHA) * st[CompassState.A_Y, k]
-        az = ALPHA * az + (1.0 - ALPHA) * st[CompassState.A_Z, k]
-        mx = ALPHA * mx + (1.0 - ALPHA) * st[CompassState.M_X, k]
-        my = ALPHA * my + (1.0 - ALPHA) * st[CompassState.M_Y, k]
-        mz = ALPHA * mz + (1.0 - ALPHA) * st[CompassState.M_Z, k]
-    st[CompassState.A_X, k], st[CompassState.A_Y, k], st[CompassState.A_Z, k] = ax, ay, az
-    st[CompassState.M_X, k], st[CompassState.M_Y, k], st[CompassState.M_Z, k] = mx, my, mz
+        ax = ALPHA * ax + (1.0 - ALPHA) * st[k, CompassState.A_X]
+        ay = ALPHA * ay + (1.0 - ALPHA) * st[k, CompassState.A_Y]
+        az = ALPHA * az + (1.0 - ALPHA) * st[k, CompassState.A_Z]
+        mx = ALPHA * mx + (1.0 - ALPHA) * st[k, CompassState.M_X]
+        my = ALPHA * my + (1.0 - ALPHA) * st[k, CompassState.M_Y]
+        mz = ALPHA * mz + (1.0 - ALPHA) * st[k, CompassState.M_Z]
+    st[k, CompassState.A_X], st[k, CompassState.A_Y], st[k, CompassState.A_Z] = ax, ay, az
+    st[k, CompassState.M_X], st[k, CompassState.M_Y], st[k, CompassState.M_Z] = mx, my, mz
     # Eq. 4.4 on the specific force less the turn's centripetal part (in g)
-    compensate = cal[CalField.CENTRIPETAL, k] != 0.0 and gyro_ok  # a stuck r is no rate
+    compensate = cal[k, CalField.CENTRIPETAL] != 0.0 and gyro_ok  # a stuck r is no rate
     fy = ay - speed_mps * r / G if compensate else ay
     roll_acc = math.atan2(-fy, -az)
     pitch_acc = math.atan2(ax, math.sqrt(fy * fy + az * az))
     if started and gyro_ok:  # Eqs. 4.16-4.17 on the Euler rates
-        dt = (now_ms - st[CompassState.LAST_MS, k]) / 1000.0
-        phi, theta = st[CompassState.PHI, k], st[CompassState.THETA, k]
+        dt = (now_ms - st[k, CompassState.LAST_MS]) / 1000.0
+        phi, theta = st[k, CompassState.PHI], st[k, CompassState.THETA]
         sf, cf = math.sin(phi), math.cos(phi)
         phi_dot = p + (q * sf + r * cf) * math.tan(theta)
         theta_dot = q * cf - r * sf
@@ -255,7 +255,7 @@ def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
         theta = BETA * (theta + theta_dot * dt) + (1.0 - BETA) * pitch_acc
     else:
         phi, theta = roll_acc, pitch_acc
-    st[CompassState.PHI, k], st[CompassState.THETA, k] = phi, theta
+    st[k, CompassState.PHI], st[k, CompassState.THETA] = phi, theta
     # Eqs. 4.14, 4.18-4.20
     norm = math.sqrt(mx * mx + my * my + mz * mz)
     if norm > 0.0:
@@ -263,14 +263,14 @@ def compass_update(cal, st, k, now_ms, counts, row, speed_mps):
     sf, cf, st_, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
     tcx = mx * ct + my * sf * st_ + mz * cf * st_
     tcy = my * cf - mz * sf
-    psi = math.atan2(-tcy, tcx) + cal[CalField.DECLINATION, k]
+    psi = math.atan2(-tcy, tcx) + cal[k, CalField.DECLINATION]
     if not (math.isfinite(psi) and math.isfinite(phi) and math.isfinite(theta)):
-        st[CompassState.STARTED, k] = 0.0  # overflowed: as at a rail, the filter restarts
+        st[k, CompassState.STARTED] = 0.0  # overflowed: as at a rail, the filter restarts
         return _drop(st, k, DROP_SATURATED)
-    st[CompassState.PSI, k] = psi
-    st[CompassState.YAW_RATE, k] = r if gyro_ok else 0.0
+    st[k, CompassState.PSI] = psi
+    st[k, CompassState.YAW_RATE] = r if gyro_ok else 0.0
     deg = math.floor(math.degrees(psi) + 0.5)
-    st[CompassState.HEADING_DEG, k] = deg - 360.0 * math.floor(deg / 360.0)
-    st[CompassState.STARTED, k] = 1.0
-    st[CompassState.LAST_MS, k] = now_ms
+    st[k, CompassState.HEADING_DEG] = deg - 360.0 * math.floor(deg / 360.0)
+    st[k, CompassState.STARTED] = 1.0
+    st[k, CompassState.LAST_MS] = now_ms
     return -1 if gyro_ok else DROP_STUCK_GYRO

@@ -76,7 +76,7 @@ class ImuSettings:
 
 
 class ImuParam(Fields):
-    """A board's stick: what its chips add to the truth, one column per board."""
+    """A board's stick: what its chips add to the truth, one row per board (record-major)."""
 
     ACC_OFF_X = "counts", "accelerometer offset, x"
     ACC_OFF_Y = "counts", "accelerometer offset, y"
@@ -106,7 +106,7 @@ class ImuParam(Fields):
 
 
 class ImuState(Fields):
-    """A board's stick now, one column per board."""
+    """A board's stick now, one row per board (record-major)."""
 
     NEXT_MS = "ms", "when the firmware reads the stick next (its clock); -1: at once"
     SAMPLE_MS = "ms", "the schedule's time of the last read (what the fusion's dt is of)"
@@ -231,12 +231,12 @@ def imu_schedule(s, k, now_ms):
     """Whether the firmware reads board k's stick at its clock now_ms (whole ms): on a fixed
     schedule every IMU_PERIOD_MS from the first read, a period missed whole restarting it
     from now (Rescuerunner::readImu). Sets SAMPLE_MS, the read's time on the schedule."""
-    next_ms = s[ImuState.NEXT_MS, k]
+    next_ms = s[k, ImuState.NEXT_MS]
     if next_ms >= 0 and now_ms < next_ms:
         return False
     sample = now_ms if next_ms < 0 or now_ms - next_ms >= IMU_PERIOD_MS else next_ms
-    s[ImuState.SAMPLE_MS, k] = sample
-    s[ImuState.NEXT_MS, k] = sample + IMU_PERIOD_MS
+    s[k, ImuState.SAMPLE_MS] = sample
+    s[k, ImuState.NEXT_MS] = sample + IMU_PERIOD_MS
     return True
 
 
@@ -247,47 +247,47 @@ def imu_read(it, k, t, truth):
     p, s = it.p, it.s
     if not imu_schedule(s, k, math.floor(1000.0 * t + 0.5)):
         return False
-    row = int(s[ImuState.NOISE_HEAD, k])
-    s[ImuState.NOISE_HEAD, k] = (row + 1) % it.noise.shape[1]
-    s[ImuState.NOISE_LEFT, k] -= 1
+    row = int(s[k, ImuState.NOISE_HEAD])
+    s[k, ImuState.NOISE_HEAD] = (row + 1) % it.noise.shape[1]
+    s[k, ImuState.NOISE_LEFT] -= 1
     n = it.noise[k, row]
-    walk = p[ImuParam.GYRO_WALK, k]
+    walk = p[k, ImuParam.GYRO_WALK]
     for a in range(3):
-        s[ImuState.GYRO_BIAS_X + a, k] += walk * n[9 + a]
+        s[k, ImuState.GYRO_BIAS_X + a] += walk * n[9 + a]
     slot = episode_at(it.faults, k, t)
     fault = int(it.faults[k, slot, KIND]) if slot >= 0 else -1
     if fault == FAULT_UNREAD:
         for a in range(9):
-            s[ImuState.AX + a, k] = np.nan
+            s[k, ImuState.AX + a] = np.nan
         return True
     # accelerometer
     for a in range(3):
         f = truth[Truth.FX + a] / G / ACC_G_PER_LSB
-        x = (f * p[ImuParam.ACC_SCALE_X + a, k] + p[ImuParam.ACC_OFF_X + a, k]
-             + p[ImuParam.ACC_NOISE, k] * n[a])
+        x = (f * p[k, ImuParam.ACC_SCALE_X + a] + p[k, ImuParam.ACC_OFF_X + a]
+             + p[k, ImuParam.ACC_NOISE] * n[a])
         if fault == FAULT_SATURATED:
             x = ACC_MAX_COUNTS
-        s[ImuState.AX + a, k] = _clip_round(x, -ACC_MAX_COUNTS - 1, ACC_MAX_COUNTS)
+        s[k, ImuState.AX + a] = _clip_round(x, -ACC_MAX_COUNTS - 1, ACC_MAX_COUNTS)
     # gyroscope
     if fault != FAULT_STUCK_GYRO:
         for a in range(3):
             x = (math.degrees(truth[Truth.P + a]) * GYRO_LSB_PER_DPS
-                 + s[ImuState.GYRO_BIAS_X + a, k] + p[ImuParam.GYRO_NOISE, k] * n[3 + a])
-            s[ImuState.GX + a, k] = _clip_round(x, -GYRO_MAX_COUNTS - 1, GYRO_MAX_COUNTS)
+                 + s[k, ImuState.GYRO_BIAS_X + a] + p[k, ImuParam.GYRO_NOISE] * n[3 + a])
+            s[k, ImuState.GX + a] = _clip_round(x, -GYRO_MAX_COUNTS - 1, GYRO_MAX_COUNTS)
     # magnetometer: the Earth's field in the body frame, through the boat's iron
     phi, theta, psi = truth[Truth.PHI], truth[Truth.THETA], truth[Truth.PSI]
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
-    fn, fe, fd = p[ImuParam.FIELD_N, k], p[ImuParam.FIELD_E, k], p[ImuParam.FIELD_D, k]
+    fn, fe, fd = p[k, ImuParam.FIELD_N], p[k, ImuParam.FIELD_E], p[k, ImuParam.FIELD_D]
     bx = cp * ct * fn + sp * ct * fe - st * fd
     by = (cp * st * sf - sp * cf) * fn + (sp * st * sf + cp * cf) * fe + ct * sf * fd
     bz = (cp * st * cf + sp * sf) * fn + (sp * st * cf - cp * sf) * fe + ct * cf * fd
     for a in range(3):
         row_a = ImuParam.MAG_SOFT_XX + 3 * a
-        x = (p[row_a, k] * bx + p[row_a + 1, k] * by + p[row_a + 2, k] * bz
-             + p[ImuParam.MAG_HARD_X + a, k] + p[ImuParam.MAG_NOISE, k] * n[6 + a])
+        x = (p[k, row_a] * bx + p[k, row_a + 1] * by + p[k, row_a + 2] * bz
+             + p[k, ImuParam.MAG_HARD_X + a] + p[k, ImuParam.MAG_NOISE] * n[6 + a])
         x = math.floor(x + 0.5)
-        s[ImuState.MX + a, k] = x if -MAG_MAX_COUNTS - 1 <= x <= MAG_MAX_COUNTS \
+        s[k, ImuState.MX + a] = x if -MAG_MAX_COUNTS - 1 <= x <= MAG_MAX_COUNTS \
             else MAG_OVERFLOW_COUNTS
     return True
 
@@ -307,29 +307,29 @@ class Imu:
         """faults: board -> its (a FAULT_KINDS index, from, to in s)."""
         n = len(rngs)
         self.rngs = rngs
-        p = ImuParam.zeros(n)
+        p = ImuParam.records(n)
         per_g = 1.0 / ACC_G_PER_LSB
         dps = GYRO_LSB_PER_DPS
-        s = ImuState.zeros(n)
-        s[ImuState.NEXT_MS] = -1
+        s = ImuState.records(n)
+        s[:, ImuState.NEXT_MS] = -1
         for k, rng in enumerate(rngs):
-            p[ImuParam.ACC_OFF_X:ImuParam.ACC_OFF_Z + 1, k] = rng.normal(
+            p[k, ImuParam.ACC_OFF_X:ImuParam.ACC_OFF_Z + 1] = rng.normal(
                 0.0, settings.acc_offset_g * per_g, 3)
-            p[ImuParam.ACC_SCALE_X:ImuParam.ACC_SCALE_Z + 1, k] = 1.0 + rng.normal(
+            p[k, ImuParam.ACC_SCALE_X:ImuParam.ACC_SCALE_Z + 1] = 1.0 + rng.normal(
                 0.0, settings.acc_scale_error, 3)
-            s[ImuState.GYRO_BIAS_X:ImuState.GYRO_BIAS_Z + 1, k] = rng.normal(
+            s[k, ImuState.GYRO_BIAS_X:ImuState.GYRO_BIAS_Z + 1] = rng.normal(
                 0.0, settings.gyro_offset_dps * dps, 3)
-            p[ImuParam.MAG_HARD_X:ImuParam.MAG_HARD_Z + 1, k] = rng.normal(
+            p[k, ImuParam.MAG_HARD_X:ImuParam.MAG_HARD_Z + 1] = rng.normal(
                 0.0, settings.mag_hard_iron_counts, 3)
-            p[ImuParam.MAG_SOFT_XX:ImuParam.MAG_SOFT_ZZ + 1, k] = _symmetric_distortion(
+            p[k, ImuParam.MAG_SOFT_XX:ImuParam.MAG_SOFT_ZZ + 1] = _symmetric_distortion(
                 rng, settings.mag_soft_iron).ravel()
-        p[ImuParam.ACC_NOISE] = settings.acc_noise_g * per_g
-        p[ImuParam.GYRO_NOISE] = settings.gyro_noise_dps * dps
-        p[ImuParam.GYRO_WALK] = settings.gyro_bias_walk_dps * dps * math.sqrt(
+        p[:, ImuParam.ACC_NOISE] = settings.acc_noise_g * per_g
+        p[:, ImuParam.GYRO_NOISE] = settings.gyro_noise_dps * dps
+        p[:, ImuParam.GYRO_WALK] = settings.gyro_bias_walk_dps * dps * math.sqrt(
             IMU_PERIOD_MS / 1000.0)
-        p[ImuParam.MAG_NOISE] = settings.mag_noise_counts
+        p[:, ImuParam.MAG_NOISE] = settings.mag_noise_counts
         gain = MAG_LSB_PER_GAUSS / NANOTESLA_PER_GAUSS
-        p[ImuParam.FIELD_N:ImuParam.FIELD_D + 1] = np.multiply(field_ned_nt, gain)[:, None]
+        p[:, ImuParam.FIELD_N:ImuParam.FIELD_D + 1] = np.multiply(field_ned_nt, gain)
         self.tables = ImuTables(p, s, np.zeros((n, NOISE_RING, NORMALS)),
                                 episodes(n, faults or {}))
         self.refill()
@@ -338,7 +338,7 @@ class Imu:
         """Draw a block ahead for every board with a block or less left (each from its own
         generator, in order); a block never wraps."""
         s, noise = self.tables.s, self.tables.noise
-        head, left = s[ImuState.NOISE_HEAD], s[ImuState.NOISE_LEFT]
+        head, left = s[:, ImuState.NOISE_HEAD], s[:, ImuState.NOISE_LEFT]
         for k in np.flatnonzero(left <= NOISE_BLOCK).tolist():
             start = int(head[k] + left[k]) % NOISE_RING
             self.rngs[k].standard_normal(out=noise[k, start:start + NOISE_BLOCK])
@@ -350,15 +350,15 @@ class Imu:
         procedure turns on the bench, leaving the board's own stick as it was)."""
         copy = cls.__new__(cls)
         copy.rngs = [rng]
-        s = ImuState.zeros(1)
-        s[ImuState.NEXT_MS] = -1
-        s[ImuState.GYRO_BIAS_X:ImuState.GYRO_BIAS_Z + 1, 0] = \
-            imu.tables.s[ImuState.GYRO_BIAS_X:ImuState.GYRO_BIAS_Z + 1, k]
-        copy.tables = ImuTables(imu.tables.p[:, k:k + 1].copy(), s,
+        s = ImuState.records(1)
+        s[:, ImuState.NEXT_MS] = -1
+        s[0, ImuState.GYRO_BIAS_X:ImuState.GYRO_BIAS_Z + 1] = \
+            imu.tables.s[k, ImuState.GYRO_BIAS_X:ImuState.GYRO_BIAS_Z + 1]
+        copy.tables = ImuTables(imu.tables.p[k:k + 1].copy(), s,
                                 np.zeros((1, NOISE_RING, NORMALS)), episodes(1, {}))
         copy.refill()
         return copy
 
     def counts(self, k: int) -> np.ndarray:
         """Board k's last sample: the nine counts (NaN: not answered)."""
-        return self.tables.s[RAW, k].copy()
+        return self.tables.s[k, RAW].copy()

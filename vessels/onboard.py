@@ -371,12 +371,12 @@ def board_imu(b, k, t, truth):
     bi = b.i
     if bi[BoardInt.ROLE, k] != ROLE_RR or not imu_read(b.imu, k, t, truth):
         return -1
-    was = b.compass[CompassState.LAST_DROP, k]
-    dropped = compass_update(b.cal, b.compass, k, b.imu.s[ImuState.SAMPLE_MS, k], b.imu.s,
+    was = b.compass[k, CompassState.LAST_DROP]
+    dropped = compass_update(b.cal, b.compass, k, b.imu.s[k, ImuState.SAMPLE_MS], b.imu.s,
                              ImuState.AX, bi[BoardInt.SPEED_CMS, k] / 100.0)
     if dropped >= 0 and was == dropped + 1:
         dropped = -1  # the run goes on: reported at its first sample
-    heading = b.compass[CompassState.HEADING_DEG, k]
+    heading = b.compass[k, CompassState.HEADING_DEG]
     if heading >= 0:
         bi[BoardInt.IMU_DEG, k] = heading
     return dropped
@@ -385,7 +385,7 @@ def board_imu(b, k, t, truth):
 @njit(cache=True, inline="always")
 def board_imu_due(b, k, t):
     """Whether board k's IMU stick is read at t (a Rescuerunner's, every IMU_PERIOD_MS)."""
-    next_ms = b.imu.s[ImuState.NEXT_MS, k]
+    next_ms = b.imu.s[k, ImuState.NEXT_MS]
     return b.i[BoardInt.ROLE, k] == ROLE_RR and (
         next_ms < 0 or math.floor(1000.0 * t + 0.5) >= next_ms)
 
@@ -462,7 +462,7 @@ class Boards:
     def calibrate(self, calibrations: dict[int, Calibration]) -> None:
         """Boards' constants, as their EEPROMs hold them (before the run)."""
         for k, c in calibrations.items():
-            self.cal[:, k] = c.column()
+            self.cal[k] = c.column()
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         """(t, type, board, fields) of the events since the last call."""

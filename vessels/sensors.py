@@ -275,7 +275,7 @@ class BoardSensors:
     @property
     def next_due_t(self) -> float:
         return min(float(self.gps.tables.f[SensorFloat.NEXT_FIX_T, 0]),
-                   max(float(self.imu.tables.s[ImuState.NEXT_MS, self.k]), 0.0) / 1000.0)
+                   max(float(self.imu.tables.s[self.k, ImuState.NEXT_MS]), 0.0) / 1000.0)
 
     @property
     def counts(self) -> np.ndarray:

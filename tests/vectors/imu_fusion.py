@@ -62,13 +62,13 @@ def main() -> None:
         t = j * 0.02
         imu.refill()
         imu_read(imu.tables, 0, t, motion(t))
-        compass_update(cals, state, 0, imu.tables.s[ImuState.SAMPLE_MS, 0], imu.tables.s,
+        compass_update(cals, state, 0, imu.tables.s[0, ImuState.SAMPLE_MS], imu.tables.s,
                        ImuState.AX, SPEED_MPS)
-        counts = imu.tables.s[RAW, 0]
+        counts = imu.tables.s[0, RAW]
         samples.append({"t_ms": round(1000 * t),
                         "counts": None if np.isnan(counts).any() else counts.astype(int).tolist(),
-                        "heading_deg": int(state[CompassState.HEADING_DEG, 0])})
-    dropped = state[CompassState.DROPPED_UNREAD:CompassState.DROPPED_STUCK_GYRO + 1, 0]
+                        "heading_deg": int(state[0, CompassState.HEADING_DEG])})
+    dropped = state[0, CompassState.DROPPED_UNREAD:CompassState.DROPPED_STUCK_GYRO + 1]
     out = {"speed_mps": SPEED_MPS, "eeprom_hex": cal.eeprom().hex(),
            "dropped": dict(zip(("unread", "saturated", "stuck_gyro"), dropped.astype(int).tolist(),
                                strict=True)),

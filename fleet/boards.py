@@ -209,8 +209,9 @@ class FirmwareBoards:
         cals = calibrations(imu) if calibrations is not None else {}
         try:
             for k, role in enumerate(roles):
-                self.boards.append(FirmwareBoard(kind, role, BoardSensors(gps[k], imu, k),
-                                                 failsafe_timeout_s, cals.get(k)))
+                sensed = BoardSensors(gps[k], imu, k, stick=role == "rr")
+                self.boards.append(FirmwareBoard(kind, role, sensed, failsafe_timeout_s,
+                                                 cals.get(k)))
         except BaseException:
             self.close()
             raise

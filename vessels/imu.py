@@ -304,8 +304,11 @@ class Imu:
     def __init__(self, rngs: list[np.random.Generator], settings: ImuSettings,
                  field_ned_nt: tuple[float, float, float],
                  faults: dict[int, list[tuple[int, float, float]]] | None = None):
-        """faults: board -> its (a FAULT_KINDS index, from, to in s)."""
+        """faults: board -> its (a FAULT_KINDS index, from, to in s). Each board's stick
+        draws from a child of its generator (Generator.spawn): a stream of its own, whatever
+        else (the GPS) draws from the board's generator and in whatever order."""
         n = len(rngs)
+        rngs = [rng.spawn(1)[0] for rng in rngs]
         self.rngs = rngs
         p = ImuParam.records(n)
         per_g = 1.0 / ACC_G_PER_LSB

@@ -252,12 +252,13 @@ class Sensors:
 
 class BoardSensors:
     """One board's GPS and IMU stick (what a firmware process's serial GPS and I2C stick are
-    fed): a GPS of its own, its column k of a table of sticks. Build the GPS before the
-    sticks from the same generators: each board's draws then come in the order of the
-    Python boards' (vessels.onboard.Boards)."""
+    fed): a GPS of its own, its row k of a table of sticks, read only if it carries one (an
+    ego boat's board does not). Build the GPS before the sticks from the same generators:
+    each board's draws then come in the order of the Python boards' (vessels.onboard.Boards),
+    whose ego boats never draw their sticks' noise either."""
 
-    def __init__(self, gps: Sensors, imu: Imu, k: int):
-        self.gps, self.imu, self.k = gps, imu, k
+    def __init__(self, gps: Sensors, imu: Imu, k: int, stick: bool = True):
+        self.gps, self.imu, self.k, self.stick = gps, imu, k, stick
 
     @classmethod
     def alone(cls, rng: np.random.Generator, settings: SensorSettings) -> BoardSensors:
@@ -268,14 +269,18 @@ class BoardSensors:
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, truth) -> tuple[bool, bool]:
         """(a new GPS fix, a new IMU sample) at t."""
         self.gps.refill()
+        fix = sense(self.gps.tables, 0, t, lat_deg, lon_deg, sog_mps, cog_rad)
+        if not self.stick:
+            return fix, False
         self.imu.refill()
-        return (sense(self.gps.tables, 0, t, lat_deg, lon_deg, sog_mps, cog_rad),
-                imu_read(self.imu.tables, self.k, t, truth))
+        return fix, imu_read(self.imu.tables, self.k, t, truth)
 
     @property
     def next_due_t(self) -> float:
-        return min(float(self.gps.tables.f[SensorFloat.NEXT_FIX_T, 0]),
-                   max(float(self.imu.tables.s[self.k, ImuState.NEXT_MS]), 0.0) / 1000.0)
+        due = float(self.gps.tables.f[SensorFloat.NEXT_FIX_T, 0])
+        if self.stick:
+            due = min(due, max(float(self.imu.tables.s[self.k, ImuState.NEXT_MS]), 0.0) / 1000.0)
+        return due
 
     @property
     def counts(self) -> np.ndarray:

@@ -28,9 +28,8 @@ from fleet.record import SensorErrors
 from fleet.scenario import Scenario, VesselConfig
 from links.compiled import hypot
 from links.table import Fields
-from vessels.calibration import fitted
 from vessels.compass import Calibration, CompassState, compass_tables, compass_update
-from vessels.imu import Imu, ImuState, declination_rad, imu_read, imu_truth
+from vessels.imu import Imu, ImuState, imu_read, imu_truth
 from vessels.sensors import FIX_OK, SensorFix, Sensors, sense
 
 MOVING_MPS = 1.0  # below this the GPS course says nothing of the heading
@@ -98,7 +97,7 @@ class SensedState:
 
     def __init__(self, sc: Scenario, vessels: list[VesselConfig], world, rows: list[int],
                  stream: np.random.SeedSequence):
-        from fleet.networked import sensor_settings  # the boards' settings, the same sensors
+        from fleet.networked import calibrations, sensor_settings  # as the boards have them
 
         self.world, self.origin = world, sc.origin_frame()
         self.plane = self.origin.plane
@@ -108,10 +107,7 @@ class SensedState:
         self.gps = Sensors(rngs, settings)
         self.imu = Imu(rngs, settings.imu, settings.field_ned_nt)
         stick = [k for k, i in enumerate(rows) if vessels[i].type == "rescuerunner"]
-        how = sc.links.onboard.imu.calibration
-        cals = {} if how == "none" else fitted(
-            self.imu, stick, "thesis" if how == "thesis" else "ellipsoid",
-            declination_rad(settings.field_ned_nt), sc.seed)
+        cals = calibrations(sc, vessels, rows, self.imu, settings.field_ned_nt)
         self.cal, self.compass = compass_tables([cals.get(k, Calibration())
                                                  for k in range(len(rows))])
         self.f = Sensed.zeros(len(rows))

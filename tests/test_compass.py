@@ -194,3 +194,34 @@ def test_the_world_magnetic_model_gives_gothenburgs_declination(date, declinatio
     assert math.degrees(declination_rad(f)) == pytest.approx(declination, abs=0.2)
     inclination = math.degrees(math.atan2(f[2], math.hypot(f[0], f[1])))
     assert inclination == pytest.approx(71.5, abs=0.5)
+
+
+def test_the_accelerometers_specific_force_is_the_worlds_acceleration_less_gravity():
+    """Stepped on the world in a full-throttle turn, against an independent reference: the
+    NED acceleration differenced from the world's own velocity, turned into the body frame
+    (and gravity, the whole of it on z for a 3-DOF hull)."""
+    vt = CATALOG["rescuerunner"]
+    world = World([vt], np.array([[0.0, 0.0, 0.0, 4.0]]), 0.02)
+    command = Actuation.zeros(1)
+    command[Actuation.ENGINE] = 1.0
+    command[Actuation.THROTTLE_PCT] = 100.0
+    command[Actuation.HELM_RAD] = math.radians(20.0)
+    command[Actuation.MOTOR] = np.nan
+    command[Actuation.MOTOR_STOP] = -1.0
+    vel, psi, force = [], [], []
+    truth = np.zeros(len(Truth))
+    for _ in range(400):  # 8 s: accelerating into the turn, then turning hard
+        world.step(command)
+        imu_truth(world.eta, world.nu, world.nu_dot, world.vert, world.heave_acc, 0, truth)
+        vel.append(world.world_vel[0].copy())
+        psi.append(world.eta[0, 2])
+        force.append(truth[:3].copy())
+    vel, psi, force = np.array(vel), np.array(psi), np.array(force)
+    a_ned = (vel[2:] - vel[:-2]) / (2 * 0.02)  # central differences, at samples 1..n-2
+    c, s = np.cos(psi[1:-1]), np.sin(psi[1:-1])
+    a_body = np.column_stack([c * a_ned[:, 0] + s * a_ned[:, 1],
+                              -s * a_ned[:, 0] + c * a_ned[:, 1]])
+    got = force[1:-1]
+    assert np.abs(a_body).max() > 3.0  # the turn pulls more than 0.3 g sideways
+    assert np.allclose(got[:, :2], a_body, atol=0.05 * np.abs(a_body).max())
+    assert np.allclose(got[:, 2], -9.80665)

@@ -168,15 +168,6 @@ def declination_rad(field_ned: tuple[float, float, float]) -> float:
     return math.atan2(field_ned[1], field_ned[0])
 
 
-def body_from_ned(phi: float, theta: float, psi: float) -> np.ndarray:
-    """R^T: NED vectors into the body frame (zyx Euler angles, Fossen 2.18)."""
-    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
-                              math.cos(psi), math.sin(psi))
-    return np.array([[cp * ct, sp * ct, -st],
-                     [cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf],
-                     [cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf]])
-
-
 @leaf
 def imu_truth(eta, nu, nu_dot, vert, heave_acc, i, out):
     """Vessel i's Truth into out. The hull's translation is horizontal (3-DOF: nu and its

@@ -260,12 +260,6 @@ class BoardSensors:
     def __init__(self, gps: Sensors, imu: Imu, k: int, stick: bool = True):
         self.gps, self.imu, self.k, self.stick = gps, imu, k, stick
 
-    @classmethod
-    def alone(cls, rng: np.random.Generator, settings: SensorSettings) -> BoardSensors:
-        """A board with a stick of its own."""
-        gps = Sensors([rng], settings)
-        return cls(gps, Imu([rng], settings.imu, settings.field_ned_nt), 0)
-
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, truth) -> tuple[bool, bool]:
         """(a new GPS fix, a new IMU sample) at t."""
         self.gps.refill()

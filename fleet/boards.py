@@ -27,7 +27,7 @@ import math
 from typing import Protocol
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from fleet.controller import Controller, controller_receive, controller_tick
 from fleet.firmware import FirmwareBoard
@@ -118,14 +118,13 @@ def _deliver(t, net, radio, bt, ctl, vessels, ir_pulses, due_t):
 
 
 @njit(cache=True, inline="always")
-def _step(t, bt, vessels, plant, ir_pulses, plane, due_t):
+def _step(t, bt, vessels, sticks, plant, ir_pulses, plane, due_t):
     """Every board with something due by t, on its vessel's true state and IR pulses;
     events recorded in board order."""
     n = bt.i.shape[1]
     fired = np.full(n, np.nan)
     dropped = np.full(n, -1)
     gps = np.full(n, -1)
-    truth = np.zeros(9)  # a vessels.imu.Truth row
     eta, world_vel = plant.eta, plant.world_vel
     for k in range(n):  # board_step in its parts: first the fixes and timers due ...
         if due_t[k] > t + 1e-9:
@@ -136,22 +135,35 @@ def _step(t, bt, vessels, plant, ir_pulses, plane, due_t):
         sog = hypot(world_vel[i, 0], world_vel[i, 1])
         fired[k], gps[k] = board_timers_and_gps(bt, k, t, lat, lon, sog, cog, int(ir_pulses[i]))
         due_t[k] = board_next_due(bt, k, t)
-    for k in range(n):  # ... then the IMU sticks, read far more often
-        if board_imu_due(bt, k, t):
-            i = vessels[k]
-            imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
-            dropped[k] = board_imu(bt, k, t, truth)
+    # ... then the IMU sticks, read far more often
+    _read_sticks(t, bt.imu, bt.cal, bt.compass, bt.i, vessels, plant, sticks, dropped)
     for k in range(n):
         board_report(bt, t, k, fired[k], dropped[k], gps[k])
 
 
+@njit(cache=True, parallel=True)
+def _read_sticks(t, imu, cal, compass, bi, vessels, plant, sticks, dropped):
+    """The IMU sticks of boards sticks (the Rescuerunners') read and fused when due, on
+    their vessels' truth; dropped[k] as board_imu answers. A board's read touches only its
+    own rows, so the boards are shared among the threads (the sticks' cost is most of the
+    boards' step; numba's parallel loops take no nested tables, hence the tables one by
+    one)."""
+    truth = np.zeros((sticks.size, 9))  # a vessels.imu.Truth row per board
+    for j in prange(sticks.size):
+        k = sticks[j]
+        if board_imu_due(imu, bi, k, t):
+            imu_truth(plant.eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc,
+                      vessels[k], truth[j])
+            dropped[k] = board_imu(imu, cal, compass, bi, k, t, truth[j])
+
+
 @njit(cache=True)
-def _exchange(t, net, radio, bt, ctl, ap, vessels, outputs, plant, ir_pulses, plane,
+def _exchange(t, net, radio, bt, ctl, ap, vessels, sticks, outputs, plant, ir_pulses, plane,
               due_t, command):
     """The model's whole exchange of a step in one compiled call (the tables are handed to
     compiled code once a step)."""
     _deliver(t, net, radio, bt, ctl, vessels, ir_pulses, due_t)
-    _step(t, bt, vessels, plant, ir_pulses, plane, due_t)
+    _step(t, bt, vessels, sticks, plant, ir_pulses, plane, due_t)
     controller_tick(ctl, ap, net, radio, t)
     wire(bt.pins, outputs, command)
 
@@ -168,13 +180,14 @@ class ModelBoards:
         self.pins = self.table.pins
         self.vessels, self.outputs, self.origin, self.radio = vessels, outputs, origin, radio
         self.due_t = np.zeros(len(roles))  # each board's next fix, timer or motor step
+        self.sticks = np.flatnonzero(np.asarray(roles) == ROLE_RR)  # the boards with a stick
 
     def exchange(self, t: float, net: SimNetwork, controller: Controller, world: World,
                  command: np.ndarray) -> None:
         self.table.refill()
         _exchange(t, net.tables, self.radio.tables, self.table.tables, controller.tables,
-                  controller.autopilot.tables, self.vessels, self.outputs, world.plant,
-                  world.prop.ir_pulses, self.origin.plane, self.due_t, command)
+                  controller.autopilot.tables, self.vessels, self.sticks, self.outputs,
+                  world.plant, world.prop.ir_pulses, self.origin.plane, self.due_t, command)
 
     def take_events(self) -> list[tuple[float, str, int, dict]]:
         return self.table.take_events()

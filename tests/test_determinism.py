@@ -1,9 +1,11 @@
 """Same scenario and seed: the same bytes out."""
 
+from compiled_runs import assert_same_outputs, run_in_process
 from conftest import ROOT, completed, digest, twice
 
 from fleet.run import run_scenario
 from fleet.scenario import load_scenario
+from links.compiled import PARALLEL_MIN_VESSELS
 
 
 def test_two_runs_give_identical_outputs(tmp_path):
@@ -37,3 +39,38 @@ def test_wind_waves_and_six_dof_runs_are_deterministic(tmp_path):
     other = sc.model_copy(update={"seed": sc.seed + 1})
     completed(run_scenario(other, tmp_path / "c", duration=40.0, plots=False))
     assert digest(tmp_path / "a" / "tracks.parquet") != digest(tmp_path / "c" / "tracks.parquet")
+
+
+NETWORKED_FLEET = """
+name: networked-fleet
+seed: 3
+dt: 0.02
+duration: 8
+outputs: {track_interval_s: 0.2, plots: false}
+groups:
+  - count: 130
+    id_prefix: p
+    spacing_m: 400
+    columns: 13
+    vessels:
+      - id: eb
+        type: egoboat
+        start: {speed_mps: 4}
+        route: {waypoints: [[150, 0], [150, 150]]}
+      - id: rr
+        type: rescuerunner
+        control_loop: networked
+        start: {x: -25}
+        follow: {leader: eb, distance_m: 25, angle_deg: 180}
+"""
+
+
+def test_a_large_networked_fleet_is_the_same_on_one_thread_or_two(tmp_path):
+    """260 vessels: the kernels, the boards' IMU sticks among them, share the vessels among
+    numba's threads; one thread or two give the same bytes."""
+    scenario = tmp_path / "fleet.yaml"
+    scenario.write_text(NETWORKED_FLEET, encoding="utf-8")
+    assert len(load_scenario(scenario).all_vessels()) >= PARALLEL_MIN_VESSELS
+    for threads in ("1", "2"):
+        run_in_process(scenario, tmp_path / threads, 8.0, NUMBA_NUM_THREADS=threads)
+    assert_same_outputs(tmp_path / "1", tmp_path / "2")

@@ -308,14 +308,15 @@ def board_handle(b, k, t, buf, n, ir_pulses):
 @leaf
 def board_step(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, truth, ir_pulses):
     fired, gps = board_timers_and_gps(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, ir_pulses)
-    return fired, board_imu(b, k, t, truth), gps
+    return fired, board_imu(b.imu, b.cal, b.compass, b.i, k, t, truth), gps
 
 
 @leaf
 def board_timers_and_gps(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, ir_pulses):
     """board_step but the IMU, for the boards with a fix, a timer or a motor due (the pins
-    do not depend on the IMU): (fired, gps) as board_step returns them."""
-    """Board k at t (Rescuerunner::loop): the handlebar's IR pulses since power-up counted,
+    do not depend on the IMU): (fired, gps) as board_step returns them.
+
+    Board k at t (Rescuerunner::loop): the handlebar's IR pulses since power-up counted,
     the timers, a GPS fix on the true position, the IMU stick on what it sees (truth, a
     vessels.imu.Truth row) fused into the heading (board_imu), the outputs. Returns (the
     silence in s when the failsafe fires now, else NaN; the drop reason when a run of
@@ -364,29 +365,30 @@ def board_timers_and_gps(b, k, t, lat_deg, lon_deg, sog_mps, cog_rad, ir_pulses)
 
 
 @leaf
-def board_imu(b, k, t, truth):
+def board_imu(imu, cal, compass, bi, k, t, truth):
     """A Rescuerunner board's IMU stick read and fused at t when its read is due (every
     IMU_PERIOD_MS, after the GPS as the firmware's loop reads them): the drop reason when a
-    run of dropped samples begins now, else -1. Touches nothing the pins depend on."""
-    bi = b.i
-    if bi[BoardInt.ROLE, k] != ROLE_RR or not imu_read(b.imu, k, t, truth):
+    run of dropped samples begins now, else -1. Touches nothing the pins depend on, and of
+    the boards' tables (BoardTables' imu, cal, compass and i) only board k's rows and
+    column: boards may read their sticks in parallel."""
+    if bi[BoardInt.ROLE, k] != ROLE_RR or not imu_read(imu, k, t, truth):
         return -1
-    was = b.compass[k, CompassState.LAST_DROP]
-    dropped = compass_update(b.cal, b.compass, k, b.imu.s[k, ImuState.SAMPLE_MS], b.imu.s,
+    was = compass[k, CompassState.LAST_DROP]
+    dropped = compass_update(cal, compass, k, imu.s[k, ImuState.SAMPLE_MS], imu.s,
                              ImuState.AX, bi[BoardInt.SPEED_CMS, k] / 100.0)
     if dropped >= 0 and was == dropped + 1:
         dropped = -1  # the run goes on: reported at its first sample
-    heading = b.compass[k, CompassState.HEADING_DEG]
+    heading = compass[k, CompassState.HEADING_DEG]
     if heading >= 0:
         bi[BoardInt.IMU_DEG, k] = heading
     return dropped
 
 
 @njit(cache=True, inline="always")
-def board_imu_due(b, k, t):
+def board_imu_due(imu, bi, k, t):
     """Whether board k's IMU stick is read at t (a Rescuerunner's, every IMU_PERIOD_MS)."""
-    next_ms = b.imu.s[k, ImuState.NEXT_MS]
-    return b.i[BoardInt.ROLE, k] == ROLE_RR and (
+    next_ms = imu.s[k, ImuState.NEXT_MS]
+    return bi[BoardInt.ROLE, k] == ROLE_RR and (
         next_ms < 0 or math.floor(1000.0 * t + 0.5) >= next_ms)
 
 

@@ -245,8 +245,13 @@ class Run:
 def run_scenario(sc: Scenario, out_dir: Path | None, duration: float | None = None,
                  progress: bool = False, plots: bool | None = None) -> RunResult:
     result = Run(sc, out_dir).execute(duration or sc.duration, progress=progress)
+    write_plots(sc, out_dir, plots)
+    return result
+
+
+def write_plots(sc: Scenario, out_dir: Path | None, plots: bool | None = None) -> None:
+    """A finished run's plots/ (plots: in place of the scenario's outputs.plots)."""
     if out_dir is not None and (sc.outputs.plots if plots is None else plots):
         from fleet.plots import plot_run  # matplotlib only when pictures are wanted
 
         plot_run(out_dir, sc)
-    return result

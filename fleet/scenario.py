@@ -11,6 +11,7 @@ from __future__ import annotations
 import datetime
 import math
 import re
+import socket
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -274,18 +275,29 @@ class Outputs(Strict):
 class MavlinkSettings(Strict):
     """fleet serve's MAVLink endpoints (docs/mavlink.md)."""
 
-    gcs: str = Field("127.0.0.1:14550", pattern=r"^127\.\d+\.\d+\.\d+:\d{1,5}$",
-                     description="where every vessel sends its stream (loopback only)")
+    gcs: str = Field("127.0.0.1:14550", pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$",
+                     description="where every vessel sends its stream: HOST:PORT, a host on "
+                     "loopback (127.x.x.x, or a name such as localhost that resolves to it)")
 
     @field_validator("gcs")
     @classmethod
-    def _port_in_range(cls, v: str) -> str:
-        if not 0 < int(v.rsplit(":", 1)[1]) < 65536:
+    def _loopback_host_and_port(cls, v: str) -> str:
+        host, port = v.rsplit(":", 1)
+        if not 0 < int(port) < 65536:
             raise ValueError(f"port out of range: {v!r}")
+        try:
+            address = socket.gethostbyname(host)
+        except OSError:
+            raise ValueError(f"no such host: {host!r}") from None
+        if not address.startswith("127."):
+            raise ValueError(f"{host!r} is {address}, not on loopback (127.x.x.x)")
         return v
 
     tcp_base_port: int = Field(
         5760, ge=0, le=65000, description="vessel i also serves TCP on base + 10 i; 0: none")
+    udp_base_port: int = Field(
+        0, ge=0, le=65000, description="vessel i's UDP socket on base + i; 0: a port the "
+        "system picks")
     signing_passphrase: str | None = Field(
         None, min_length=1, description="MAVLink 2 signing key = SHA-256 of this passphrase "
         "(as MAVProxy's `signing key`); unsigned and wrongly signed commands are dropped")

@@ -14,6 +14,7 @@ fleet.vehicles.DirectVehicle on the world's autopilot. The run folder is fleet r
 from __future__ import annotations
 
 import dataclasses
+import errno
 import json
 import math
 import selectors
@@ -23,7 +24,7 @@ import time
 from pathlib import Path
 
 from fleet.autopilot.tables import ApMode
-from fleet.run import Run, RunResult
+from fleet.run import Run, RunResult, write_plots
 from fleet.scenario import Scenario, mavlink_sysids, route_ned
 from fleet.vehicles import ControllerLink, DirectVehicle, Row, RowNavigator
 from links.bridge import Bridge
@@ -35,10 +36,35 @@ MODE_OF_AUTOPILOT = {ApMode.HOLD: Mode.HOLD, ApMode.ROUTE: Mode.AUTO, ApMode.FOL
                      ApMode.COURSE: Mode.GUIDED}
 
 
+class PortInUse(OSError):
+    """A port fleet serve would listen on is taken: the message names it and the option
+    that moves it."""
+
+
+def _bind(sock: socket.socket, port: int, kind: str, vessel: int, option: str) -> None:
+    try:
+        sock.bind(("127.0.0.1", port))
+    except OSError as exc:
+        sock.close()
+        if exc.errno == errno.EADDRINUSE:
+            raise PortInUse(f"{kind} port 127.0.0.1:{port} (vessel {vessel}) is in use; "
+                            f"move it with {option}") from None
+        raise
+
+
+def gcs_address(text: str) -> tuple[str, int]:
+    """HOST:PORT as the sockets' peer: a host name by its loopback IPv4 address (the
+    scenario's rule has checked it resolves to one), so that replies match it."""
+    host, port = text.rsplit(":", 1)
+    return socket.gethostbyname(host), int(port)
+
+
 class Transports:
     """The sockets of every vessel; `send(i, data)` reaches all of vessel i's peers."""
 
-    def __init__(self, n: int, gcs: tuple[str, int], tcp_base_port: int):
+    def __init__(self, n: int, gcs: tuple[str, int], tcp_base_port: int, udp_base_port: int = 0):
+        """Vessel i's UDP socket on udp_base_port + i (0: a port the system picks), its TCP
+        server on tcp_base_port + 10 i (0: none). A port in use: PortInUse."""
         self.gcs = gcs
         self.sel = selectors.DefaultSelector()
         self.udp: list[socket.socket] = []
@@ -49,14 +75,15 @@ class Transports:
             for i in range(n):
                 u = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
                 u.setblocking(False)
-                u.bind(("127.0.0.1", 0))
                 self.udp.append(u)
+                _bind(u, udp_base_port + i if udp_base_port else 0, "UDP", i, "--udp-base-port N")
                 self.sel.register(u, selectors.EVENT_READ, ("udp", i))
                 listener = None
                 if tcp_base_port:
                     listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
                     listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-                    listener.bind(("127.0.0.1", tcp_base_port + 10 * i))
+                    _bind(listener, tcp_base_port + 10 * i, "TCP", i,
+                          "--tcp-base-port N, or --no-tcp")
                     listener.listen(TCP_BACKLOG)
                     listener.setblocking(False)
                     self.sel.register(listener, selectors.EVENT_READ, ("listen", i))
@@ -151,16 +178,21 @@ class Server:
                  gcs: str | None = None):
         """gcs: HOST:PORT in place of the scenario's mavlink.gcs."""
         self.sc, self.speedup = sc, speedup
-        self.run = Run(sc, out_dir, serving=True)
-        world, vessels, origin = self.run.world, self.run.vessels, sc.origin_frame()
-        self.sysids = mavlink_sysids(vessels)
+        self.sysids = mavlink_sysids(sc.all_vessels())
         if 0 in self.sysids:
             raise ValueError("fleet serve takes at most 254 vessels (MAVLink sysids 1..254)")
         index_of_sysid = {s: i for i, s in enumerate(self.sysids)}
-        host, port = (gcs or sc.mavlink.gcs).rsplit(":", 1)
         key = passphrase_key(sc.mavlink.signing_passphrase) \
             if sc.mavlink.signing_passphrase else None
-        self.transports = Transports(len(vessels), (host, int(port)), sc.mavlink.tcp_base_port)
+        # The sockets first: a port in use ends the start before the run folder is written.
+        self.transports = Transports(len(self.sysids), gcs_address(gcs or sc.mavlink.gcs),
+                                     sc.mavlink.tcp_base_port, sc.mavlink.udp_base_port)
+        try:
+            self.run = Run(sc, out_dir, serving=True)
+        except BaseException:
+            self.transports.close()
+            raise
+        world, vessels, origin = self.run.world, self.run.vessels, sc.origin_frame()
         self.tlogs = []
         self.endpoints: list[Endpoint] = []
         try:
@@ -249,6 +281,7 @@ class Server:
         if result.out_dir is not None:
             (result.out_dir / "metrics.json").write_text(
                 json.dumps(result.metrics, indent=2) + "\n", encoding="utf-8")
+        write_plots(self.sc, result.out_dir)
         return result
 
     def close(self) -> None:

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import math
+import shutil
 import signal
 import sys
 import time
@@ -12,7 +14,9 @@ from pathlib import Path
 
 from fleet.scenario import MavlinkSettings, OnboardSettings, ScenarioError, load_scenario
 
-EXIT_OK, EXIT_FAILED_RUN, EXIT_BAD_INPUT = 0, 1, 2
+# Exit statuses (README, "Commands"): 1 a run failed (a sweep: every run), 3 some of a sweep's runs.
+EXIT_OK, EXIT_FAILED_RUN, EXIT_BAD_INPUT, EXIT_SOME_FAILED = 0, 1, 2, 3
+SWEEP_FAILURES_SHOWN = 10
 BOARD_IMPLEMENTATIONS = typing.get_args(OnboardSettings.model_fields["firmware"].annotation)
 
 
@@ -34,6 +38,48 @@ def _seed(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be 0 or more: {text!r}")
     return value
+
+
+class CliError(Exception):
+    """Bad input found by a command: one line, exit 2."""
+
+
+def out_folder(given: str | None, default_name: str, force: bool) -> tuple[Path, bool]:
+    """The command's output folder, made ready: --out or runs/NAME-TIMESTAMP. A folder that
+    holds files already is refused unless force (--force: write into it, replacing files
+    of the same names). Returns (the folder, whether it was made here)."""
+    out = Path(given) if given else default_out_dir(default_name)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {out}: exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise CliError(f"--out {out}: the folder is not empty (another run's?); "
+                       "give --force to write into it anyway")
+    made = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".fleet-write-test"
+        probe.touch()
+        probe.unlink()
+    except OSError as exc:
+        raise CliError(f"--out {out}: cannot write there: {exc.strerror or exc}") from None
+    return out, made
+
+
+def empty_again(out: Path, made: bool) -> None:
+    """Takes back what a command that failed to start wrote into out (empty before)."""
+    for child in out.iterdir():
+        shutil.rmtree(child) if child.is_dir() else child.unlink()
+    if made:
+        out.rmdir()
+
+
+def say_if_compiling() -> None:
+    """The first run's wait explained (numba compiles every kernel once per source)."""
+    from links.compiled import first_run
+
+    if first_run():
+        print("fleet: compiling kernels, first run only (a minute or two)", file=sys.stderr,
+              flush=True)
 
 
 def default_out_dir(name: str) -> Path:
@@ -65,7 +111,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         update["duration"] = args.duration
     sc = _with_firmware(sc.model_copy(update=update), args.firmware)
-    out = Path(args.out) if args.out else default_out_dir(sc.name)
+    out, _ = out_folder(args.out, sc.name, args.force)
+    say_if_compiling()
     try:
         result = run_scenario(sc, out, progress=not args.quiet)
     except FirmwareError as exc:
@@ -87,17 +134,24 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from fleet.serve import Server
 
     sc = _with_firmware(load_scenario(args.scenario), args.firmware)
-    out = Path(args.out) if args.out else default_out_dir(sc.name)
+    ports = {k: v for k, v in (("tcp_base_port", 0 if args.no_tcp else args.tcp_base_port),
+                               ("udp_base_port", args.udp_base_port)) if v is not None}
+    if ports:
+        sc = sc.model_copy(update={"mavlink": sc.mavlink.model_copy(update=ports)})
+    out, made = out_folder(args.out, sc.name, args.force)
+    say_if_compiling()
     try:
         server = Server(sc, out, args.speedup, args.gcs)
     except (OSError, ValueError, FirmwareError) as exc:
+        empty_again(out, made)
         print(f"fleet serve: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     gcs = args.gcs or sc.mavlink.gcs
     for i, (v, sysid) in enumerate(zip(server.run.vessels, server.sysids, strict=True)):
         tcp = f", tcp 127.0.0.1:{sc.mavlink.tcp_base_port + 10 * i}" \
             if sc.mavlink.tcp_base_port else ""
-        print(f"sysid {sysid}: {v.id} ({v.type}) -> udp {gcs}{tcp}")
+        udp = server.transports.udp[i].getsockname()[1]
+        print(f"sysid {sysid}: {v.id} ({v.type}) -> udp {gcs} from 127.0.0.1:{udp}{tcp}")
     print(f"serving {sc.name} at {args.speedup:g}x; Ctrl-C stops; outputs in {out}", flush=True)
     wall = time.monotonic()
     result = server.serve(args.duration or math.inf)
@@ -112,10 +166,19 @@ def _gcs(text: str) -> str:
     """--gcs: checked by the scenario's own rule for mavlink.gcs (loopback HOST:PORT)."""
     try:
         MavlinkSettings(gcs=text)
-    except ValueError:
+    except ValueError as exc:
+        reason = exc.errors()[0]["msg"] if hasattr(exc, "errors") else str(exc)
         raise argparse.ArgumentTypeError(
-            f"a loopback HOST:PORT, e.g. 127.0.0.1:14550: {text!r}") from None
+            f"a loopback HOST:PORT such as 127.0.0.1:14550 or localhost:14550: {text!r} "
+            f"({reason})") from None
     return text
+
+
+def _port(text: str) -> int:
+    value = _seed(text)
+    if not 0 < value <= 65000:
+        raise argparse.ArgumentTypeError(f"a port from 1 to 65000: {text!r}")
+    return value
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -135,7 +198,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_manoeuvre(args: argparse.Namespace) -> int:
     from fleet.manoeuvre import run_manoeuvres
 
-    out = Path(args.out) if args.out else default_out_dir("manoeuvre")
+    out, _ = out_folder(args.out, "manoeuvre", args.force)
+    say_if_compiling()
     try:
         results = run_manoeuvres(out, [args.vessel] if args.vessel else None)
     except OSError as exc:
@@ -150,7 +214,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from fleet.calibrate import calibrate_scenario
 
     sc = load_scenario(args.scenario)
-    out = Path(args.out) if args.out else default_out_dir(f"calibrate-{sc.name}")
+    out, _ = out_folder(args.out, f"calibrate-{sc.name}", args.force)
+    say_if_compiling()
     try:
         doc = calibrate_scenario(sc, out, args.vessel, args.method)
     except OSError as exc:
@@ -177,7 +242,8 @@ def cmd_thesis(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return EXIT_BAD_INPUT
         overrides[o.path] = o.values[0]
-    out = Path(args.out) if args.out else default_out_dir("thesis")
+    out, _ = out_folder(args.out, "thesis", args.force)
+    say_if_compiling()
     rows = run_thesis(out, progress=not args.quiet, overrides=overrides)
     print(f"{len(rows)} thesis tests: {out / 'table.csv'}, {out / 'report.md'}")
     return EXIT_OK
@@ -191,13 +257,28 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepError as exc:
         print(f"fleet sweep: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    name = Path(args.scenario).stem
-    out = Path(args.out) if args.out else default_out_dir(f"sweep-{name}")
-    rows = run_sweep(Path(args.scenario), overrides, args.repeats, out, args.scheduler,
-                     args.workers, progress=not args.quiet)
-    failed = sum(r.get("status") != "completed" for r in rows)
-    print(f"{len(rows)} runs ({failed} failed): {out / 'results.parquet'}")
-    return EXIT_OK
+    load_scenario(args.scenario)  # a bad scenario is named before a folder is made
+    out, made = out_folder(args.out, f"sweep-{Path(args.scenario).stem}", args.force)
+    say_if_compiling()
+    try:
+        rows = run_sweep(Path(args.scenario), overrides, args.repeats, out, args.scheduler,
+                         args.workers, progress=not args.quiet)
+    except SweepError as exc:
+        empty_again(out, made)
+        print(f"fleet sweep: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    failed = [r for r in rows if r.get("status") != "completed"]
+    for r in failed[:SWEEP_FAILURES_SHOWN]:
+        point = " ".join(f"{k[4:]}={v}" for k, v in r.items() if k.startswith("set."))
+        first = str(r.get("error") or "").splitlines()[0] if r.get("error") else ""
+        print(f"failed: {point} seed={r['seed']}: {first}".replace("  ", " "), file=sys.stderr)
+    if len(failed) > SWEEP_FAILURES_SHOWN:
+        print(f"... and {len(failed) - SWEEP_FAILURES_SHOWN} more failed runs "
+              "(results.parquet has every error)", file=sys.stderr)
+    print(f"{len(rows)} runs ({len(failed)} failed): {out / 'results.parquet'}")
+    if not failed:
+        return EXIT_OK
+    return EXIT_FAILED_RUN if len(failed) == len(rows) else EXIT_SOME_FAILED
 
 
 def _count(text: str) -> int:
@@ -207,14 +288,22 @@ def _count(text: str) -> int:
     return value
 
 
+def _out_options(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument("--out", help=f"output folder (default {default}-TIMESTAMP)")
+    p.add_argument("--force", action="store_true",
+                   help="write into a --out folder that is not empty")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fleet", description=(
         "Multi-vessel simulator for autonomous Rescuerunners following a lead rescue boat."))
+    p.add_argument("--version", action="version",
+                   version=f"fleet {importlib.metadata.version('fleet')}")
     sub = p.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a scenario and write its run folder")
     run.add_argument("scenario", help="scenario YAML file")
-    run.add_argument("--out", help="run folder (default runs/NAME-TIMESTAMP)")
+    _out_options(run, "runs/NAME")
     run.add_argument("--seed", type=_seed, help="override the scenario's seed")
     run.add_argument("--duration", type=_positive_float, help="override the duration, seconds")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -231,11 +320,17 @@ def build_parser() -> argparse.ArgumentParser:
                      help="simulated seconds per wall-clock second (default 1)")
     srv.add_argument("--gcs", type=_gcs, help="where the vessels send their streams "
                      "(default the scenario's mavlink.gcs, 127.0.0.1:14550)")
-    srv.add_argument("--out", help="run folder (default runs/NAME-TIMESTAMP)")
+    _out_options(srv, "runs/NAME")
     srv.add_argument("--duration", type=_positive_float,
                      help="stop after this many simulated seconds (default: at Ctrl-C)")
     srv.add_argument("--firmware", choices=BOARD_IMPLEMENTATIONS,
                      help="what runs the boards of networked vessels, as for run")
+    srv.add_argument("--tcp-base-port", type=_port, metavar="N",
+                     help="vessel i serves TCP on N + 10 i (default the scenario's "
+                     "mavlink.tcp_base_port, 5760)")
+    srv.add_argument("--no-tcp", action="store_true", help="no TCP servers")
+    srv.add_argument("--udp-base-port", type=_port, metavar="N",
+                     help="vessel i's UDP socket on N + i (default: a free port each)")
     srv.set_defaults(func=cmd_serve)
 
     val = sub.add_parser("validate", help="check scenario files without running them")
@@ -247,7 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--set", action="append", default=[], metavar="PATH=V1,V2,...",
                     help="override a scenario field with each value in turn (repeatable)")
     sw.add_argument("--repeats", type=_count, default=1, help="seeds per grid point")
-    sw.add_argument("--out", help="output folder (default runs/sweep-NAME-TIMESTAMP)")
+    _out_options(sw, "runs/sweep-NAME")
     sw.add_argument("--scheduler", help="a Dask scheduler address (default: a LocalCluster)")
     sw.add_argument("--workers", type=_count, default=2, help="LocalCluster worker processes")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -258,7 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
     mn = sub.add_parser("manoeuvre", help="the IMO standard manoeuvres of the vessel types, run "
                         "on the world: turning circles, zig-zags, acceleration, coast-down")
     mn.add_argument("--vessel", choices=sorted(CATALOG), help="one type (default: all)")
-    mn.add_argument("--out", help="output folder (default runs/manoeuvre-TIMESTAMP)")
+    _out_options(mn, "runs/manoeuvre")
     mn.set_defaults(func=cmd_manoeuvre)
 
     cal = sub.add_parser("calibrate", help="the thesis's IMU calibration (4.3) on the "
@@ -268,11 +363,11 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--method", choices=("ellipsoid", "thesis"), default="ellipsoid",
                      help="the magnetometer's fit: a least-squares ellipsoid (default) or the "
                      "thesis's min/max per axis (Eqs. 4.7-4.12)")
-    cal.add_argument("--out", help="output folder (default runs/calibrate-NAME-TIMESTAMP)")
+    _out_options(cal, "runs/calibrate-NAME")
     cal.set_defaults(func=cmd_calibrate)
 
     th = sub.add_parser("thesis", help="run the twelve simulation tests of thesis Table 6.1")
-    th.add_argument("--out", help="output folder (default runs/thesis-TIMESTAMP)")
+    _out_options(th, "runs/thesis")
     th.add_argument("--quiet", action="store_true", help="no progress bars")
     th.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="override a field of every test, e.g. vessels.rr.autopilot.state="
@@ -282,7 +377,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # told by the subcommand, with its usage, not by fleet's
+        subparsers = next(a for a in parser._actions
+                          if isinstance(a, argparse._SubParsersAction))
+        subparsers.choices[args.command].error(f"unrecognized arguments: {' '.join(unknown)}")
     # Ctrl-C (SIGINT) stops every command, even one started where SIGINT is ignored (a
     # background job of a non-interactive shell: a script's `fleet serve ... &`, a CI job),
     # where Python would otherwise leave it ignored and `kill -INT` would do nothing.
@@ -292,6 +392,9 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         for problem in exc.problems:
             print(problem, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except CliError as exc:
+        print(f"fleet {args.command}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("fleet: interrupted; what had finished is written", file=sys.stderr)

@@ -5,20 +5,25 @@
 
 PATH is a dotted path into the scenario file; a vessel can be named by its id
 (`vessels.rr1.autopilot.r_a_m=5,8,15`, `links.radio.drop_pct=0,20,40`). Values are read as
-YAML scalars. Run k of a grid point has seed = the scenario's seed + k. Every run is validated
-and run in memory on a worker; a run that fails (bad override, blow-up, worker lost) is a row
-with status `failed` and its error, and the sweep goes on; Ctrl-C writes what has finished
-(the rest `cancelled`). Outputs: DIR/results.parquet (one
-row per run: the overrides, seed, status, error and every metric, flattened as
-`vessels.ID.NAME`, `links.ID.NAME` and `links.ID.loss_pct_by_range.BIN`) and DIR/plots/
-(each key metric against each override, or its distribution over seeds when nothing is
-overridden).
+YAML scalars. Run k of a grid point has seed = the scenario's seed + k. Every grid point is
+validated before any run starts (an override the schema rejects is a SweepError naming its
+`--set`); each run is run in memory on a worker; a run that fails (blow-up, worker lost) is a
+row with status `failed` and its error, and the sweep goes on. results.parquet is rewritten as
+each run finishes, so Ctrl-C at any moment keeps what has finished (the rest `cancelled`).
+Outputs: DIR/results.parquet (one row per run: the overrides, seed, status, error and every
+metric, flattened as `vessels.ID.NAME`, `links.ID.NAME` and `links.ID.loss_pct_by_range.BIN`)
+and DIR/plots/ (each key metric against each override, or its distribution over seeds when
+nothing is overridden).
 """
 
 from __future__ import annotations
 
 import itertools
-import math
+import logging
+import os
+import signal
+import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -127,8 +132,30 @@ def grid(overrides: list[Override], repeats: int, base_seed: int) -> list[tuple[
             for point in points for k in range(repeats)]
 
 
+def check_grid(text: str, overrides: list[Override], filename: str) -> None:
+    """Every grid point's scenario as the schema takes it, before any run: a SweepError
+    naming the --set arguments of the first point it rejects."""
+    from fleet.scenario import ScenarioError
+
+    for point in grid(overrides, 1, 0):
+        try:
+            overridden(text, point[0], filename)
+        except (ScenarioError, SweepError) as exc:
+            sets = " ".join(f"--set {p}={v}" for p, v in point[0].items())
+            problems = exc.problems if isinstance(exc, ScenarioError) else [str(exc)]
+            raise SweepError(f"{sets}: {'; '.join(problems)}") from None
+
+
+def _unfinished(ov: dict, seed: int, status: str, error: str) -> dict:
+    return {**{f"set.{p}": v for p, v in ov.items()}, "seed": seed, "status": status,
+            "error": error}
+
+
 def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_dir: Path,
               scheduler: str | None = None, workers: int = 2, progress: bool = True) -> list:
+    """The sweep's rows in grid order. results.parquet holds every finished run from the
+    moment it finishes (rewritten whole, atomically), so an interrupt at any moment keeps
+    them; the last write adds the runs that never finished as `cancelled`."""
     from distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
@@ -136,43 +163,90 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
 
     base = load_scenario(scenario_path)  # a bad base scenario fails here, before any run
     text = scenario_path.read_text(encoding="utf-8")
+    check_grid(text, overrides, scenario_path.name)
     jobs = grid(overrides, repeats, base.seed)
     out_dir.mkdir(parents=True, exist_ok=True)
-    cluster = None if scheduler else LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address=None)
+    results = out_dir / "results.parquet"
     rows: list[dict] = [{} for _ in jobs]  # in grid order, whatever order they finish in
     interrupted = False
-    try:
-        with Client(scheduler or cluster) as client:
-            futures = {client.submit(run_one, text, ov, seed, pure=False): k
-                       for k, (ov, seed) in enumerate(jobs)}
-            for fut in tqdm(as_completed(futures), total=len(futures), disable=not progress,
-                            desc=f"sweep {base.name}", unit="run"):
-                k = futures[fut]
-                try:
-                    rows[k] = fut.result()
-                except Exception as exc:  # the worker itself died
-                    ov, seed = jobs[k]
-                    rows[k] = {**{f"set.{p}": v for p, v in ov.items()}, "seed": seed,
-                               "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-    except KeyboardInterrupt:  # keep what has finished; the rest is marked cancelled
-        interrupted = True
-    finally:
-        if cluster is not None:
-            cluster.close()
-    for k, (ov, seed) in enumerate(jobs):
-        if not rows[k]:
-            rows[k] = {**{f"set.{p}": v for p, v in ov.items()}, "seed": seed,
-                       "status": "cancelled", "error": "the sweep was interrupted"}
-    write_results(out_dir / "results.parquet", rows)
-    plot_sweep(out_dir, rows, [o.path for o in overrides])
+    with _dask_quiet():
+        cluster = None
+        if not scheduler:
+            with _sigint_ignored():  # the workers ignore Ctrl-C: fleet stops them itself
+                cluster = LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address=None, silence_logs=logging.CRITICAL)
+        try:
+            try:
+                client = Client(scheduler or cluster, timeout=f"{SCHEDULER_TIMEOUT_S}s")
+            except OSError:
+                raise SweepError(f"--scheduler {scheduler}: no Dask scheduler answered "
+                                 f"there within {SCHEDULER_TIMEOUT_S} s") from None
+            with client:
+                futures = {client.submit(run_one, text, ov, seed, pure=False): k
+                           for k, (ov, seed) in enumerate(jobs)}
+                for fut in tqdm(as_completed(futures), total=len(futures),
+                                disable=not progress, desc=f"sweep {base.name}", unit="run"):
+                    k = futures[fut]
+                    try:
+                        rows[k] = fut.result()
+                    except Exception as exc:  # the worker itself died
+                        ov, seed = jobs[k]
+                        rows[k] = _unfinished(ov, seed, "failed", f"{type(exc).__name__}: {exc}")
+                    write_results(results, [r for r in rows if r])
+        except KeyboardInterrupt:  # keep what has finished; the rest is marked cancelled
+            interrupted = True
+        finally:
+            rows = [r or _unfinished(*jobs[k], "cancelled", "the sweep was interrupted")
+                    for k, r in enumerate(rows)]
+            if interrupted or all(r["status"] != "cancelled" for r in rows):  # else: none ran
+                write_results(results, rows)  # before the cluster's close, which may be slow
+            if cluster is not None:
+                cluster.close()
+    from fleet.plots import plot_sweep  # matplotlib only once the runs are done
+
+    ok = [r for r in rows if r.get("status") == "completed"]
+    plot_sweep(out_dir, rows, [o.path for o in overrides],
+               sorted({k for r in ok for k in r if k.split(".")[-1] in KEY_METRICS}))
     if interrupted:
         raise KeyboardInterrupt
     return rows
 
 
+SCHEDULER_TIMEOUT_S = 5
+
+
+@contextmanager
+def _dask_quiet():
+    """The console shows fleet's words only: Dask's own logging (an interrupted sweep's
+    cancelled tasks, a worker's start) is turned off for the sweep."""
+    loggers = [logging.getLogger(name) for name in ("distributed", "tornado", "asyncio")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
+
+
+@contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while worker processes start, which inherit that (Python leaves an
+    ignored SIGINT ignored): a Ctrl-C at the terminal, which reaches the whole process group,
+    then interrupts fleet alone, not each worker with a traceback of its own."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def write_results(path: Path, rows: list[dict]) -> None:
+    """rows as a Parquet file at path, replacing it whole (a reader never sees half)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -182,43 +256,6 @@ def write_results(path: Path, rows: list[dict]) -> None:
         kinds = {type(v) for v in values if v is not None}
         if len(kinds) > 1 and not kinds <= {int, float}:
             table[c] = [None if v is None else str(v) for v in values]
-    pq.write_table(pa.table(table), path)
-
-
-def plot_sweep(out_dir: Path, rows: list[dict], paths: list[str]) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    plots = out_dir / "plots"
-    plots.mkdir(exist_ok=True)
-    ok = [r for r in rows if r.get("status") == "completed"]
-    metrics = sorted({k for r in ok for k in r if k.split(".")[-1] in KEY_METRICS})
-    for metric in metrics:
-        if len({r.get(metric) for r in ok}) <= 1:
-            continue  # the same in every run (a vessel without a route, say): nothing to see
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        values = [r[metric] for r in ok if isinstance(r.get(metric), int | float)]
-        numeric_paths = [p for p in paths if all(isinstance(r.get(f"set.{p}"), int | float)
-                                                 for r in ok)]
-        if numeric_paths:
-            p = numeric_paths[0]
-            xs = sorted({r[f"set.{p}"] for r in ok})
-            by_x = [[r[metric] for r in ok if r[f"set.{p}"] == x
-                     and isinstance(r.get(metric), int | float)] for x in xs]
-            means = [np.mean(v) if v else math.nan for v in by_x]
-            stds = [np.std(v) if v else math.nan for v in by_x]
-            ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3)
-            ax.set_xlabel(p)
-        elif values:
-            ax.hist(values, bins=min(20, max(5, len(values) // 2)))
-            ax.axvline(float(np.mean(values)), color="r", ls="--",
-                       label=f"mean {np.mean(values):.3g}")
-            ax.legend(fontsize=8)
-            ax.set_xlabel(metric)
-        ax.set_title(metric, fontsize=9)
-        ax.grid(alpha=0.3)
-        fig.savefig(plots / f"{metric}.png", dpi=110, bbox_inches="tight")
-        plt.close(fig)
+    partial = path.with_name(path.name + ".partial")
+    pq.write_table(pa.table(table), partial)
+    os.replace(partial, path)

@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 import pyarrow.parquet as pq
+import pytest
 from conftest import ROOT, scenario
 
 from fleet.run import Run
@@ -107,3 +108,120 @@ def test_ctrl_c_stops_serve_even_when_it_was_started_with_sigint_ignored(tmp_pat
     assert proc.returncode == 0, out
     assert "interrupted" in out
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "interrupted"
+
+
+def test_version_and_a_subcommands_own_usage():
+    res = fleet("--version")
+    assert res.returncode == 0 and res.stdout.startswith("fleet ")
+    res = fleet("run", "scenarios/convoy.yaml", "--bogus")
+    assert res.returncode == 2
+    assert res.stderr.startswith("usage: fleet run ")
+    assert "fleet run: error: unrecognized arguments: --bogus" in res.stderr
+
+
+def test_out_is_a_writable_empty_folder_or_a_one_line_error(tmp_path):
+    a_file = tmp_path / "afile"
+    a_file.write_text("mine")
+    for out, says in ((a_file, "exists and is not a folder"), ("/proc/x", "cannot write there")):
+        res = fleet("run", "scenarios/convoy.yaml", "--out", str(out), "--duration", "1")
+        assert res.returncode == 2, res.stderr
+        assert res.stderr.startswith(f"fleet run: --out {out}: {says}")
+        assert len(res.stderr.strip().splitlines()) == 1
+    assert a_file.read_text() == "mine"
+
+    run = tmp_path / "run"
+    assert fleet("run", "scenarios/convoy.yaml", "--out", str(run), "--duration", "4",
+                 "--quiet").returncode == 0
+    before = (run / "metrics.json").read_text()
+    for command in (["run", "scenarios/convoy.yaml", "--duration", "1"], ["thesis"],
+                    ["sweep", "scenarios/convoy.yaml", "--set", "seed=1"]):
+        res = fleet(*command, "--out", str(run), "--quiet")
+        assert res.returncode == 2 and "not empty" in res.stderr and "--force" in res.stderr
+    assert (run / "metrics.json").read_text() == before  # nothing was touched
+    res = fleet("run", "scenarios/convoy.yaml", "--out", str(run), "--duration", "1", "--quiet",
+                "--force")
+    assert res.returncode == 0, res.stderr
+    assert json.loads((run / "metrics.json").read_text())["duration_s"] == 1.0
+
+
+def test_serve_on_a_busy_port_names_it_and_the_option_and_leaves_no_folder(tmp_path):
+    import socket
+
+    from serving import free_tcp_base, free_udp_port
+
+    base = free_tcp_base(4)
+    out = tmp_path / "run"
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", base + 10))  # vessel 1's TCP port
+        busy.listen()
+        res = fleet("serve", "scenarios/serve.yaml", "--tcp-base-port", str(base),
+                    "--duration", "1", "--out", str(out), "--gcs", f"127.0.0.1:{free_udp_port()}")
+    assert res.returncode == 2
+    assert res.stderr.strip() == (f"fleet serve: TCP port 127.0.0.1:{base + 10} (vessel 1) is "
+                                  "in use; move it with --tcp-base-port N, or --no-tcp")
+    assert not out.exists()
+
+    udp_base = free_udp_port()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
+        try:
+            busy.bind(("127.0.0.1", udp_base + 2))
+        except OSError:
+            pytest.skip("the port above a free one is taken")
+        res = fleet("serve", "scenarios/serve.yaml", "--no-tcp", "--udp-base-port",
+                    str(udp_base), "--duration", "1", "--out", str(out))
+    assert res.returncode == 2
+    assert f"UDP port 127.0.0.1:{udp_base + 2} (vessel 2) is in use; move it with " \
+        "--udp-base-port N" in res.stderr
+    assert not out.exists()
+
+
+def test_serve_sends_to_a_gcs_named_localhost_from_the_udp_ports_asked_for(tmp_path):
+    import socket
+
+    from serving import free_udp_port
+
+    gcs, udp_base = free_udp_port(), free_udp_port()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.bind(("127.0.0.1", gcs))
+        sock.settimeout(0.5)
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "fleet.cli", "serve", "scenarios/serve.yaml", "--gcs",
+             f"localhost:{gcs}", "--no-tcp", "--udp-base-port", str(udp_base), "--duration",
+             "3", "--out", str(tmp_path / "run")], cwd=ROOT, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, text=True)
+        try:
+            senders = set()
+            deadline = time.monotonic() + 120
+            while len(senders) < 4 and time.monotonic() < deadline and proc.poll() is None:
+                try:
+                    senders.add(sock.recvfrom(4096)[1])
+                except TimeoutError:
+                    continue
+            out, _ = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+    assert senders == {("127.0.0.1", udp_base + i) for i in range(4)}, out
+    assert proc.returncode == 0, out
+    assert f"udp localhost:{gcs} from 127.0.0.1:{udp_base}" in out and "tcp " not in out
+    assert (tmp_path / "run" / "plots" / "tracks.png").exists()  # fleet run's files, all
+
+
+def test_the_first_run_says_it_is_compiling_and_later_runs_do_not(tmp_path):
+    import os
+
+    empty_cache = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")}
+    proc = subprocess.Popen([sys.executable, "-m", "fleet.cli", "run", "scenarios/convoy.yaml",
+                             "--out", str(tmp_path / "first"), "--quiet"], cwd=ROOT,
+                            env=empty_cache, stderr=subprocess.PIPE, text=True)
+    try:
+        first_line = proc.stderr.readline()  # said before compiling starts: stop it there
+    finally:
+        proc.kill()
+        proc.communicate()
+    assert first_line == "fleet: compiling kernels, first run only (a minute or two)\n"
+    for later in ("warm", "later"):  # the first of them may be the suite's first run
+        res = fleet("run", "scenarios/convoy.yaml", "--out", str(tmp_path / later),
+                    "--duration", "1", "--quiet")
+    assert res.returncode == 0 and res.stderr == ""

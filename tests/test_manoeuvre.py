@@ -90,5 +90,5 @@ def test_one_type_and_a_bad_type(tmp_path):
                           "rescuerunner", "--out", str(a_file)],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2, bad.stderr
-    assert bad.stderr.startswith(f"fleet manoeuvre: cannot write {a_file}")
+    assert bad.stderr.startswith(f"fleet manoeuvre: --out {a_file}: exists and is not a folder")
     assert "Traceback" not in bad.stderr

@@ -214,15 +214,14 @@ def test_two_point_sweep_on_a_local_cluster(tmp_path):
     path.write_text(FOLLOW.format(seed=3, loss=0, outages=[]).replace("duration: 120",
                                                                      "duration: 20"))
     rows = run_sweep(path, [parse_set("links.radio.drop_pct=0,50"),
-                            parse_set("vessels.rr.autopilot.r_a_m=10,-1")], 1,
+                            parse_set("vessels.rr.autopilot.r_a_m=10,12")], 1,
                      tmp_path / "out", progress=False)
     table = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
     assert len(table) == len(rows) == 4
     ok = [r for r in table if r["status"] == "completed"]
-    bad = [r for r in table if r["status"] == "failed"]
-    assert len(ok) == 2 and len(bad) == 2  # r_a_m = -1 is invalid: recorded, not fatal
-    assert all("r_a_m" in r["error"] for r in bad)
-    assert {r["set.links.radio.drop_pct"] for r in ok} == {0, 50}
+    assert len(ok) == 4
+    assert [(r["set.links.radio.drop_pct"], r["set.vessels.rr.autopilot.r_a_m"]) for r in ok] \
+        == [(0, 10), (0, 12), (50, 10), (50, 12)]  # in grid order
     assert all(r["seed"] == 3 and "vessels.rr.mean_follow_distance_m" in r for r in ok)
     loss = {r["set.links.radio.drop_pct"]: r["links.rr.loss_pct"] for r in ok}
     assert loss[0] == 0.0 and loss[50] > 30.0

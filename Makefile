@@ -3,7 +3,11 @@ SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+RUNTIME := $(VENV)/.runtime
 STAMP := $(VENV)/.installed
+# pip without .pyc compilation of every installed file (Python writes them as modules are
+# imported: a third of the size) and without setuptools' editable-install warning box.
+PIP := PYTHONWARNINGS=ignore $(BIN)/pip install --quiet --no-compile --disable-pip-version-check
 FW := build/firmware
 FUZZ_SECONDS ?= 20
 # Debian packages of the firmware builds (docs/firmware.md); cmake and ninja come with the machine.
@@ -14,27 +18,37 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 .PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz \
 	sketches docs
 
-$(STAMP): pyproject.toml
+# What running needs (make demo: about 620 MB), then the test extras on top (MAVProxy and
+# MAVSDK, the real GCS clients of the MAVLink tests, bring most of the rest).
+$(RUNTIME): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(PIP) -e .
+	touch $(RUNTIME)
+
+$(STAMP): $(RUNTIME)
+	$(PIP) -e '.[dev]'
 	touch $(STAMP)
 
 setup: $(STAMP)
 
-demo: $(STAMP)
+demo: $(RUNTIME)
 	$(BIN)/fleet run scenarios/convoy.yaml
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
 
-# Installs the firmware's Debian packages once (apt-get; sudo when not root).
+# Installs those of the firmware's Debian packages that are missing, and nothing else (no
+# upgrade of what is installed: --no-upgrade); apt's words go to build/apt.log.
 firmware-deps:
-	@dpkg -s $(FIRMWARE_DEBS) >/dev/null 2>&1 || { \
-	  $(SUDO) apt-get update -qq && \
-	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends \
-	    $(FIRMWARE_DEBS); }
+	@missing=$$(for p in $(FIRMWARE_DEBS); do \
+	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' \
+	    || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  mkdir -p build; echo "firmware-deps: apt-get install" $$missing "(log: build/apt.log)"; \
+	  { $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install \
+	    -y -qq --no-install-recommends --no-upgrade $$missing; } >build/apt.log 2>&1 \
+	  || { tail -20 build/apt.log; exit 1; }; fi
 
 # Host (GoogleTest, SITL, simavr bridge), AVR (rescuerunner.elf, egoboat.elf) and fuzzers.
 firmware: firmware-deps
@@ -77,7 +91,7 @@ test: lint firmware-test fuzz
 	NUMBA_BOUNDSCHECK=1 $(BIN)/python -m pytest -m boundscheck
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -m reference
 
-thesis: $(STAMP)
+thesis: $(RUNTIME)
 	$(BIN)/fleet thesis
 
 # docs/tables.md from the tables' declarations (a test checks it is current).
@@ -85,7 +99,7 @@ docs: $(STAMP)
 	$(BIN)/python -m fleet.tables_doc > docs/tables.md
 	$(BIN)/python -m fleet.manoeuvre docs/vessels.md
 
-bench: $(STAMP)
+bench: $(RUNTIME)
 	$(BIN)/python bench/world_scaling.py
 
 clean:

@@ -18,6 +18,9 @@ add_library(arduino_core STATIC ${CORE_C} ${CORE_CXX} ${ARDUINO_CORE}/wiring_pul
   ${ARDUINO_AVR}/libraries/Wire/src/utility/twi.c)
 target_include_directories(arduino_core PUBLIC ${ARDUINO_CORE} ${ARDUINO_AVR}/variants/mega
   ${ARDUINO_AVR}/libraries/SPI/src ${ARDUINO_AVR}/libraries/Wire/src)
+# Debian's core is not ours to fix (new.cpp's unused parameters, twi.c's empty declarations):
+# its warnings are off; our sources keep -Wall -Wextra.
+target_compile_options(arduino_core PRIVATE -w)
 
 foreach(board rescuerunner egoboat)
   add_executable(${board} ${board}/${board}.cpp avr/arduino_hardware.cpp avr/transport.cpp

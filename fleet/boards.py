@@ -204,6 +204,9 @@ class ModelBoards:
 
 
 # -- the firmware -----------------------------------------------------------------------------
+ANSWER_WINDOW_S = 0.1  # far longer than the AVR takes to answer (UART frame + a loop pass)
+
+
 class FirmwareBoards:
     """The real firmware: a process per board, driven through fleet.firmware.FirmwareBoard."""
 
@@ -230,19 +233,24 @@ class FirmwareBoards:
             raise
         self.pins = BoardPin.zeros(len(roles), dtype=np.int64)
         self.due_t = np.zeros(len(roles))
+        # An AVR board handed a datagram steps every world step until it answers (or for
+        # ANSWER_WINDOW_S), and answers its last sender.
+        self.awaiting_until = np.full(len(roles), -np.inf)
+        self.asker = np.zeros(len(roles), dtype=np.int64)
         self.events: list[tuple[float, str, int, dict]] = []
 
     def exchange(self, t: float, net: SimNetwork, controller: Controller, world: World,
                  command: np.ndarray) -> None:
         self._deliver(t, net, controller.tables, world.prop.ir_pulses)
-        self._step(t, world.plant, world.prop.ir_pulses)
+        self._step(t, net, world.plant, world.prop.ir_pulses)
         controller_tick(controller.tables, controller.autopilot.tables, net.tables,
                         self.radio.tables, t)
         wire(self.pins, self.outputs, command)
 
     def _deliver(self, t: float, net: SimNetwork, controller_tables,
                  ir_pulses: np.ndarray) -> None:
-        """Each datagram due, at its delivery time: the processes answer at once."""
+        """Each datagram due, at its delivery time; what a board answers goes back at once
+        (the SITL), or from the step in which the board has run far enough to (the AVR)."""
         tables = net.tables
         while (slot := net_pop(tables, t)) >= 0:
             src, dst, n = tables.q_int[slot, QueueInt.SRC:].tolist()
@@ -253,19 +261,25 @@ class FirmwareBoards:
                 net_release(tables, slot)
                 continue
             k = dst - 1
-            reply = self.boards[k].handle(at, payload[:n].tobytes(),
-                                          int(ir_pulses[self.vessels[k]]))
+            answers = self.boards[k].handle(at, payload[:n].tobytes(),
+                                            int(ir_pulses[self.vessels[k]]))
             net_release(tables, slot)
             self._read_pins(k)
+            self.asker[k] = src
+            self._send(net, at, k, answers)
+            if not answers and not self.boards[k].answers_at_once:
+                self.awaiting_until[k] = at + ANSWER_WINDOW_S
             self.due_t[k] = self.boards[k].next_due_t()
-            if reply is not None:
-                net_send(tables, self.radio.tables, at, dst, src,
-                         np.frombuffer(reply, dtype=np.uint8), len(reply))
 
-    def _step(self, t: float, plant, ir_pulses: np.ndarray) -> None:
+    def _send(self, net: SimNetwork, t: float, k: int, answers: list[bytes]) -> None:
+        for a in answers:
+            net_send(net.tables, self.radio.tables, t, k + 1, int(self.asker[k]),
+                     np.frombuffer(a, dtype=np.uint8), len(a))
+
+    def _step(self, t: float, net: SimNetwork, plant, ir_pulses: np.ndarray) -> None:
         eta, world_vel = plant.eta, plant.world_vel
         truth = np.zeros(len(Truth))
-        due = np.flatnonzero(self.due_t <= t + 1e-9)
+        due = np.flatnonzero((self.due_t <= t + 1e-9) | (self.awaiting_until >= t))
         idx = self.vessels[due]
         lat, lon = self.origin.to_geodetic(eta[idx, 0], eta[idx, 1])
         cog = np.arctan2(world_vel[idx, 1], world_vel[idx, 0])
@@ -273,9 +287,12 @@ class FirmwareBoards:
         for j, (k, i) in enumerate(zip(due.tolist(), idx.tolist(), strict=True)):
             b = self.boards[k]
             imu_truth(eta, plant.nu, plant.nu_dot, plant.vert, plant.heave_acc, i, truth)
-            b.step(t, float(lat[j]), float(lon[j]), float(sog[j]), float(cog[j]), truth,
-                   int(ir_pulses[i]))
+            answers = b.step(t, float(lat[j]), float(lon[j]), float(sog[j]), float(cog[j]),
+                             truth, int(ir_pulses[i]))
             self._read_pins(k)
+            self._send(net, t, k, answers)
+            if answers:
+                self.awaiting_until[k] = -np.inf
             self.due_t[k] = b.next_due_t()
             self.events += [(et, kind, k, f) for et, kind, f in b.events]
             b.events.clear()

@@ -74,10 +74,11 @@ def empty_again(out: Path, made: bool) -> None:
 
 
 def say_if_compiling() -> None:
-    """The first run's wait explained (numba compiles every kernel once per source)."""
-    from links.compiled import first_run
+    """The first run's wait explained: numba compiles the kernels once per source, and the
+    world's step (fleet/world.py), which every command here steps, is one of them."""
+    from links.compiled import is_cached
 
-    if first_run():
+    if not is_cached("world._physics"):
         print("fleet: compiling kernels, first run only (a minute or two)", file=sys.stderr,
               flush=True)
 
@@ -111,11 +112,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         update["duration"] = args.duration
     sc = _with_firmware(sc.model_copy(update=update), args.firmware)
-    out, _ = out_folder(args.out, sc.name, args.force)
+    out, made = out_folder(args.out, sc.name, args.force)
     say_if_compiling()
     try:
         result = run_scenario(sc, out, progress=not args.quiet)
-    except FirmwareError as exc:
+    except (ScenarioError, FirmwareError) as exc:  # found as the run was built: it never ran
+        empty_again(out, made)
+        if isinstance(exc, ScenarioError):
+            raise
         print(f"fleet run: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if result.status == "interrupted":
@@ -214,10 +218,12 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from fleet.calibrate import calibrate_scenario
 
     sc = load_scenario(args.scenario)
-    out, _ = out_folder(args.out, f"calibrate-{sc.name}", args.force)
-    say_if_compiling()
+    out, made = out_folder(args.out, f"calibrate-{sc.name}", args.force)
     try:
         doc = calibrate_scenario(sc, out, args.vessel, args.method)
+    except ScenarioError:
+        empty_again(out, made)
+        raise
     except OSError as exc:
         print(f"fleet calibrate: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -164,6 +164,7 @@ class FirmwareBoard:
                  calibration: Calibration | None = None):
         """calibration: what its EEPROM holds (none: erased, an uncalibrated stick)."""
         self.role = role
+        self.answers_at_once = kind == "sitl"  # in the pass of its T; the AVR runs on first
         eeprom = calibration.eeprom() if calibration is not None and role == "rr" else b""
         self.fw = FirmwareProcess(kind, role, round(1000 * failsafe_timeout_s), eeprom)
         self.sensors = sensors
@@ -175,10 +176,11 @@ class FirmwareBoard:
         self.gps_status = FIX_OK
 
     def step(self, t, lat_deg, lon_deg, sog_mps, cog_rad, truth: np.ndarray,
-             ir_pulses: int = 0) -> None:
+             ir_pulses: int = 0) -> list[bytes]:
         """Advance to t: the sentences of a new fix, the stick's registers when it is read,
         the handlebar's IR pulses since the last step (ir_pulses counts them since
-        power-up), the clock."""
+        power-up), the clock. Returns the answers the firmware sent on the way (the AVR's to
+        a datagram it had not finished with at its handle)."""
         lines = []
         fix, sample = self.sensors.step(t, lat_deg, lon_deg, sog_mps, cog_rad, truth)
         if fix:
@@ -193,6 +195,7 @@ class FirmwareBoard:
         lines += [*self._pulses(ir_pulses), f"T {self.fw.clock_ms(t)}"]
         self._outputs(t, self.fw.command(lines))
         self.next_tick_t = t + self.TICK_S
+        return self.fw.replies()
 
     def _outputs(self, t: float, out: dict[str, str]) -> None:
         was, self.out = self.out, out
@@ -213,14 +216,15 @@ class FirmwareBoard:
         fresh, self.pulses_fed = ir_pulses - self.pulses_fed, ir_pulses
         return [f"P {fresh}"]
 
-    def handle(self, t: float, datagram: bytes, ir_pulses: int | None = None) -> bytes | None:
-        """The answer to a datagram at t; the pulses are counted before it is read, as the
-        firmware's loop counts them first."""
+    def handle(self, t: float, datagram: bytes, ir_pulses: int | None = None) -> list[bytes]:
+        """A datagram arriving at t, and the answers the firmware has sent by then; the
+        pulses are counted before it is read, as the firmware's loop counts them first. The
+        SITL answers in the pass at t; the AVR image has to run on first (its UART and its
+        loop take real cycles), so its answer comes out of a later step."""
         self.fw.send(datagram)
         self._outputs(t, self.fw.command([*self._pulses(ir_pulses),
                                           f"T {self.fw.clock_ms(t)}"]))
-        replies = self.fw.replies()
-        return replies[-1] if replies else None
+        return self.fw.replies()
 
     def next_due_t(self) -> float:
         return min(self.sensors.next_due_t, self.next_tick_t)

@@ -43,7 +43,6 @@ import numba
 PACKAGES = ("vessels", "fleet", "links")
 PARALLEL_MIN_VESSELS = 256
 _thread_cap: int | None = None
-_cache_empty_at_start: bool | None = None
 
 
 LEAVES_COUNT_REFERENCES = os.environ.get("FLEET_NUMBA_NRT") == "1"
@@ -73,17 +72,14 @@ def configure_cache() -> None:
     digest.update(f"{LEAVES_COUNT_REFERENCES} {numba.config.BOUNDSCHECK}".encode())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     numba.config.CACHE_DIR = str(base / "fleet-numba" / digest.hexdigest()[:16])
-    global _cache_empty_at_start
-    if _cache_empty_at_start is None:  # before the first import compiles a kernel into it
-        folder = Path(numba.config.CACHE_DIR)
-        _cache_empty_at_start = not numba.config.DISABLE_JIT and not (
-            folder.is_dir() and next(folder.rglob("*.nbi"), None) is not None)
 
 
-def first_run() -> bool:
-    """Whether this process found the cache empty for this source (nothing compiled yet: the
-    first run compiles every kernel, a minute or two; the reference tier compiles nothing)."""
-    return bool(_cache_empty_at_start)
+def is_cached(kernel: str) -> bool:
+    """Whether numba's cache for this source holds kernel ("module.function", e.g.
+    "world._physics"); True when nothing compiles (the reference tier)."""
+    if numba.config.DISABLE_JIT:
+        return True
+    return next(Path(numba.config.CACHE_DIR).rglob(f"{kernel}-*.nbi"), None) is not None
 
 
 def cap_threads(n: int) -> None:

@@ -44,7 +44,7 @@ def run(tmp_path, firmware, duration=None):
     sc = sc.model_copy(update={"links": sc.links.model_copy(update={"onboard": onboard})})
     result = run_scenario(sc, tmp_path / firmware, duration=duration, plots=False)
     assert result.status == "completed", result.error
-    return result.metrics["vessels"], tmp_path / firmware
+    return result.metrics["vessels"] | {"link": result.metrics["links"][0]}, tmp_path / firmware
 
 
 @needs_firmware
@@ -81,6 +81,10 @@ def test_the_avr_image_under_simavr_takes_the_boat_out_of_the_harbour(tmp_path):
     assert avr["rr"]["waypoints_reached"] >= 3 and avr["rr"]["waypoints_missed"] == 0
     assert avr["rr"]["mean_follow_distance_m"] == pytest.approx(
         python["rr"]["mean_follow_distance_m"], abs=3.0)
+    # The AVR answers once it has taken the datagram off its UART and through a loop pass,
+    # in a later world step (20 ms): not when the next datagram comes (66.8 ms, once).
+    assert python["link"]["rtt_mean_ms"] < avr["link"]["rtt_mean_ms"] < \
+        python["link"]["rtt_mean_ms"] + 2 * 20.0
 
 
 @needs_firmware

@@ -85,7 +85,10 @@ def drive(board, seconds: float, events_of=lambda b: b.events):
         north_m = 5.0 * t
         board.step(t, 57.0 + north_m / M_PER_DEG, 11.0, 5.0, 0.0, at_rest(0.0))
         if k % 5 == 0:
-            out.append(board.handle(t, b"RR_getData"))
+            answer = board.handle(t, b"RR_getData")
+            if isinstance(board, FirmwareBoard):  # the SITL: one answer, in the same pass
+                (answer,) = answer
+            out.append(answer)
     return out
 
 

@@ -111,6 +111,7 @@ def test_fleet_calibrate_writes_what_a_run_reads(tmp_path, capsys):
         assert digest(a / name) == digest(b / name)
     assert main(["calibrate", str(path), "--vessel", "eb", "--out", str(tmp_path / "x")]) == 2
     assert "not a networked Rescuerunner" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
 
 
 def test_the_ideal_loop_on_its_own_sensors_in_waves(tmp_path):

@@ -10,6 +10,7 @@ import signal
 import sys
 import time
 import typing
+from dataclasses import dataclass
 from pathlib import Path
 
 from fleet.scenario import MavlinkSettings, OnboardSettings, ScenarioError, load_scenario
@@ -44,14 +45,34 @@ class CliError(Exception):
     """Bad input found by a command: one line, exit 2."""
 
 
-def out_folder(given: str | None, default_name: str, force: bool) -> tuple[Path, bool]:
+@dataclass
+class OutFolder:
+    """A command's output folder, made ready by out_folder."""
+
+    path: Path
+    made: bool  # created by this command
+    held_files: bool  # another run's files were there (--force)
+
+    def take_back(self) -> None:
+        """Removes what a command that failed to start wrote here; a folder that held files
+        before (--force) is left as it is."""
+        if self.held_files:
+            return
+        for child in self.path.iterdir():
+            shutil.rmtree(child) if child.is_dir() else child.unlink()
+        if self.made:
+            self.path.rmdir()
+
+
+def out_folder(given: str | None, default_name: str, force: bool) -> OutFolder:
     """The command's output folder, made ready: --out or runs/NAME-TIMESTAMP. A folder that
     holds files already is refused unless force (--force: write into it, replacing files
-    of the same names). Returns (the folder, whether it was made here)."""
+    of the same names)."""
     out = Path(given) if given else default_out_dir(default_name)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not force:
+    held_files = out.is_dir() and any(out.iterdir())
+    if held_files and not force:
         raise CliError(f"--out {out}: the folder is not empty (another run's?); "
                        "give --force to write into it anyway")
     made = not out.exists()
@@ -62,15 +83,7 @@ def out_folder(given: str | None, default_name: str, force: bool) -> tuple[Path,
         probe.unlink()
     except OSError as exc:
         raise CliError(f"--out {out}: cannot write there: {exc.strerror or exc}") from None
-    return out, made
-
-
-def empty_again(out: Path, made: bool) -> None:
-    """Takes back what a command that failed to start wrote into out (empty before)."""
-    for child in out.iterdir():
-        shutil.rmtree(child) if child.is_dir() else child.unlink()
-    if made:
-        out.rmdir()
+    return OutFolder(out, made, held_files)
 
 
 def say_if_compiling() -> None:
@@ -112,12 +125,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         update["duration"] = args.duration
     sc = _with_firmware(sc.model_copy(update=update), args.firmware)
-    out, made = out_folder(args.out, sc.name, args.force)
+    folder = out_folder(args.out, sc.name, args.force)
+    out = folder.path
     say_if_compiling()
     try:
         result = run_scenario(sc, out, progress=not args.quiet)
     except (ScenarioError, FirmwareError) as exc:  # found as the run was built: it never ran
-        empty_again(out, made)
+        folder.take_back()
         if isinstance(exc, ScenarioError):
             raise
         print(f"fleet run: {exc}", file=sys.stderr)
@@ -142,12 +156,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
                                ("udp_base_port", args.udp_base_port)) if v is not None}
     if ports:
         sc = sc.model_copy(update={"mavlink": sc.mavlink.model_copy(update=ports)})
-    out, made = out_folder(args.out, sc.name, args.force)
+    folder = out_folder(args.out, sc.name, args.force)
+    out = folder.path
     say_if_compiling()
     try:
         server = Server(sc, out, args.speedup, args.gcs)
     except (OSError, ValueError, FirmwareError) as exc:
-        empty_again(out, made)
+        folder.take_back()
         print(f"fleet serve: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     gcs = args.gcs or sc.mavlink.gcs
@@ -202,7 +217,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_manoeuvre(args: argparse.Namespace) -> int:
     from fleet.manoeuvre import run_manoeuvres
 
-    out, _ = out_folder(args.out, "manoeuvre", args.force)
+    out = out_folder(args.out, "manoeuvre", args.force).path
     say_if_compiling()
     try:
         results = run_manoeuvres(out, [args.vessel] if args.vessel else None)
@@ -218,11 +233,12 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from fleet.calibrate import calibrate_scenario
 
     sc = load_scenario(args.scenario)
-    out, made = out_folder(args.out, f"calibrate-{sc.name}", args.force)
+    folder = out_folder(args.out, f"calibrate-{sc.name}", args.force)
+    out = folder.path
     try:
         doc = calibrate_scenario(sc, out, args.vessel, args.method)
     except ScenarioError:
-        empty_again(out, made)
+        folder.take_back()
         raise
     except OSError as exc:
         print(f"fleet calibrate: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
@@ -248,7 +264,7 @@ def cmd_thesis(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return EXIT_BAD_INPUT
         overrides[o.path] = o.values[0]
-    out, _ = out_folder(args.out, "thesis", args.force)
+    out = out_folder(args.out, "thesis", args.force).path
     say_if_compiling()
     rows = run_thesis(out, progress=not args.quiet, overrides=overrides)
     print(f"{len(rows)} thesis tests: {out / 'table.csv'}, {out / 'report.md'}")
@@ -264,13 +280,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"fleet sweep: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     load_scenario(args.scenario)  # a bad scenario is named before a folder is made
-    out, made = out_folder(args.out, f"sweep-{Path(args.scenario).stem}", args.force)
+    folder = out_folder(args.out, f"sweep-{Path(args.scenario).stem}", args.force)
+    out = folder.path
     say_if_compiling()
     try:
         rows = run_sweep(Path(args.scenario), overrides, args.repeats, out, args.scheduler,
                          args.workers, progress=not args.quiet)
     except SweepError as exc:
-        empty_again(out, made)
+        folder.take_back()
         print(f"fleet sweep: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     failed = [r for r in rows if r.get("status") != "completed"]

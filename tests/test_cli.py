@@ -174,6 +174,17 @@ def test_serve_on_a_busy_port_names_it_and_the_option_and_leaves_no_folder(tmp_p
         "--udp-base-port N" in res.stderr
     assert not out.exists()
 
+    out.mkdir()  # another run's folder, written into with --force: a failed start keeps it
+    (out / "metrics.json").write_text("theirs")
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", base))
+        busy.listen()
+        res = fleet("serve", "scenarios/serve.yaml", "--tcp-base-port", str(base), "--force",
+                    "--duration", "1", "--out", str(out), "--gcs", f"127.0.0.1:{free_udp_port()}")
+    assert res.returncode == 2 and "is in use" in res.stderr
+    assert [p.name for p in out.iterdir()] == ["metrics.json"]
+    assert (out / "metrics.json").read_text() == "theirs"
+
 
 def test_serve_sends_to_a_gcs_named_localhost_from_the_udp_ports_asked_for(tmp_path):
     import socket

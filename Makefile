@@ -34,9 +34,14 @@ setup: $(STAMP)
 demo: $(RUNTIME)
 	$(BIN)/fleet run scenarios/convoy.yaml
 
+# $(call quietly,WHAT,LOG,COMMANDS): one line on the console, the commands' output in LOG;
+# their warnings are shown, and the log's end if they fail.
+quietly = @echo "$(1) (log: $(2))"; mkdir -p $(dir $(2)); { $(3); } >$(2) 2>&1 \
+	|| { tail -40 $(2); exit 1; }; grep -h 'warning:' $(2) || true
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/lint-imports
+	$(call quietly,lint-imports: the layers' contract,build/lint-imports.log,$(BIN)/lint-imports)
 
 # Installs those of the firmware's Debian packages that are missing, and nothing else (no
 # upgrade of what is installed: --no-upgrade); apt's words go to build/apt.log.
@@ -52,14 +57,15 @@ firmware-deps:
 
 # Host (GoogleTest, SITL, simavr bridge), AVR (rescuerunner.elf, egoboat.elf) and fuzzers.
 firmware: firmware-deps
-	cmake -S firmware -B $(FW)/host -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-	cmake --build $(FW)/host
-	cmake -S firmware -B $(FW)/avr -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/avr-gcc.cmake \
-	  -DCMAKE_BUILD_TYPE=MinSizeRel >/dev/null
-	cmake --build $(FW)/avr
-	CC=clang CXX=clang++ cmake -S firmware -B $(FW)/fuzz -G Ninja -DFLEET_FUZZ=ON >/dev/null
-	cmake --build $(FW)/fuzz
-	avr-size -C --mcu=atmega2560 $(FW)/avr/rescuerunner.elf $(FW)/avr/egoboat.elf
+	$(call quietly,firmware: host build,$(FW)/host.log,cmake -S firmware -B $(FW)/host \
+	  -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo && cmake --build $(FW)/host)
+	$(call quietly,firmware: AVR build,$(FW)/avr.log,cmake -S firmware -B $(FW)/avr -G Ninja \
+	  -DCMAKE_TOOLCHAIN_FILE=cmake/avr-gcc.cmake -DCMAKE_BUILD_TYPE=MinSizeRel \
+	  && cmake --build $(FW)/avr)
+	$(call quietly,firmware: fuzzers,$(FW)/fuzz.log,CC=clang CXX=clang++ cmake -S firmware \
+	  -B $(FW)/fuzz -G Ninja -DFLEET_FUZZ=ON && cmake --build $(FW)/fuzz)
+	@for b in rescuerunner egoboat; do echo "firmware: $$b.elf" $$(avr-size -C \
+	  --mcu=atmega2560 $(FW)/avr/$$b.elf | grep -E '^(Program|Data):' | tr -s ' '); done
 
 # Arduino IDE sketch folders (build/firmware/sketches/NAME/NAME.ino + src/), for building the
 # WiFiUDP / EthernetUDP variants where the IDE has those libraries (docs/firmware.md).

@@ -89,9 +89,10 @@ def out_folder(given: str | None, default_name: str, force: bool) -> OutFolder:
 def say_if_compiling() -> None:
     """The first run's wait explained: numba compiles the kernels once per source, and the
     world's step (fleet/world.py), which every command here steps, is one of them."""
+    from fleet.world import _physics
     from links.compiled import is_cached
 
-    if not is_cached("world._physics"):
+    if not is_cached(_physics):
         print("fleet: compiling kernels, first run only (a minute or two)", file=sys.stderr,
               flush=True)
 

@@ -74,12 +74,18 @@ def configure_cache() -> None:
     numba.config.CACHE_DIR = str(base / "fleet-numba" / digest.hexdigest()[:16])
 
 
-def is_cached(kernel: str) -> bool:
-    """Whether numba's cache for this source holds kernel ("module.function", e.g.
-    "world._physics"); True when nothing compiles (the reference tier)."""
+def is_cached(kernel) -> bool:
+    """Whether numba will load the compiled kernel (a cached njit function) from its cache
+    rather than compile it: an index saved from this very source file (numba keys it on the
+    file's folder and modification stamp, so a fresh clone compiles anew). True when
+    nothing compiles (the reference tier), or when this numba keeps its cache otherwise
+    (the index is numba's private API: better silent than wrong)."""
     if numba.config.DISABLE_JIT:
         return True
-    return next(Path(numba.config.CACHE_DIR).rglob(f"{kernel}-*.nbi"), None) is not None
+    try:
+        return bool(kernel._cache._cache_file._load_index())
+    except AttributeError:
+        return True
 
 
 def cap_threads(n: int) -> None:

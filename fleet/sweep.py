@@ -183,6 +183,12 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
                 raise SweepError(f"--scheduler {scheduler}: no Dask scheduler answered "
                                  f"there within {SCHEDULER_TIMEOUT_S} s") from None
             with client:
+                try:
+                    client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
+                except TimeoutError:
+                    raise SweepError(f"--scheduler {scheduler}: no worker joined it within "
+                                     f"{WORKERS_TIMEOUT_S} s (start some with `dask worker "
+                                     f"{scheduler}`)") from None
                 futures = {client.submit(run_one, text, ov, seed, pure=False): k
                            for k, (ov, seed) in enumerate(jobs)}
                 for fut in tqdm(as_completed(futures), total=len(futures),
@@ -214,6 +220,7 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
 
 
 SCHEDULER_TIMEOUT_S = 5
+WORKERS_TIMEOUT_S = 30
 
 
 @contextmanager

@@ -106,3 +106,26 @@ def test_ctrl_c_mid_sweep_keeps_every_finished_run_and_shows_only_fleets_words(t
     assert len(done) >= seen
     assert {r["status"] for r in rows} == {"completed", "cancelled"}
     assert all(r["vessels.rr.mean_speed_mps"] > 0 for r in done)
+
+
+def test_a_sweep_on_a_running_scheduler_and_on_one_without_workers(tmp_path):
+    from distributed import LocalCluster
+
+    path = short(tmp_path)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        res = sweep(str(path), "--set", f"{SPEED}=0,1", "--scheduler",
+                    cluster.scheduler_address, "--out", str(tmp_path / "out"))
+        assert res.returncode == 0, res.stderr
+        rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
+        assert [r["status"] for r in rows] == ["completed", "completed"]
+    with LocalCluster(n_workers=0, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as idle:
+        t0 = time.monotonic()
+        res = sweep(str(path), "--scheduler", idle.scheduler_address, "--out",
+                    str(tmp_path / "idle"))
+        assert time.monotonic() - t0 < 120
+    assert res.returncode == 2
+    assert res.stderr.startswith(f"fleet sweep: --scheduler {idle.scheduler_address}: no "
+                                 "worker joined it within 30 s")
+    assert not (tmp_path / "idle").exists()

@@ -293,9 +293,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     failed = [r for r in rows if r.get("status") != "completed"]
     for r in failed[:SWEEP_FAILURES_SHOWN]:
-        point = " ".join(f"{k[4:]}={v}" for k, v in r.items() if k.startswith("set."))
-        first = str(r.get("error") or "").splitlines()[0] if r.get("error") else ""
-        print(f"failed: {point} seed={r['seed']}: {first}".replace("  ", " "), file=sys.stderr)
+        point = [f"{k[4:]}={v}" for k, v in r.items() if k.startswith("set.")]
+        first = (str(r.get("error") or "").splitlines() or [""])[0]
+        point.append(f"seed={r['seed']}")
+        print(f"failed: {' '.join(point)}: {first}", file=sys.stderr)
     if len(failed) > SWEEP_FAILURES_SHOWN:
         print(f"... and {len(failed) - SWEEP_FAILURES_SHOWN} more failed runs "
               "(results.parquet has every error)", file=sys.stderr)
@@ -397,6 +398,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="override a field of every test, e.g. vessels.rr.autopilot.state="
                     "estimated (repeatable)")
     th.set_defaults(func=cmd_thesis)
+    for sp in sub.choices.values():
+        sp.set_defaults(subparser=sp)
     return p
 
 
@@ -404,9 +407,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args, unknown = parser.parse_known_args(argv)
     if unknown:  # told by the subcommand, with its usage, not by fleet's
-        subparsers = next(a for a in parser._actions
-                          if isinstance(a, argparse._SubParsersAction))
-        subparsers.choices[args.command].error(f"unrecognized arguments: {' '.join(unknown)}")
+        args.subparser.error(f"unrecognized arguments: {' '.join(unknown)}")
     # Ctrl-C (SIGINT) stops every command, even one started where SIGINT is ignored (a
     # background job of a non-interactive shell: a script's `fleet serve ... &`, a CI job),
     # where Python would otherwise leave it ignored and `kill -INT` would do nothing.

@@ -174,13 +174,15 @@ def axis_label(name: str) -> str:
     return f"{'.'.join(owner)}: {text}" if owner else text
 
 
-def plot_sweep(out_dir: Path, rows: list[dict], paths: list[str], metrics: list[str]) -> None:
-    """A sweep's plots/: each metric against the first numeric override (the mean over the
-    seeds of each value, with error bars of one standard deviation), or, with none, its
-    distribution over the seeds."""
+def plot_sweep(out_dir: Path, rows: list[dict], paths: list[str],
+               key_metrics: tuple[str, ...]) -> None:
+    """A sweep's plots/: each metric named in key_metrics (by its last part, for every vessel
+    and link) against the first numeric override (the mean over the seeds of each value,
+    with error bars of one standard deviation), or, with none, its distribution."""
     plots = out_dir / "plots"
     plots.mkdir(exist_ok=True)
     ok = [r for r in rows if r.get("status") == "completed"]
+    metrics = sorted({k for r in ok for k in r if k.split(".")[-1] in key_metrics})
     numeric_paths = [p for p in paths if all(isinstance(r.get(f"set.{p}"), int | float)
                                              for r in ok)]
     for metric in metrics:

@@ -282,15 +282,7 @@ class MavlinkSettings(Strict):
     @field_validator("gcs")
     @classmethod
     def _loopback_host_and_port(cls, v: str) -> str:
-        host, port = v.rsplit(":", 1)
-        if not 0 < int(port) < 65536:
-            raise ValueError(f"port out of range: {v!r}")
-        try:
-            address = socket.gethostbyname(host)
-        except OSError:
-            raise ValueError(f"no such host: {host!r}") from None
-        if not address.startswith("127."):
-            raise ValueError(f"{host!r} is {address}, not on loopback (127.x.x.x)")
+        loopback_address(v)
         return v
 
     tcp_base_port: int = Field(
@@ -379,6 +371,21 @@ def route_ned(v: VesselConfig, origin: Origin) -> np.ndarray | None:
     if v.route is None:
         return None
     return np.array([point_ned(p, origin) for p in v.route.waypoints], dtype=np.float64)
+
+
+def loopback_address(text: str) -> tuple[str, int]:
+    """HOST:PORT as a socket's peer: the host by its IPv4 address, which must be on loopback
+    (a name such as localhost is resolved), so that replies from it match; ValueError else."""
+    host, port = text.rsplit(":", 1)
+    if not 0 < int(port) < 65536:
+        raise ValueError(f"port out of range: {text!r}")
+    try:
+        address = socket.gethostbyname(host)
+    except OSError:
+        raise ValueError(f"no such host: {host!r}") from None
+    if not address.startswith("127."):
+        raise ValueError(f"{host!r} is {address}, not on loopback (127.x.x.x)")
+    return address, int(port)
 
 
 def mavlink_sysids(vessels: list[VesselConfig]) -> list[int]:

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from fleet.autopilot.tables import ApMode
 from fleet.run import Run, RunResult, write_plots
-from fleet.scenario import Scenario, mavlink_sysids, route_ned
+from fleet.scenario import Scenario, loopback_address, mavlink_sysids, route_ned
 from fleet.vehicles import ControllerLink, DirectVehicle, Row, RowNavigator
 from links.bridge import Bridge
 from links.mavlink import Endpoint, Mode, passphrase_key
@@ -50,13 +50,6 @@ def _bind(sock: socket.socket, port: int, kind: str, vessel: int, option: str) -
             raise PortInUse(f"{kind} port 127.0.0.1:{port} (vessel {vessel}) is in use; "
                             f"move it with {option}") from None
         raise
-
-
-def gcs_address(text: str) -> tuple[str, int]:
-    """HOST:PORT as the sockets' peer: a host name by its loopback IPv4 address (the
-    scenario's rule has checked it resolves to one), so that replies match it."""
-    host, port = text.rsplit(":", 1)
-    return socket.gethostbyname(host), int(port)
 
 
 class Transports:
@@ -185,7 +178,7 @@ class Server:
         key = passphrase_key(sc.mavlink.signing_passphrase) \
             if sc.mavlink.signing_passphrase else None
         # The sockets first: a port in use ends the start before the run folder is written.
-        self.transports = Transports(len(self.sysids), gcs_address(gcs or sc.mavlink.gcs),
+        self.transports = Transports(len(self.sysids), loopback_address(gcs or sc.mavlink.gcs),
                                      sc.mavlink.tcp_base_port, sc.mavlink.udp_base_port)
         try:
             self.run = Run(sc, out_dir, serving=True)

@@ -116,7 +116,7 @@ def run_one(text: str, overrides: dict, seed: int) -> dict:
     from fleet.scenario import ScenarioError
 
     cap_threads(1)
-    row = {**{f"set.{k}": v for k, v in overrides.items()}, "seed": seed}
+    row = _row(overrides, seed)
     try:
         result = run_scenario(overridden(text, overrides, "<sweep>", seed), None)
     except (ScenarioError, SweepError) as exc:
@@ -146,9 +146,13 @@ def check_grid(text: str, overrides: list[Override], filename: str) -> None:
             raise SweepError(f"{sets}: {'; '.join(problems)}") from None
 
 
+def _row(overrides: dict, seed: int) -> dict:
+    """A results row's head: the run's overrides as `set.PATH` and its seed."""
+    return {**{f"set.{p}": v for p, v in overrides.items()}, "seed": seed}
+
+
 def _unfinished(ov: dict, seed: int, status: str, error: str) -> dict:
-    return {**{f"set.{p}": v for p, v in ov.items()}, "seed": seed, "status": status,
-            "error": error}
+    return _row(ov, seed) | {"status": status, "error": error}
 
 
 def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_dir: Path,
@@ -168,7 +172,7 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
     out_dir.mkdir(parents=True, exist_ok=True)
     results = out_dir / "results.parquet"
     rows: list[dict] = [{} for _ in jobs]  # in grid order, whatever order they finish in
-    interrupted = False
+    interrupted = submitted = False
     with _dask_quiet():
         cluster = None
         if not scheduler:
@@ -191,6 +195,7 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
                                      f"{scheduler}`)") from None
                 futures = {client.submit(run_one, text, ov, seed, pure=False): k
                            for k, (ov, seed) in enumerate(jobs)}
+                submitted = True
                 for fut in tqdm(as_completed(futures), total=len(futures),
                                 disable=not progress, desc=f"sweep {base.name}", unit="run"):
                     k = futures[fut]
@@ -205,15 +210,13 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
         finally:
             rows = [r or _unfinished(*jobs[k], "cancelled", "the sweep was interrupted")
                     for k, r in enumerate(rows)]
-            if interrupted or all(r["status"] != "cancelled" for r in rows):  # else: none ran
-                write_results(results, rows)  # before the cluster's close, which may be slow
+            if submitted:  # before the cluster's close, which may be slow
+                write_results(results, rows)
             if cluster is not None:
                 cluster.close()
     from fleet.plots import plot_sweep  # matplotlib only once the runs are done
 
-    ok = [r for r in rows if r.get("status") == "completed"]
-    plot_sweep(out_dir, rows, [o.path for o in overrides],
-               sorted({k for r in ok for k in r if k.split(".")[-1] in KEY_METRICS}))
+    plot_sweep(out_dir, rows, [o.path for o in overrides], KEY_METRICS)
     if interrupted:
         raise KeyboardInterrupt
     return rows

@@ -5,8 +5,11 @@ takes the steering and the throttle (each command resent every control period un
 arrives), then every period polls RR_getData (and each tracked leader's getData, once),
 waits `reply_wait_s` for the answers and sends setNav from the autopilot of fleet.autopilot,
 run on what it received, never on the true state: positions from GPS, heading from the IMU
-(the leader's from its GPS course), and between fixes each estimate predicted to the moment
-of steering (heading and yaw rate by the Nomoto model under the handlebar it commanded).
+(the leader's from its GPS course), each boat's Kalman filter predicted to the moment of
+steering and through gaps (fleet.estimation). As its own count of missing answers rises it
+sends each period's setNav and poll in copies (so that the board's failsafe is left for real
+outages), widens the radius of acceptance and sends a handlebar that can be held until the
+next setNav is likely through (see ANSWER_AVERAGING).
 Modes (5.4):
 Manual (the rider: only polling), Semi manual (hold a heading at a speed) and auto (the
 vessel's route, or Follow me behind its leader, with breadcrumbs from the leader's GPS).
@@ -29,11 +32,14 @@ from numba import njit
 
 from fleet.autopilot.autopilot import Autopilot, VesselPlan, control_step
 from fleet.autopilot.follow import drop_breadcrumbs
-from fleet.autopilot.tuning import NOMOTO_SPEEDS, nomoto_params
+from fleet.autopilot.guidance import wrap_pi
+from fleet.autopilot.tables import ApInt, ApParam, ApState
+from fleet.autopilot.tuning import NOMOTO_SPEEDS, nomoto, nomoto_params, surge_params
 from fleet.estimation import (
     HEADING_SOURCES,
     EstimateField,
     Estimates,
+    believe_command,
     estimates,
     predict,
     take_fix,
@@ -62,6 +68,31 @@ MAX_SUBSTEP_S = 0.05  # the controller's autopilot advances a period in steps of
 QUEUE_CAPACITY = 32  # state-changing commands waiting for their ACK, per boat
 STEER_KINDS = (STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF)
 AUTO, STICKS, IDLE, OFF = range(len(STEER_KINDS))
+# Degrading gracefully as the link's loss rises, judged by the controller's own count of the
+# answers missing (BoatFloat.ANSWERED, its moving average over about 1 / ANSWER_AVERAGING
+# polls; one hop delivers with about its square root):
+ANSWER_AVERAGING = 0.05
+# - the period's setNav (and a poll) go out in up to MAX_COPIES copies spread over the period,
+#   as many as keep the chance that the failsafe timeout passes without one under
+#   FAILSAFE_CHANCE: the board's failsafe stays the last line, not a reaction to random loss;
+MAX_COPIES = 4
+FAILSAFE_CHANCE = 1e-3
+# - the radius of acceptance grows, up to twice the set one when nothing is answered;
+# - the handlebar sent is one that can be held until the next setNav is likely through: no
+#   more than turns the boat through its heading error in that time (never under
+#   HOLD_MIN_HANDLEBAR_RAD);
+HOLD_MIN_HANDLEBAR_RAD = math.radians(3.0)
+# - link-aware station keeping, on a quicker average (over about 1 / LINK_AVERAGING polls: the
+#   edge of the range comes within seconds): when more than CLOSE_IN_LOSS of the polls go
+#   unanswered the follower's distance from its leader is taken as the link's range and the
+#   station closes in to RANGE_MARGIN of it at once (0.85 and 0.7 left too little room for
+#   the swing of a leader's turn: 7 of 10 runs held at 0.7, 19 of 20 at 0.6); while fewer
+#   than OPEN_OUT_LOSS go unanswered the range is trusted OPEN_OUT_MPS further each second and
+#   the station follows.
+LINK_AVERAGING = 0.2
+CLOSE_IN_LOSS, OPEN_OUT_LOSS = 0.3, 0.05
+RANGE_MARGIN = 0.6
+OPEN_OUT_MPS = 0.2
 
 class BoatFloat(Fields):
     """Per controlled boat: timers and the last commands (one column per boat)."""
@@ -71,6 +102,17 @@ class BoatFloat(Fields):
     RTT_SUM = "s", "round trips of answered polls, summed"
     STICK_DEG = "deg", "a remote driver's handlebar"
     STICK_PCT = "%", "a remote driver's throttle"
+    ANSWERED = "-", "answers per poll, a moving average over about 1 / ANSWER_AVERAGING polls"
+    SENT_DEG = "deg", "the period's setNav: handlebar"
+    SENT_PCT = "%", "the period's setNav: throttle"
+    NEXT_COPY_T = "s", "when the next copy of the period's setNav and poll goes out"
+    COPY_SPACING = "s", "between the copies of this period's setNav"
+    R_A_SET = "m", "the radius of acceptance set (it grows with the loss)"
+    ANSWERED_NOW = "-", "answers per poll, a quick moving average (LINK_AVERAGING)"
+    DISTANCE = "m", "follow-me: the station's distance now (link-aware: between the two below)"
+    MIN_DISTANCE = "m", "link-aware station keeping: the closest station (NaN: off)"
+    MAX_DISTANCE = "m", "link-aware station keeping: the farthest station"
+    RANGE = "m", "link-aware station keeping: how far from its leader the link was last good"
 
 
 class BoatInt(Fields):
@@ -85,6 +127,7 @@ class BoatInt(Fields):
     RTT_COUNT = "-", "answered polls"
     Q_HEAD = "-", "the command queue's head"
     Q_LEN = "-", "commands waiting for their ACK"
+    COPIES_LEFT = "-", "copies of the period's setNav and poll still to go out"
     HAS_DATA = "0/1", "an answer has come"
     D_LON = "1e-7 deg", "the last answer's longitude"
     D_LAT = "1e-7 deg", "the last answer's latitude"
@@ -111,6 +154,7 @@ class CtlScalar(Fields):
     PERIOD = "s", "the control period"
     REPLY_WAIT = "s", "how long answers are awaited before steering"
     SELF_NODE = "-", "the controller's own network node"
+    FAILSAFE_S = "s", "the boards' link-loss failsafe timeout"
 
 
 # Events: rows (t, kind, boat, value).
@@ -180,7 +224,12 @@ def controller_receive(ctl, t, src, buf, n):
             bf[BoatFloat.RTT_SUM, j] += t - bf[BoatFloat.POLL_SENT_T, j]
             bi[BoatInt.RTT_COUNT, j] += 1
             bf[BoatFloat.POLL_SENT_T, j] = np.nan
-        take_fix(ctl.estimates, ctl.plane, t, bi[BoatInt.ROW, j], lon, lat, speed, heading, imu)
+        row = bi[BoatInt.ROW, j]
+        take_fix(ctl.estimates, ctl.plane, t, row, lon, lat, speed, heading, imu)
+        ctl.estimates.f[EstimateField.FAILSAFE, row] = (status & A.STATUS_FAILSAFE) != 0
+        ctl.estimates.f[EstimateField.ENGINE, row] = (status & A.STATUS_ENGINE) != 0
+        bf[BoatFloat.ANSWERED, j] = min(1.0, bf[BoatFloat.ANSWERED, j] + ANSWER_AVERAGING)
+        bf[BoatFloat.ANSWERED_NOW, j] = min(1.0, bf[BoatFloat.ANSWERED_NOW, j] + LINK_AVERAGING)
         bi[BoatInt.HAS_DATA, j] = 1
         bi[BoatInt.D_LON, j], bi[BoatInt.D_LAT, j], bi[BoatInt.D_SPEED, j] = lon, lat, speed
         bi[BoatInt.D_HEADING, j], bi[BoatInt.D_IMU, j] = heading, imu
@@ -228,46 +277,133 @@ def controller_tick(ctl, ap, net, radio, t):
                 _send_command(ctl, net, radio, t, bi[BoatInt.NODE, j],
                               queue[j, bi[BoatInt.Q_HEAD, j]])
             else:
-                bf[BoatFloat.POLL_SENT_T, j] = t
-                _send_command(ctl, net, radio, t, bi[BoatInt.NODE, j], A.RR_GET_DATA)
+                _poll(ctl, net, radio, t, j)
         cs[CtlScalar.NEXT_STEER_T] = t + cs[CtlScalar.REPLY_WAIT]
     for j in range(bi.shape[1]):
         if bi[BoatInt.SEND_NEXT, j] and bi[BoatInt.Q_LEN, j]:
             _send_command(ctl, net, radio, t, bi[BoatInt.NODE, j],
                           queue[j, bi[BoatInt.Q_HEAD, j]])
         bi[BoatInt.SEND_NEXT, j] = 0
+        if bi[BoatInt.COPIES_LEFT, j] and t + 1e-9 >= bf[BoatFloat.NEXT_COPY_T, j]:
+            bi[BoatInt.COPIES_LEFT, j] -= 1
+            bf[BoatFloat.NEXT_COPY_T, j] += bf[BoatFloat.COPY_SPACING, j]
+            _set_nav(ctl, net, radio, t, j, bf[BoatFloat.SENT_DEG, j], bf[BoatFloat.SENT_PCT, j])
+            _poll(ctl, net, radio, t, j)
     if t + 1e-9 >= cs[CtlScalar.NEXT_STEER_T]:
         cs[CtlScalar.NEXT_STEER_T] = np.inf
         _steer(ctl, ap, net, radio, t)
 
 
+@njit(cache=True, inline="always")
+def _poll(ctl, net, radio, t, j):
+    ctl.bf[BoatFloat.POLL_SENT_T, j] = t
+    ctl.bf[BoatFloat.ANSWERED, j] *= 1.0 - ANSWER_AVERAGING
+    ctl.bf[BoatFloat.ANSWERED_NOW, j] *= 1.0 - LINK_AVERAGING
+    _send_command(ctl, net, radio, t, ctl.bi[BoatInt.NODE, j], A.RR_GET_DATA)
+
+
+@njit(cache=True, inline="always")
+def _delivered(ctl, j):
+    """The chance that one datagram to boat j gets through (one hop of a round trip)."""
+    return math.sqrt(max(ctl.bf[BoatFloat.ANSWERED, j], 0.0))
+
+
+@njit(cache=True, inline="always")
+def _copies(ctl, j):
+    """How many copies of each period's setNav boat j needs (see MAX_COPIES)."""
+    lost = 1.0 - _delivered(ctl, j)
+    if lost <= 0.0:
+        return 1
+    if lost >= 1.0:
+        return MAX_COPIES
+    periods = max(math.floor(ctl.scalars[CtlScalar.FAILSAFE_S] / ctl.scalars[CtlScalar.PERIOD]),
+                  1)
+    return min(max(math.ceil(math.log(FAILSAFE_CHANCE) / (math.log(lost) * periods)), 1),
+               MAX_COPIES)
+
+
+@njit(cache=True, inline="always")
+def _set_nav(ctl, net, radio, t, j, steering_deg, throttle_pct):
+    """Send boat j a setNav; what it is believed to hold follows the chance it got there."""
+    scratch, est = ctl.scratch, ctl.estimates
+    n = A.write_set_nav(steering_deg, throttle_pct, scratch)
+    _, sent_deg, sent_pct = A.parse_command(scratch, n)
+    ctl.bf[BoatFloat.SENT_DEG, j], ctl.bf[BoatFloat.SENT_PCT, j] = sent_deg, sent_pct
+    believe_command(est, ctl.bi[BoatInt.ROW, j], math.radians(sent_deg), sent_pct,
+                    _delivered(ctl, j))
+    net_send(net, radio, t, int(ctl.scalars[CtlScalar.SELF_NODE]), ctl.bi[BoatInt.NODE, j],
+             scratch, n)
+
+
+@njit(cache=True, inline="always")
+def _degrade(ctl, ap, j):
+    """Boat j's radius of acceptance and, link-aware, its station distance for the loss now."""
+    bf, row, p = ctl.bf, ctl.bi[BoatInt.ROW, j], ap.params
+    lost = 1.0 - bf[BoatFloat.ANSWERED, j]
+    p[ApParam.R_A, row] = bf[BoatFloat.R_A_SET, j] * (1.0 + lost)
+    lead = ap.ints[ApInt.LEADER, row]
+    if math.isnan(bf[BoatFloat.MIN_DISTANCE, j]) or lead < 0:
+        return
+    eta = ctl.estimates.eta
+    apart = math.hypot(eta[row, 0] - eta[lead, 0], eta[row, 1] - eta[lead, 1])
+    lost_now = 1.0 - bf[BoatFloat.ANSWERED_NOW, j]
+    if lost_now > CLOSE_IN_LOSS:
+        bf[BoatFloat.RANGE, j] = min(bf[BoatFloat.RANGE, j], apart)
+    elif lost_now < OPEN_OUT_LOSS:
+        bf[BoatFloat.RANGE, j] += OPEN_OUT_MPS * ctl.scalars[CtlScalar.PERIOD]
+    d = min(max(RANGE_MARGIN * bf[BoatFloat.RANGE, j], bf[BoatFloat.MIN_DISTANCE, j]),
+            bf[BoatFloat.MAX_DISTANCE, j])
+    bf[BoatFloat.DISTANCE, j] = d
+    p[ApParam.FOLLOW_DISTANCE, row] = d
+
+
+@njit(cache=True, inline="always")
+def _held_handlebar(ctl, ap, j, handlebar_rad):
+    """The handlebar that can be held until the next setNav is likely through (see
+    HOLD_MIN_HANDLEBAR_RAD): the heading error over the turn rate it gives in that time."""
+    est, row, period = ctl.estimates, ctl.bi[BoatInt.ROW, j], ctl.scalars[CtlScalar.PERIOD]
+    held_s = period / _copies(ctl, j) / max(_delivered(ctl, j), 0.05)
+    if held_s <= period:
+        return handlebar_rad
+    k, _ = nomoto(est.nomoto[:, row], max(est.nu[row, 0], 1.0))
+    error = abs(wrap_pi(ap.state[ApState.HEAD_REF, row] - est.eta[row, 2]))
+    limit = max(error / (k * (held_s - period)), HOLD_MIN_HANDLEBAR_RAD)
+    return min(max(handlebar_rad, -limit), limit)
+
+
 @njit(cache=True)
 def _steer(ctl, ap, net, radio, t):
     cs, bf, bi, est = ctl.scalars, ctl.bf, ctl.bi, ctl.estimates
-    for row in range(est.eta.shape[0]):  # dead reckoning to now
+    for row in range(est.eta.shape[0]):  # every estimate predicted to now
         predict(est, t, row)
+    for j in range(bi.shape[1]):
+        if bi[BoatInt.STEER, j] == AUTO:
+            _degrade(ctl, ap, j)
+        if t - bf[BoatFloat.DATA_T, j] > cs[CtlScalar.FAILSAFE_S]:  # silent that long: its
+            est.f[EstimateField.FAILSAFE, bi[BoatInt.ROW, j]] = 1.0  # failsafe may well hold
     drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, est.eta,
                      ap.events, 0)
     period = cs[CtlScalar.PERIOD]
     substeps = math.ceil(period / MAX_SUBSTEP_S)
     for _ in range(substeps):
         control_step(ap, est.eta, est.nu, period / substeps, ctl.command, ctl.none_external, 0)
-    scratch = ctl.scratch
     for j in range(bi.shape[1]):
         if not bi[BoatInt.STARTED, j] or bi[BoatInt.STEER, j] == OFF:
             continue
         row = bi[BoatInt.ROW, j]
         if bi[BoatInt.STEER, j] == AUTO:
-            steering_deg = math.degrees(ctl.command[Actuation.HELM_RAD, row])
+            steering_deg = math.degrees(_held_handlebar(ctl, ap, j,
+                                                        ctl.command[Actuation.HELM_RAD, row]))
             throttle_pct = ctl.command[Actuation.THROTTLE_PCT, row]
         elif bi[BoatInt.STEER, j] == STICKS:
             steering_deg, throttle_pct = bf[BoatFloat.STICK_DEG, j], bf[BoatFloat.STICK_PCT, j]
         else:
             steering_deg = throttle_pct = 0.0
-        n = A.write_set_nav(steering_deg, throttle_pct, scratch)
-        _, sent_deg, _ = A.parse_command(scratch, n)
-        est.f[EstimateField.HANDLEBAR_RAD, row] = math.radians(sent_deg)
-        net_send(net, radio, t, int(cs[CtlScalar.SELF_NODE]), bi[BoatInt.NODE, j], scratch, n)
+        _set_nav(ctl, net, radio, t, j, steering_deg, throttle_pct)
+        copies = _copies(ctl, j)
+        bi[BoatInt.COPIES_LEFT, j] = copies - 1
+        bf[BoatFloat.COPY_SPACING, j] = cs[CtlScalar.PERIOD] / copies
+        bf[BoatFloat.NEXT_COPY_T, j] = t + bf[BoatFloat.COPY_SPACING, j]
 
 
 # -- the Python side --------------------------------------------------------------------------
@@ -282,6 +418,9 @@ class BoatSpec:
     manual: bool = False
     heading_source: str = "imu"  # fleet.estimation.HEADING_SOURCES
     heading_switch_mps: float = 2.0
+    pursuit_distance_m: float = math.inf  # follow-me: ApParam.PURSUIT_DISTANCE
+    min_distance_m: float = math.nan  # link-aware station keeping (NaN: off)
+    max_distance_m: float = math.nan
 
 
 class Controlled:
@@ -346,24 +485,38 @@ class Controlled:
 class Controller:
     def __init__(self, node: int, boats: list[BoatSpec], plans: list[VesselPlan],
                  leaders: list[tuple[int, int, bool]], start_eta: np.ndarray, origin: Origin,
-                 rate_hz: float, reply_wait_s: float, mission_capacity: int = 1):
+                 rate_hz: float, reply_wait_s: float, mission_capacity: int = 1,
+                 failsafe_s: float = math.inf, fix_age_s: float = 0.0):
         """node: the controller's own node; boats: the networked ones; plans: the autopilot
         plans of every row the controller tracks (the controlled boats and their leaders,
         whose plans hold); leaders: (row, node, is an ego boat) of each tracked leader;
-        start_eta: the rows' poses at t = 0, the controller's first estimate."""
+        start_eta: the rows' poses at t = 0, the controller's first estimate; failsafe_s:
+        the boards' failsafe timeout; fix_age_s: how old an answer's fix is (estimation)."""
         n, rows = len(boats), len(plans)
         nomotos, steered = np.zeros((3 * NOMOTO_SPEEDS, rows)), np.zeros(rows)
+        surges = np.zeros_like(nomotos)
         source, switch = np.zeros(rows), np.zeros(rows)
         for b in boats:
             nomotos[:, b.row], steered[b.row] = nomoto_params(b.vtype), 1.0
+            surges[:, b.row] = surge_params(b.vtype)
             source[b.row] = HEADING_SOURCES.index(b.heading_source)
             switch[b.row] = b.heading_switch_mps
-        est = estimates(start_eta, nomotos, steered, source, switch)
+        est = estimates(start_eta, nomotos, surges, steered, source, switch, fix_age_s)
         self.eta, self.nu = est.eta, est.nu
         self.autopilot = Autopilot(plans, self.eta, self.nu, mission_capacity)
+        ap = self.autopilot.params
         self.bf = BoatFloat.zeros(n)
         self.bf[BoatFloat.POLL_SENT_T] = np.nan
         self.bf[BoatFloat.DATA_T] = -np.inf
+        self.bf[BoatFloat.ANSWERED] = self.bf[BoatFloat.ANSWERED_NOW] = 1.0
+        for j, b in enumerate(boats):
+            ap[ApParam.PURSUIT_DISTANCE, b.row] = b.pursuit_distance_m
+            bf = self.bf[:, j]
+            bf[BoatFloat.R_A_SET] = ap[ApParam.R_A, b.row]
+            bf[BoatFloat.DISTANCE] = ap[ApParam.FOLLOW_DISTANCE, b.row]
+            bf[BoatFloat.MIN_DISTANCE], bf[BoatFloat.MAX_DISTANCE] = (b.min_distance_m,
+                                                                      b.max_distance_m)
+            bf[BoatFloat.RANGE] = ap[ApParam.FOLLOW_DISTANCE, b.row] / RANGE_MARGIN
         self.bi = BoatInt.zeros(n, dtype=np.int64)
         self.queue = np.zeros((n, QUEUE_CAPACITY), dtype=np.int64)
         self.outcomes: list[deque[Outcome | None]] = [deque() for _ in boats]
@@ -385,6 +538,7 @@ class Controller:
         scalars[CtlScalar.NEXT_STEER_T] = np.inf
         scalars[CtlScalar.PERIOD], scalars[CtlScalar.REPLY_WAIT] = 1.0 / rate_hz, reply_wait_s
         scalars[CtlScalar.SELF_NODE] = node
+        scalars[CtlScalar.FAILSAFE_S] = failsafe_s
         self.event_count = np.zeros(1, dtype=np.int64)
         self.tables = CtlTables(
             bf=self.bf, bi=self.bi, queue=self.queue, leaders=lead_table, scalars=scalars,

@@ -247,9 +247,13 @@ def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, to
             lead = index[v.follow.leader] if v.follow is not None else -1
             plans.append(plan_of(sampled(v, sc.links.controller.rate_hz), row_of.get(lead, -1)))
             mode = v.controller or ControllerMode()
-            boats.append(BoatSpec(row_of[i], 1 + top.boarded.index(i), node_name(v),
-                                  world.types[i], mode.mode == "manual", mode.heading_source,
-                                  mode.heading_switch_mps))
+            boats.append(BoatSpec(
+                row_of[i], 1 + top.boarded.index(i), node_name(v), world.types[i],
+                mode.mode == "manual", mode.heading_source, mode.heading_switch_mps,
+                v.follow.pursuit_m if v.follow is not None else math.inf,
+                *((v.follow.min_distance_m, v.follow.max_distance_m)
+                  if v.follow is not None and v.follow.link_aware is not None
+                  else (math.nan, math.nan))))
         else:
             plans.append(plan_of(VesselConfig(id=v.id, type=v.type), -1))  # hold
     leaders = [(row_of[i], 1 + top.boarded.index(i), vessels[i].type == "egoboat")
@@ -258,7 +262,8 @@ def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, to
                        math.radians(vessels[i].start.heading_deg)) for i in rows])
     c = sc.links.controller
     return Controller(0, boats, plans, leaders, start.reshape(-1, 3), origin, c.rate_hz,
-                      c.reply_wait_s, mission_capacity)
+                      c.reply_wait_s, mission_capacity, sc.links.onboard.failsafe_timeout_s,
+                      c.fix_age_s)
 
 
 class NetworkedLoop:

@@ -176,6 +176,9 @@ class ControllerSettings(Strict):
     rate_hz: float = Field(3.0, gt=0, le=50, description="polls and setNav per second")
     reply_wait_s: float = Field(
         0.05, ge=0, description="after polling, wait this long for the answers, then steer")
+    fix_age_s: float = Field(
+        0.2, ge=0, le=5, description="how old an answer's GPS fix is when it arrives (the "
+        "receiver's lag and half its fix interval); the estimates take it back that far")
 
 
 class ImuFaultSpec(Strict):
@@ -270,6 +273,12 @@ class Outputs(Strict):
     track_interval_s: float = Field(0.2, gt=0, description="sampling of tracks.parquet")
     plots: bool = True
     plot_vessels_max: int = Field(12, ge=0, description="speed plots for at most this many")
+    station_settle_s: float = Field(
+        60.0, ge=0, description="a follower's station is judged after this long "
+        "(mean_follow_distance_settled_m, station_held)")
+    station_tolerance_pct: float = Field(
+        20.0, gt=0, description="station_held: the settled mean follow distance within this of "
+        "the set distance; station_recovery_s: back within this after an outage")
 
 
 class MavlinkSettings(Strict):

@@ -82,11 +82,11 @@ def test_following_degrades_gracefully_as_loss_grows(tmp_path):
     bad, loss60 = follow(60)
     assert all(loss == pytest.approx(20, abs=3) for _, loss in lossy)
     assert loss60 == pytest.approx(60, abs=4)
-    # a fifth of the datagrams lost: it still holds its station, in two seeds of three (a
-    # seed whose losses come at a bad moment falls behind and never recovers: the cliff of
-    # docs/links.md's loss study)
-    assert sum(d < 1.2 * clean for d, _ in lossy) >= 2
-    assert bad > 2 * clean  # most of them lost: it falls behind, but nothing breaks
+    # a fifth of the datagrams lost: it holds its station in every seed (before the
+    # controller's filter, copies and pursuit a seed whose losses came at a bad moment fell
+    # behind for good: the cliff of docs/links.md's loss study)
+    assert all(d < 1.2 * clean for d, _ in lossy)
+    assert bad < 1.5 * clean  # most of them lost: it lags a little, and keeps up
 
 
 @pytest.mark.boundscheck

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from fleet.autopilot.follow import carrot, drop_breadcrumbs, follow_speed
+from fleet.autopilot.follow import carrot, drop_breadcrumbs, follow_speed, pursue_if_far
 from fleet.autopilot.guidance import gaussian_speed, los_angle, unwrap, wrap_pi
 from fleet.autopilot.pid import pid_step
 from fleet.autopilot.reference_model import coefficients, ref3_step
@@ -98,7 +98,8 @@ def _param_column(plan: VesselPlan) -> dict[int, float]:
     col |= {ApParam.FOLLOW_DISTANCE: f.distance_m, ApParam.FOLLOW_ANGLE: math.radians(f.angle_deg),
             ApParam.CRUMB_SPACING: f.breadcrumb_spacing_m or math.inf,
             ApParam.CRUMB_INTERVAL: f.breadcrumb_interval_s or math.inf,
-            ApParam.GAP_GAIN: f.gap_gain, ApParam.LOOKAHEAD: f.lookahead_m}
+            ApParam.GAP_GAIN: f.gap_gain, ApParam.LOOKAHEAD: f.lookahead_m,
+            ApParam.PURSUIT_DISTANCE: math.inf}
     return col
 
 
@@ -205,6 +206,8 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
         x, y, psi = eta[i, 0], eta[i, 1], eta[i, 2]
         u, r = nu[i, 0], nu[i, 2]
         sog = hypot(nu[i, 0], nu[i, 1])
+        if si[ApInt.LEADER, i] >= 0:
+            pursue_if_far(i, si[ApInt.LEADER, i], eta, p, s, si)
         kind = switch(i, x, y, sog, dt, p, s, si, points)
         k = 2 * i
         if kind != NO_SWITCH:

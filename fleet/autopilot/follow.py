@@ -7,7 +7,10 @@ with the ordinary waypoint switch and, having caught up, to a point LOOKAHEAD ah
 live station point along the leader's heading (aiming at the station itself would make the
 line of sight spin once the follower is on it). Its speed is the leader's speed plus GAP_GAIN
 times how far the station lies ahead along the leader's heading, between v_min and v_max.
-A follower can lead others: convoys.
+A follower can lead others: convoys. A follower that finds itself farther than its pursuit
+distance from its station (the networked controller sets one: after an outage, or lost
+breadcrumbs) drops its queue and makes for the station directly, the leader's next
+breadcrumbs starting a new path from where it is.
 """
 
 from __future__ import annotations
@@ -31,13 +34,17 @@ def station(i, lead, eta, p):
 
 @njit(cache=True, inline="always")
 def carrot(i, lead, eta, nu, p):
-    """The point a caught-up follower steers to: LOOKAHEAD ahead of its station, shortened
-    in proportion while the leader is slower than the follower's v_min (a leader lying
-    still: the station itself, not a point next to the leader's hull)."""
+    """The point a caught-up follower steers to: LOOKAHEAD ahead of its station, or of
+    itself when it is ahead of the station (it slows down on the station's line rather than
+    turn back for it), shortened in proportion while the leader is slower than the
+    follower's v_min (a leader lying still: the station itself, not a point next to the
+    leader's hull)."""
     sx, sy = station(i, lead, eta, p)
     psi = eta[lead, 2]
     lead_sog = hypot(nu[lead, 0], nu[lead, 1])
-    ahead = p[ApParam.LOOKAHEAD, i] * min(1.0, lead_sog / max(p[ApParam.V_MIN, i], 1e-6))
+    past = (eta[i, 0] - sx) * math.cos(psi) + (eta[i, 1] - sy) * math.sin(psi)
+    ahead = (p[ApParam.LOOKAHEAD, i] + max(past, 0.0)) * min(
+        1.0, lead_sog / max(p[ApParam.V_MIN, i], 1e-6))
     return sx + ahead * math.cos(psi), sy + ahead * math.sin(psi)
 
 
@@ -50,6 +57,22 @@ def follow_speed(i, lead, eta, nu, p):
     lead_sog = hypot(nu[lead, 0], nu[lead, 1])
     return min(max(lead_sog + p[ApParam.GAP_GAIN, i] * gap, p[ApParam.V_MIN, i]), p[ApParam.V_MAX,
                                                                                     i])
+
+
+@njit(cache=True, inline="always")
+def pursue_if_far(i, lead, eta, p, s, si):
+    """Follower i, farther than its pursuit distance from its station: its breadcrumbs are
+    dropped (the next leg starts where it is)."""
+    if si[ApInt.ACTIVE, i] >= si[ApInt.COUNT, i]:
+        return
+    sx, sy = station(i, lead, eta, p)
+    if hypot(sx - eta[i, 0], sy - eta[i, 1]) <= p[ApParam.PURSUIT_DISTANCE, i]:
+        return
+    si[ApInt.ACTIVE, i] = si[ApInt.COUNT, i]
+    s[ApState.LEG_X, i], s[ApState.LEG_Y, i] = eta[i, 0], eta[i, 1]
+    s[ApState.TIME_ON_WP, i] = 0.0
+    s[ApState.CLOSEST, i] = math.inf
+    s[ApState.DIST_AT_START, i] = math.nan
 
 
 @njit(cache=True)

@@ -73,6 +73,16 @@ class AutopilotSettings(BaseModel):
         return self
 
 
+class LinkAwareSettings(BaseModel):
+    """Link-aware station keeping: the station's distance from the leader moves between these
+    as the controller's own count of unanswered polls says the link is bad or good."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    min_distance_m: float = Field(gt=0, description="the closest the station comes")
+    max_distance_m: float | None = Field(
+        None, gt=0, description="the farthest it opens out to (default: distance_m)")
+
+
 class FollowSettings(BaseModel):
     """Follow-me: station at a distance and relative bearing from a leader, along its trail."""
 
@@ -90,9 +100,37 @@ class FollowSettings(BaseModel):
         20.0, gt=0, description="caught up, steer to this far ahead of the station point")
     gap_gain: float = Field(
         0.2, ge=0, description="1/s: extra speed per metre the station is ahead of the follower")
+    link_aware: LinkAwareSettings | None = Field(
+        None, description="networked: the station closes in when the link degrades and opens "
+        "out again while it is good (link-aware station keeping)")
+    pursuit_distance_m: float | None = Field(
+        None, gt=0, description="a networked follower farther than this from its station "
+        "drops its breadcrumbs and makes for the station (default: twice distance_m, at "
+        "least distance_m + 30)")
 
     @model_validator(mode="after")
     def _some_trigger(self) -> FollowSettings:
         if self.breadcrumb_spacing_m is None and self.breadcrumb_interval_s is None:
             raise ValueError("set breadcrumb_spacing_m or breadcrumb_interval_s (or both)")
+        a = self.link_aware
+        if a is not None and not a.min_distance_m <= self.distance_m <= self.max_distance_m:
+            raise ValueError(f"link_aware: distance_m {self.distance_m} must lie between "
+                             f"min_distance_m {a.min_distance_m} and max_distance_m "
+                             f"{self.max_distance_m}")
         return self
+
+    @property
+    def max_distance_m(self) -> float:
+        """Link-aware station keeping's farthest station (distance_m without it)."""
+        a = self.link_aware
+        return self.distance_m if a is None or a.max_distance_m is None else a.max_distance_m
+
+    @property
+    def min_distance_m(self) -> float:
+        """Link-aware station keeping's closest station (distance_m without it)."""
+        return self.distance_m if self.link_aware is None else self.link_aware.min_distance_m
+
+    @property
+    def pursuit_m(self) -> float:
+        """A networked follower's pursuit distance (pursuit_distance_m or its default)."""
+        return self.pursuit_distance_m or max(2.0 * self.distance_m, self.distance_m + 30.0)

@@ -49,6 +49,8 @@ class ApParam(Fields):
     CRUMB_INTERVAL = "s", "follow-me: a breadcrumb at least this often"
     GAP_GAIN = "1/s", "follow-me: extra speed per metre the station is ahead"
     LOOKAHEAD = "m", "follow-me: caught up, steer this far ahead of the station"
+    PURSUIT_DISTANCE = "m", "follow-me: farther than this from the station, drop the "\
+        "breadcrumbs and make for it (inf: never)"
     COURSE_HEADING = "rad", "COURSE mode: the heading held"
     COURSE_SPEED = "m/s", "COURSE mode: the speed held"
 

@@ -113,14 +113,46 @@ def heading_gains(vt: VesselType, u0: float, omega_b: float, zeta: float) -> Gai
     return Gains(kp=kp, ki=w * kp / 10.0, kd=max(2 * m * zeta * w - 1.0 / k, 0.0))
 
 
-def speed_gains(vt: VesselType, u0: float, omega_b: float, zeta: float) -> Gains:
-    """On the surge model linearised at u0: the hull's resistance and the jet's thrust, which
-    falls with speed (dT/du = -rho A_n V_j) and grows with throttle through the jet speed."""
+def surge_linearised(vt: VesselType, u0: float) -> tuple[float, float]:
+    """(m_u, d_u) of the surge model m_u u_dot + d_u u = throttle (per cent) linearised at u0:
+    the hull's resistance and the jet's thrust, which falls with speed (dT/du = -rho A_n V_j)
+    and grows with throttle through the jet speed."""
     x_u, x_uu = vt.surge_damping
     rho_area = vt.jet_rho_area
     v_j = jet_speed_for(rho_area, steady_thrust(x_u, x_uu, u0), u0)
     thrust_per_pct = rho_area * (2 * v_j - u0) * (vt.jet_speed_max - vt.jet_speed_idle) / 100.0
     m_u = vt.model3.mass_diag[0] / thrust_per_pct
     d_u = (x_u + 2 * x_uu * u0 + rho_area * v_j) / thrust_per_pct
+    return m_u, d_u
+
+
+def surge_params(vt: VesselType) -> np.ndarray:
+    """What `surge` needs of a vessel type: at the speeds of its Nomoto table, the throttle
+    that holds each, then the surge time constant m_u / d_u there."""
+    speeds = nomoto_speeds(vt)
+    throttles = [vt.throttle_holding(float(u)) for u in speeds]
+    taus = [m_u / d_u for m_u, d_u in (surge_linearised(vt, float(u)) for u in speeds)]
+    return np.concatenate([speeds, throttles, taus])
+
+
+@njit(cache=True, inline="always")
+def surge(q, throttle_pct, u0):
+    """(steady speed under throttle_pct, time constant at u0) from surge_params q."""
+    n = q.shape[0] // 3
+    j = 0
+    while j < n - 2 and throttle_pct > q[n + j + 1]:
+        j += 1
+    w = min(max((throttle_pct - q[n + j]) / (q[n + j + 1] - q[n + j]), 0.0), 1.0)
+    u_ss = q[j] + w * (q[j + 1] - q[j])
+    k = 0
+    while k < n - 2 and u0 > q[k + 1]:
+        k += 1
+    w = min(max((u0 - q[k]) / (q[k + 1] - q[k]), 0.0), 1.0)
+    return u_ss, q[2 * n + k] + w * (q[2 * n + k + 1] - q[2 * n + k])
+
+
+def speed_gains(vt: VesselType, u0: float, omega_b: float, zeta: float) -> Gains:
+    """Pole placement on the surge model linearised at u0 (surge_linearised)."""
+    m_u, d_u = surge_linearised(vt, u0)
     w = natural_frequency(omega_b, zeta)
     return Gains(kp=max(2 * zeta * w * m_u - d_u, 0.0), ki=w**2 * m_u, kd=0.0)

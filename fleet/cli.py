@@ -150,7 +150,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     from fleet.firmware import FirmwareError
-    from fleet.serve import Server
+    from fleet.serve import Server, warm_up
 
     sc = _with_firmware(load_scenario(args.scenario), args.firmware)
     ports = {k: v for k, v in (("tcp_base_port", 0 if args.no_tcp else args.tcp_base_port),
@@ -166,6 +166,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         folder.take_back()
         print(f"fleet serve: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    warm_up(sc)
     gcs = args.gcs or sc.mavlink.gcs
     for i, (v, sysid) in enumerate(zip(server.run.vessels, server.sysids, strict=True)):
         tcp = f", tcp 127.0.0.1:{sc.mavlink.tcp_base_port + 10 * i}" \

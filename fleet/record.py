@@ -8,6 +8,7 @@ Events are written as they happen. Both are flushed when a run ends, however it 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import IO
 
@@ -205,10 +206,20 @@ class MetricSum(Fields):
     XTE_MAX = "m", "largest cross-track error"
     XTE_STEPS = "-", "steps on a leg"
     FOLLOW_SUM = "m", "distance to the leader, summed over steps"
+    SETTLED_SUM = "m", "distance to the leader, summed over the steps after the settling time"
+    SETTLED_STEPS = "-", "steps after the settling time"
+    RETURN_T = "s", "when the link came back from an outage not yet recovered from (NaN: none)"
+    RECOVERY_MAX = "s", "the longest time back to the station after an outage (NaN: none yet)"
+    UNRECOVERED = "0/1", "the station was not regained after an outage (so far)"
+
+
+@njit(cache=True, inline="always")
+def _in_band(d, lo, hi, tolerance):
+    return (1.0 - tolerance) * lo <= d <= (1.0 + tolerance) * hi
 
 
 @njit(cache=True, parallel=True)
-def _accumulate(m, eta, nu, ap_s, ap_i, points):
+def _accumulate(m, t, settle_s, band, tolerance, eta, nu, ap_s, ap_i, points):
     for i in prange(eta.shape[0]):  # each vessel's sums on their own: shared among threads
         m[MetricSum.SPEED_SUM, i] += hypot(nu[i, 0], nu[i, 1])
         if ap_i[ApInt.ACTIVE, i] < ap_i[ApInt.COUNT, i]:
@@ -218,25 +229,57 @@ def _accumulate(m, eta, nu, ap_s, ap_i, points):
             m[MetricSum.XTE_STEPS, i] += 1.0
         lead = ap_i[ApInt.LEADER, i]
         if lead >= 0:
-            m[MetricSum.FOLLOW_SUM, i] += hypot(eta[i, 0] - eta[lead, 0],
-                                                     eta[i, 1] - eta[lead, 1])
+            d = hypot(eta[i, 0] - eta[lead, 0], eta[i, 1] - eta[lead, 1])
+            m[MetricSum.FOLLOW_SUM, i] += d
+            if t >= settle_s:
+                m[MetricSum.SETTLED_SUM, i] += d
+                m[MetricSum.SETTLED_STEPS, i] += 1.0
+            back = m[MetricSum.RETURN_T, i]
+            if t >= back and _in_band(d, band[0, i], band[1, i], tolerance):
+                took, longest = t - back, m[MetricSum.RECOVERY_MAX, i]
+                m[MetricSum.RECOVERY_MAX, i] = took if math.isnan(longest) else max(longest, took)
+                m[MetricSum.RETURN_T, i] = np.nan
 
 
 class Metrics:
-    """Per-vessel accumulators, updated every step; summary() gives the metrics.json entries."""
+    """Per-vessel accumulators, updated every step; summary() gives the metrics.json entries.
 
-    def __init__(self, ids: list[str]):
+    A follower's station-keeping is judged on its distance to the leader against its station
+    band (stations: per follower, the closest and farthest station distance; one distance
+    unless link-aware): held when the mean after settle_s is within tolerance (a fraction) of
+    the band, and recovered from an outage of its link (outage_ends: per vessel, the ends of
+    its link's outages) when the distance is first back within tolerance after the outage's
+    end."""
+
+    def __init__(self, ids: list[str], stations: dict[int, tuple[float, float]],
+                 settle_s: float = 60.0, tolerance: float = 0.2,
+                 outage_ends: dict[int, list[float]] | None = None):
         n = len(ids)
         self.ids = ids
         self.steps = 0
+        self.settle_s, self.tolerance = settle_s, tolerance
         self.table = MetricSum.zeros(n)
+        self.table[[MetricSum.RETURN_T, MetricSum.RECOVERY_MAX]] = np.nan
+        self.outage_ends = sorted((end, i) for i, ends in (outage_ends or {}).items()
+                                  for end in ends)
+        self.had_outage = {i for _, i in self.outage_ends}
+        self.band = np.zeros((2, n))
+        for i, band in stations.items():
+            self.band[:, i] = band
         self.reached = np.zeros(n, dtype=np.int64)
         self.missed = np.zeros(n, dtype=np.int64)
         self.contacts = np.zeros(n, dtype=np.int64)
 
-    def update(self, eta: np.ndarray, nu: np.ndarray, autopilot) -> None:
+    def update(self, t: float, eta: np.ndarray, nu: np.ndarray, autopilot) -> None:
         self.steps += 1
-        _accumulate(self.table, eta, nu, autopilot.state, autopilot.ints, autopilot.points)
+        while self.outage_ends and t >= self.outage_ends[0][0]:
+            end, i = self.outage_ends.pop(0)
+            m = self.table
+            if not math.isnan(m[MetricSum.RETURN_T, i]):  # the outage before: not regained
+                m[MetricSum.UNRECOVERED, i] = 1.0
+            m[MetricSum.RETURN_T, i] = end
+        _accumulate(self.table, t, self.settle_s, self.band, self.tolerance, eta, nu,
+                    autopilot.state, autopilot.ints, autopilot.points)
 
     def summary(self, waypoints_total: np.ndarray, followers: np.ndarray) -> dict[str, dict]:
         out = {}
@@ -255,6 +298,21 @@ class Metrics:
                 "contacts": int(self.contacts[i]),
             }
             if i in is_follower:
-                entry["mean_follow_distance_m"] = float(m[MetricSum.FOLLOW_SUM, i] / steps)
+                entry.update(self._station(i, steps))
             out[vid] = entry
         return out
+
+    def _station(self, i: int, steps: int) -> dict[str, float | None]:
+        m = self.table
+        entry: dict[str, float | None] = {
+            "mean_follow_distance_m": float(m[MetricSum.FOLLOW_SUM, i] / steps)}
+        settled = m[MetricSum.SETTLED_STEPS, i]
+        if settled:
+            mean = float(m[MetricSum.SETTLED_SUM, i] / settled)
+            entry["mean_follow_distance_settled_m"] = mean
+            entry["station_held"] = float(_in_band(mean, *self.band[:, i], self.tolerance))
+        if i in self.had_outage:
+            unrecovered = m[MetricSum.UNRECOVERED, i] or not math.isnan(m[MetricSum.RETURN_T, i])
+            entry["station_recovery_s"] = (None if unrecovered
+                                           else float(m[MetricSum.RECOVERY_MAX, i]))
+        return entry

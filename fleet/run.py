@@ -6,7 +6,10 @@ from __future__ import annotations
 import gc
 import json
 import math
-from collections.abc import Callable
+import signal
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -67,6 +70,46 @@ def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None,
     return world, Autopilot(plans, world.eta, world.nu, mission_capacity), engine_on
 
 
+@contextmanager
+def interrupts_between_steps() -> Iterator[list[int]]:
+    """SIGINT and SIGTERM noted (into the list given) while a run steps, for the loop to stop
+    on between steps: numba compiles a kernel at its first call, inside a step, and an
+    exception raised in its compiler leaves that kernel unusable (fleet serve stopped in its
+    first seconds with a traceback, not its outputs). Only where signals can be handled: in
+    the main thread (a sweep's runs are in workers)."""
+    pending: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield pending
+        return
+    signals = (signal.SIGINT, signal.SIGTERM)
+    previous = [signal.signal(s, lambda signum, frame: pending.append(signum)) for s in signals]
+    try:
+        yield pending
+    finally:
+        for s, handler in zip(signals, previous, strict=True):
+            signal.signal(s, handler)
+
+
+def station_bands(vessels: list[VesselConfig]) -> dict[int, tuple[float, float]]:
+    """Each follower's closest and farthest station distance: its set distance, or the band
+    of a networked follower's link-aware station keeping."""
+    return {i: ((v.follow.min_distance_m, v.follow.max_distance_m)
+                if v.control_loop == "networked" else (v.follow.distance_m, v.follow.distance_m))
+            for i, v in enumerate(vessels) if v.follow is not None}
+
+
+def outage_ends(sc: Scenario, vessels: list[VesselConfig]) -> dict[int, list[float]]:
+    """The ends of the scripted outages of each networked follower's link (links.radio's or
+    its links.per_link entry's outages_s), for the station-recovery metric."""
+    out = {}
+    for i, v in enumerate(vessels):
+        if v.control_loop == "networked" and v.follow is not None:
+            windows = sc.links.per_link.get(v.id, sc.links.radio).outages_s
+            if windows:
+                out[i] = [end for _, end in windows]
+    return out
+
+
 @dataclass
 class RunResult:
     out_dir: Path | None
@@ -101,7 +144,9 @@ class Run:
         self.tracks = TrackRecorder(self.ids, sc.origin_frame(),
                                     out_dir / "tracks.parquet" if out_dir else None)
         self.events = EventLog(out_dir / "events.jsonl" if out_dir else None)
-        self.metrics = Metrics(self.ids)
+        o = sc.outputs
+        self.metrics = Metrics(self.ids, station_bands(self.vessels), o.station_settle_s,
+                               o.station_tolerance_pct / 100.0, outage_ends(sc, self.vessels))
         self.sample_every = max(1, round(sc.outputs.track_interval_s / sc.dt))
         self.link_log = None
         if self.networked is not None:
@@ -195,16 +240,19 @@ class Run:
         gc.freeze()
         try:
             k = 0
-            while n_steps is None or k < n_steps:
-                k += 1
-                self._log_step(self.loop.step())
-                self.metrics.update(w.eta, w.nu, ap)
-                if k % self.sample_every == 0:
-                    self._sample()
-                if between_steps is not None:
-                    between_steps(w.t)
-                if k % 500 == 0:
-                    bar.update(500)
+            with interrupts_between_steps() as pending:
+                while n_steps is None or k < n_steps:
+                    k += 1
+                    self._log_step(self.loop.step())
+                    self.metrics.update(w.t, w.eta, w.nu, ap)
+                    if k % self.sample_every == 0:
+                        self._sample()
+                    if between_steps is not None:
+                        between_steps(w.t)
+                    if pending:
+                        raise KeyboardInterrupt
+                    if k % 500 == 0:
+                        bar.update(500)
             bar.update(k - bar.n)
         except BlowUp as exc:
             status = "failed"

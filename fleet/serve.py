@@ -166,6 +166,20 @@ class Transports:
         self.sel.close()
 
 
+WARM_UP_S = 3.0  # simulated: polls answered, setNavs and copies sent, crumbs dropped
+
+
+def warm_up(sc: Scenario) -> None:
+    """A few seconds of the same fleet in memory (on the Python boards), so that numba has
+    compiled or loaded the kernels the serve loop calls before the server says it is
+    serving: an interrupt can only be taken between steps (fleet.run), and one that came
+    during a first compile would wait for it."""
+    onboard = sc.links.onboard.model_copy(update={"firmware": "python"})
+    quiet = sc.outputs.model_copy(update={"plots": False})
+    Run(sc.model_copy(update={"links": sc.links.model_copy(update={"onboard": onboard}),
+                              "outputs": quiet}), None, serving=True).execute(WARM_UP_S)
+
+
 class Server:
     def __init__(self, sc: Scenario, out_dir: Path | None, speedup: float = 1.0,
                  gcs: str | None = None):

@@ -1,0 +1,111 @@
+"""Follow me that survives the link (issue 17): a networked follower steered by the controller
+host over a lossy, interrupted or range-limited Wi-Fi link keeps or regains its station, the
+controller's estimates of it stay close to the truth through the gaps, and the board's
+failsafe is not set off by random loss. Whole worlds stepped; the truth is the world's."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import completed, needs_firmware
+
+from fleet.run import Run, run_scenario
+from fleet.scenario import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def with_radio(path, seed: int | None = None, **radio):
+    """A committed scenario with its links.radio fields replaced."""
+    sc = load_scenario(path)
+    links = sc.links.model_copy(update={"radio": sc.links.radio.model_copy(update=radio)})
+    return sc.model_copy(update={"links": links, "seed": seed if seed is not None else sc.seed})
+
+
+def failsafes(folder):
+    return [e for e in map(json.loads, (folder / "events.jsonl").read_text().splitlines())
+            if e["type"] == "failsafe" and e["state"] == "active"]
+
+
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_half_of_all_datagrams_lost_and_the_station_is_held_without_a_failsafe(tmp_path, seed):
+    """Before this work no seed in twenty held its station at 50 % loss (1 of 20)."""
+    sc = with_radio(SCENARIOS / "loss_study.yaml", seed, drop_pct=50)
+    m = completed(run_scenario(sc, tmp_path, plots=False)).metrics
+    rr = m["vessels"]["rr"]
+    assert m["links"][0]["loss_pct"] > 45
+    assert rr["station_held"] == 1.0
+    assert rr["mean_follow_distance_settled_m"] == pytest.approx(25.0, rel=0.2)
+    assert failsafes(tmp_path) == []  # the copies keep a setNav coming through random loss
+
+
+def test_after_a_ten_second_outage_the_follower_is_back_on_station_within_30_s(tmp_path):
+    sc = load_scenario(SCENARIOS / "link_outage.yaml")
+    m = completed(run_scenario(sc, tmp_path, plots=False)).metrics["vessels"]["rr"]
+    assert m["station_recovery_s"] is not None and m["station_recovery_s"] < 30.0
+    assert m["station_held"] == 1.0
+    # the outage is total: the board's failsafe is the last line, and it does fire
+    fired = [e["t"] for e in failsafes(tmp_path)]
+    # once, 1.5 s after the last setNav before the outage (one at least each 1/3 s)
+    assert len(fired) == 1 and 68.0 + 1.5 - 1 / 3 <= fired[0] <= 68.0 + 1.6
+
+
+def test_the_controllers_estimate_of_the_follower_stays_with_the_truth_through_the_gaps():
+    """At 50 % loss a quarter of the polls is answered (a fix every 1.3 s on average, gaps of
+    several seconds): predicted under the commands believed, the estimate stays within a few
+    metres of the world's boat (its GPS is 3 m rms off by itself); the old estimator (speed
+    held, every command taken as arrived) was 12.7 m rms off, 50 m at its 99th percentile,
+    2.2 m/s in speed."""
+    run = Run(with_radio(SCENARIOS / "loss_study.yaml", 12, drop_pct=50), None)
+    ctl, world = run.networked.controller, run.world
+    row, vessel = 0, int(run.networked.networked[0])
+    errors, speed_errors = [], []
+    for k in range(round(120.0 / run.sc.dt)):
+        run.loop.step()
+        if k % 25 == 0 and world.t > 10.0:
+            errors.append(math.hypot(*(world.eta[vessel, :2] - ctl.eta[row, :2])))
+            speed_errors.append(abs(world.nu[vessel, 0] - ctl.nu[row, 0]))
+    run.networked.close()
+    errors = np.array(errors)
+    assert np.sqrt(np.mean(errors ** 2)) < 4.0
+    assert np.percentile(errors, 99) < 10.0
+    assert np.mean(speed_errors) < 0.3
+
+
+def test_link_aware_station_keeping_stays_inside_the_range_the_link_has_shown(tmp_path):
+    """Set 145 m astern, at the edge of the Wi-Fi's range (next to nothing gets through from
+    150 m): link-aware, the station closes in to where the polls are answered and the follower
+    keeps it; without, it drives out to where the link is gone and its failsafe stops it."""
+    sc = load_scenario(SCENARIOS / "link_edge.yaml").model_copy(update={"seed": 12})
+    aware = completed(run_scenario(sc, tmp_path / "aware", plots=False)).metrics
+    rr = sc.vessels[1]
+    plain_rr = rr.model_copy(update={"follow": rr.follow.model_copy(update={"link_aware": None})})
+    plain = sc.model_copy(update={"vessels": [sc.vessels[0], plain_rr]})
+    fixed = completed(run_scenario(plain, tmp_path / "plain", plots=False)).metrics
+    a, f = aware["vessels"]["rr"], fixed["vessels"]["rr"]
+    assert a["station_held"] == 1.0  # within 20 % of the band 60-150 m
+    assert 60.0 < a["mean_follow_distance_settled_m"] < 145.0
+    assert f["station_held"] == 0.0 and f["mean_follow_distance_settled_m"] > 300.0
+    assert aware["links"][0]["loss_pct"] < 0.5 * fixed["links"][0]["loss_pct"]
+
+
+@needs_firmware
+@pytest.mark.parametrize(("firmware", "duration", "lag_allowed"),
+                         [("sitl", 90.0, 1.2), ("simavr", 40.0, 1.6)])
+def test_the_real_firmware_is_steered_through_the_loss(tmp_path, firmware, duration,
+                                                       lag_allowed):
+    """The boards do not change: the compiled firmware (host build, and the AVR image under
+    simavr, at about real time) follows at 50 % loss without its failsafe firing. The host
+    build holds its station as the Python model of the board does; under simavr the follower
+    weaves and lags (36 m after 30-40 s, 49 m after 40-60 s, against 28 and 24 m on the
+    Python board): a gap the note of issue 17 records."""
+    sc = with_radio(SCENARIOS / "loss_study.yaml", 11, drop_pct=50)
+    onboard = sc.links.onboard.model_copy(update={"firmware": firmware})
+    outputs = sc.outputs.model_copy(update={"station_settle_s": 30.0})
+    sc = sc.model_copy(update={"links": sc.links.model_copy(update={"onboard": onboard}),
+                               "outputs": outputs})
+    m = completed(run_scenario(sc, tmp_path, duration=duration, plots=False)).metrics
+    assert m["vessels"]["rr"]["mean_follow_distance_settled_m"] < lag_allowed * 25.0
+    assert failsafes(tmp_path) == []

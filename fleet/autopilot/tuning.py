@@ -82,15 +82,27 @@ def nomoto_params(vt: VesselType) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
+def _segment(q, first, n, x):
+    """(j, w): x lies w of the way along q[first + j] .. q[first + j + 1] of the increasing
+    column q[first:first + n] (w held to 0 or 1 beyond its ends)."""
+    j = 0
+    while j < n - 2 and x > q[first + j + 1]:
+        j += 1
+    a, b = q[first + j], q[first + j + 1]
+    return j, min(max((x - a) / (b - a), 0.0), 1.0)
+
+
+@njit(cache=True, inline="always")
+def _between(q, at, w):
+    return q[at] + w * (q[at + 1] - q[at])
+
+
+@njit(cache=True, inline="always")
 def nomoto(q, u0):
     """(K, T) at surge speed u0, interpolated in q from nomoto_params (held beyond its ends)."""
     n = q.shape[0] // 3
-    j = 0
-    while j < n - 2 and u0 > q[j + 1]:
-        j += 1
-    w = min(max((u0 - q[j]) / (q[j + 1] - q[j]), 0.0), 1.0)
-    return (q[n + j] + w * (q[n + j + 1] - q[n + j]),
-            q[2 * n + j] + w * (q[2 * n + j + 1] - q[2 * n + j]))
+    j, w = _segment(q, 0, n, u0)
+    return _between(q, n + j, w), _between(q, 2 * n + j, w)
 
 
 def nomoto_first_order(vt: VesselType, u0: float) -> tuple[float, float]:
@@ -139,16 +151,9 @@ def surge_params(vt: VesselType) -> np.ndarray:
 def surge(q, throttle_pct, u0):
     """(steady speed under throttle_pct, time constant at u0) from surge_params q."""
     n = q.shape[0] // 3
-    j = 0
-    while j < n - 2 and throttle_pct > q[n + j + 1]:
-        j += 1
-    w = min(max((throttle_pct - q[n + j]) / (q[n + j + 1] - q[n + j]), 0.0), 1.0)
-    u_ss = q[j] + w * (q[j + 1] - q[j])
-    k = 0
-    while k < n - 2 and u0 > q[k + 1]:
-        k += 1
-    w = min(max((u0 - q[k]) / (q[k + 1] - q[k]), 0.0), 1.0)
-    return u_ss, q[2 * n + k] + w * (q[2 * n + k + 1] - q[2 * n + k])
+    j, w = _segment(q, n, n, throttle_pct)
+    k, v = _segment(q, 0, n, u0)
+    return _between(q, j, w), _between(q, 2 * n + k, v)
 
 
 def speed_gains(vt: VesselType, u0: float, omega_b: float, zeta: float) -> Gains:

@@ -52,11 +52,13 @@ SIGMA_POSITION_M = 0.3
 SIGMA_HEADING_IMU_RAD = math.radians(1.0)
 SIGMA_HEADING_GPS_RAD = math.radians(1.0)
 SIGMA_SPEED_MPS = 0.1
-# In a turn the tilt-compensated compass is worse: the centripetal acceleration a tilts its
-# gravity by about a / g, and the Earth's field, dipping ~71.5 degrees at Gothenburg, turns
-# that into a heading error about tan(71.5) = 3 times as large (20-100 degrees seen in the
-# planing follower's tight turns): the fix's heading is trusted as much less.
-COMPASS_TILT_GAIN = 3.0
+# In a turn the tilt-compensated compass is worse: the centripetal acceleration a tilts the
+# gravity it levels by, by a / g: the fix's heading is trusted less, COMPASS_TILT_GAIN a / g
+# (rad) added to its error. Measured on the follower's boards (loss_study.yaml at 0 and 50 %
+# loss, six runs): 1-1.7 degrees rms below 0.02 g, 2.4-3.3 at 0.1-0.2 g, 3.6-5 at 0.2-0.3 g,
+# 0.3-0.4 rad per g; 0.5 covers that. 3 (the field's dip, tan 71.5 degrees, on an untilted
+# sensor) trusted the model so much that the estimate lagged the turns by 10-20 degrees.
+COMPASS_TILT_GAIN = 0.5
 G = 9.81
 # Process noise densities (variance per second): what the models leave out.
 Q_POSITION = 0.05  # m^2/s

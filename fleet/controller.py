@@ -88,11 +88,15 @@ HOLD_MIN_HANDLEBAR_RAD = math.radians(3.0)
 #   station closes in to RANGE_MARGIN of it at once (0.85 and 0.7 left too little room for
 #   the swing of a leader's turn: 7 of 10 runs held at 0.7, 19 of 20 at 0.6); while fewer
 #   than OPEN_OUT_LOSS go unanswered the range is trusted OPEN_OUT_MPS further each second and
-#   the station follows.
+#   the station follows. With the link failing, or farther from its leader than EDGE_FRACTION
+#   of that range, the follower makes for its station directly (its pursuit distance drops
+#   to its radius of acceptance): round its breadcrumbs, which a leader's turn swings wide
+#   of a far station, it fell 50 m behind and out of range (3 runs of 20).
 LINK_AVERAGING = 0.2
 CLOSE_IN_LOSS, OPEN_OUT_LOSS = 0.3, 0.05
 RANGE_MARGIN = 0.6
 OPEN_OUT_MPS = 0.2
+EDGE_FRACTION = 0.9
 
 class BoatFloat(Fields):
     """Per controlled boat: timers and the last commands (one column per boat)."""
@@ -113,6 +117,7 @@ class BoatFloat(Fields):
     MIN_DISTANCE = "m", "link-aware station keeping: the closest station (NaN: off)"
     MAX_DISTANCE = "m", "link-aware station keeping: the farthest station"
     RANGE = "m", "link-aware station keeping: how far from its leader the link was last good"
+    PURSUIT_SET = "m", "follow-me: the pursuit distance set (ApParam.PURSUIT_DISTANCE)"
 
 
 class BoatInt(Fields):
@@ -176,7 +181,7 @@ class CtlTables(NamedTuple):
     event_count: np.ndarray  # (1,)
     scratch: np.ndarray  # uint8: a datagram being written
     command: np.ndarray  # Actuation: what the controller's autopilot asks of each row
-    none_external: np.ndarray  # bool per row, all False: the controller steers every row
+    unsteered: np.ndarray  # bool per row: its autopilot follows the boat (see _steer)
     plane: np.ndarray  # the origin's tangent plane (fleet.geo)
 
 
@@ -355,14 +360,18 @@ def _degrade(ctl, ap, j):
             bf[BoatFloat.MAX_DISTANCE, j])
     bf[BoatFloat.DISTANCE, j] = d
     p[ApParam.FOLLOW_DISTANCE, row] = d
+    edge = lost_now > CLOSE_IN_LOSS or apart > EDGE_FRACTION * bf[BoatFloat.RANGE, j]
+    p[ApParam.PURSUIT_DISTANCE, row] = p[ApParam.R_A, row] if edge \
+        else bf[BoatFloat.PURSUIT_SET, j]
 
 
 @njit(cache=True, inline="always")
-def _held_handlebar(ctl, ap, j, handlebar_rad):
-    """The handlebar that can be held until the next setNav is likely through (see
-    HOLD_MIN_HANDLEBAR_RAD): the heading error over the turn rate it gives in that time."""
+def _held_handlebar(ctl, ap, j, handlebar_rad, copies):
+    """The handlebar that can be held until the next setNav (sent in copies this period) is
+    likely through (see HOLD_MIN_HANDLEBAR_RAD): the heading error over the turn rate it
+    gives in that time."""
     est, row, period = ctl.estimates, ctl.bi[BoatInt.ROW, j], ctl.scalars[CtlScalar.PERIOD]
-    held_s = period / _copies(ctl, j) / max(_delivered(ctl, j), 0.05)
+    held_s = period / copies / max(_delivered(ctl, j), 0.05)
     if held_s <= period:
         return handlebar_rad
     k, _ = nomoto(est.nomoto[:, row], max(est.nu[row, 0], 1.0))
@@ -381,26 +390,32 @@ def _steer(ctl, ap, net, radio, t):
             _degrade(ctl, ap, j)
         if t - bf[BoatFloat.DATA_T, j] > cs[CtlScalar.FAILSAFE_S]:  # silent that long: its
             est.f[EstimateField.FAILSAFE, bi[BoatInt.ROW, j]] = 1.0  # failsafe may well hold
+        # Not started, on the sticks or off, or its engine said to be stopped: the boat cannot
+        # answer the autopilot, whose loops would wind up (a follower waiting for its crank
+        # held 18 degrees of handlebar and full throttle, and swung 47 degrees off its track
+        # when the engine caught); its references follow the boat, for a bumpless start.
+        row = bi[BoatInt.ROW, j]
+        ctl.unsteered[row] = not (bi[BoatInt.STARTED, j] and bi[BoatInt.STEER, j] == AUTO
+                                  and est.f[EstimateField.ENGINE, row])
     drop_breadcrumbs(t, ap.params, ap.state, ap.ints, ap.points, ap.leg_speed, est.eta,
                      ap.events, 0)
     period = cs[CtlScalar.PERIOD]
     substeps = math.ceil(period / MAX_SUBSTEP_S)
     for _ in range(substeps):
-        control_step(ap, est.eta, est.nu, period / substeps, ctl.command, ctl.none_external, 0)
+        control_step(ap, est.eta, est.nu, period / substeps, ctl.command, ctl.unsteered, 0)
     for j in range(bi.shape[1]):
         if not bi[BoatInt.STARTED, j] or bi[BoatInt.STEER, j] == OFF:
             continue
-        row = bi[BoatInt.ROW, j]
-        if bi[BoatInt.STEER, j] == AUTO:
-            steering_deg = math.degrees(_held_handlebar(ctl, ap, j,
-                                                        ctl.command[Actuation.HELM_RAD, row]))
+        row, copies = bi[BoatInt.ROW, j], _copies(ctl, j)
+        if bi[BoatInt.STEER, j] == AUTO and not ctl.unsteered[row]:
+            steering_deg = math.degrees(_held_handlebar(
+                ctl, ap, j, ctl.command[Actuation.HELM_RAD, row], copies))
             throttle_pct = ctl.command[Actuation.THROTTLE_PCT, row]
         elif bi[BoatInt.STEER, j] == STICKS:
             steering_deg, throttle_pct = bf[BoatFloat.STICK_DEG, j], bf[BoatFloat.STICK_PCT, j]
-        else:
+        else:  # its engine said to be stopped: centred and idle
             steering_deg = throttle_pct = 0.0
         _set_nav(ctl, net, radio, t, j, steering_deg, throttle_pct)
-        copies = _copies(ctl, j)
         bi[BoatInt.COPIES_LEFT, j] = copies - 1
         bf[BoatFloat.COPY_SPACING, j] = cs[CtlScalar.PERIOD] / copies
         bf[BoatFloat.NEXT_COPY_T, j] = t + bf[BoatFloat.COPY_SPACING, j]
@@ -512,6 +527,7 @@ class Controller:
         for j, b in enumerate(boats):
             ap[ApParam.PURSUIT_DISTANCE, b.row] = b.pursuit_distance_m
             bf = self.bf[:, j]
+            bf[BoatFloat.PURSUIT_SET] = b.pursuit_distance_m
             bf[BoatFloat.R_A_SET] = ap[ApParam.R_A, b.row]
             bf[BoatFloat.DISTANCE] = ap[ApParam.FOLLOW_DISTANCE, b.row]
             bf[BoatFloat.MIN_DISTANCE], bf[BoatFloat.MAX_DISTANCE] = (b.min_distance_m,
@@ -545,7 +561,7 @@ class Controller:
             estimates=est, node_boat=node_boat,
             node_leader=node_leader, events=np.zeros((0, 4)), event_count=self.event_count,
             scratch=np.zeros(A.MAX_REPLY, dtype=np.uint8),
-            command=Actuation.zeros(rows), none_external=self.autopilot.none_external,
+            command=Actuation.zeros(rows), unsteered=np.zeros(rows, dtype=np.bool_),
             plane=origin.plane)
         self.reserve_events(4 * n + 16)
         self.controlled = [Controlled(self, j, b) for j, b in enumerate(boats)]

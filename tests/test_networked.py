@@ -69,6 +69,27 @@ def test_networked_follower_follows_over_the_link(tmp_path):
     assert sog[time < 4.0].max() < 0.5 and sog[time > 20].mean() > 3.0
 
 
+def test_a_follower_waiting_for_its_engine_is_not_wound_up_by_its_autopilot(tmp_path):
+    """Until the 4 s crank is over the boat cannot answer its controller's autopilot: it is
+    held centred and idle, and it sets off on what the reference models ask. The controller
+    once integrated the heading and speed errors meanwhile: 18 degrees of handlebar held at
+    rest, 70-85 % throttle the moment the engine caught, and a swing of 27 degrees off the
+    leader's track."""
+    result = run_scenario(scenario(FOLLOW.format(seed=21, loss=0, outages=[])), tmp_path,
+                          plots=False)
+    assert result.status == "completed"
+    t = pq.read_table(tmp_path / "tracks.parquet")
+    rr_rows = np.array(t.column("vessel").to_pylist()) == "rr"
+    time, steering, throttle, psi = (t.column(c).to_numpy()[rr_rows]
+                                     for c in ("t", "steering", "throttle", "psi"))
+    swept = time[(np.abs(steering) > 29.0) & (time < 4.0)].max()  # RRinit finds the stop
+    waiting = (time > swept + 1.0) & (time < 4.0)  # centred again, the engine still cranking
+    assert waiting.sum() >= 5
+    assert np.abs(steering[waiting]).max() < 1.0 and throttle[waiting].max() == 0.0
+    assert throttle[(time >= 4.0) & (time < 5.0)].max() < 30.0
+    assert np.degrees(np.abs(psi[time < 20.0])).max() < 25.0
+
+
 def test_following_degrades_gracefully_as_loss_grows(tmp_path):
     def follow(loss, seed=12):
         out = tmp_path / f"{loss}-{seed}"

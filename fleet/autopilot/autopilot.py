@@ -146,7 +146,6 @@ class Autopilot:
             elif plan.course is not None:
                 si[ApInt.MODE, i] = ApMode.COURSE
         self.events = np.zeros((3, 4 * n + 4), dtype=np.int64)  # room for every kind at once
-        self.none_external = np.zeros(n, dtype=np.bool_)
         # What autopilot_step and control_step take first (the arrays are never replaced).
         self.tables = ApTables(self.params, self.state, self.ints, self.points, self.leg_speed,
                                self.events)

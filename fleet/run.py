@@ -92,9 +92,8 @@ def interrupts_between_steps() -> Iterator[list[int]]:
 
 def station_bands(vessels: list[VesselConfig]) -> dict[int, tuple[float, float]]:
     """Each follower's closest and farthest station distance: its set distance, or the band
-    of a networked follower's link-aware station keeping."""
-    return {i: ((v.follow.min_distance_m, v.follow.max_distance_m)
-                if v.control_loop == "networked" else (v.follow.distance_m, v.follow.distance_m))
+    of its link-aware station keeping."""
+    return {i: (v.follow.min_distance_m, v.follow.max_distance_m)
             for i, v in enumerate(vessels) if v.follow is not None}
 
 

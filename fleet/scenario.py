@@ -526,6 +526,11 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
         if v.controller is not None and v.control_loop != "networked":
             problems.append(((*loc, "controller"), "controller modes apply to networked "
                              "vessels only (control_loop: networked)"))
+        for field in ("link_aware", "pursuit_distance_m"):
+            if (v.follow is not None and getattr(v.follow, field) is not None
+                    and v.control_loop != "networked"):
+                problems.append(((*loc, "follow", field), f"follow.{field} applies to "
+                                 "networked followers only (control_loop: networked)"))
     for name in sc.links.per_link:
         if name not in by_id:
             problems.append((("links", "per_link", name), f"no vessel with id {name!r}"))

@@ -227,8 +227,13 @@ duration: 5
 vessels:
   - {id: eb, type: egoboat, control_loop: networked}
   - {id: rr, type: rescuerunner, controller: {mode: manual}}
+  - id: rr2
+    type: rescuerunner
+    follow: {leader: eb, distance_m: 25, link_aware: {min_distance_m: 10}}
 links: {router: nowhere, per_link: {ghost: {model: fixed}}}
 """)
+    assert any("vessels[2].follow.link_aware: follow.link_aware applies to networked "
+               "followers only" in p for p in found)
     assert any("vessels[0].control_loop: only a rescuerunner" in p for p in found)
     assert any("vessels[1].controller: controller modes apply to networked" in p for p in found)
     assert any("links.router: no vessel with id 'nowhere'" in p for p in found)

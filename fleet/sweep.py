@@ -32,7 +32,7 @@ import yaml
 from links.compiled import cap_threads
 
 KEY_METRICS = ("mean_follow_distance_m", "mean_cross_track_m", "waypoints_missed", "loss_pct",
-               "rtt_mean_ms")
+               "rtt_mean_ms", "station_held")  # station_held's mean: the fraction held
 
 
 class SweepError(ValueError):

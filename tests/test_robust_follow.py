@@ -91,6 +91,18 @@ def test_link_aware_station_keeping_stays_inside_the_range_the_link_has_shown(tm
     assert aware["links"][0]["loss_pct"] < 0.5 * fixed["links"][0]["loss_pct"]
 
 
+def test_at_the_edge_of_range_a_leaders_turn_does_not_take_the_follower_out_of_it(tmp_path):
+    """Seed 15 of link_edge.yaml: at the leader's first turn its station, some 80 m astern,
+    swings wide, and the breadcrumbs laid to it led the follower 50 m behind and out of the
+    link's range (72 % of the datagrams lost, the failsafe fired). Near the range the link
+    has shown, the follower makes for its station directly instead, and keeps the link."""
+    sc = load_scenario(SCENARIOS / "link_edge.yaml").model_copy(update={"seed": 15})
+    m = completed(run_scenario(sc, tmp_path, plots=False)).metrics
+    assert m["links"][0]["loss_pct"] < 15.0
+    assert m["vessels"]["rr"]["station_held"] == 1.0
+    assert failsafes(tmp_path) == []
+
+
 @needs_firmware
 @pytest.mark.parametrize(("firmware", "duration", "lag_allowed"),
                          [("sitl", 90.0, 1.2), ("simavr", 40.0, 1.6)])

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 from conftest import completed, needs_firmware
 
@@ -39,6 +40,21 @@ def test_half_of_all_datagrams_lost_and_the_station_is_held_without_a_failsafe(t
     assert rr["station_held"] == 1.0
     assert rr["mean_follow_distance_settled_m"] == pytest.approx(25.0, rel=0.2)
     assert failsafes(tmp_path) == []  # the copies keep a setNav coming through random loss
+
+
+def test_catching_up_from_far_behind_the_follower_does_not_overshoot_its_station(tmp_path):
+    """loss_study.yaml's follower waits out its crank and is 57 m behind when it sets off;
+    it closes on the gap it will have when its speed has answered, not the gap now: it came
+    up at 9-10 m/s and ran on to 8-16 m from its leader (a 25 m station) in all 20 seeds."""
+    sc = with_radio(SCENARIOS / "loss_study.yaml", 14, drop_pct=0)
+    completed(run_scenario(sc.model_copy(update={"duration": 45.0}), tmp_path, plots=False))
+    t = pq.read_table(tmp_path / "tracks.parquet")
+    vessel = np.array(t.column("vessel").to_pylist())
+    x, y = (t.column(c).to_numpy() for c in ("x", "y"))
+    d = np.hypot(x[vessel == "rr"] - x[vessel == "eb"], y[vessel == "rr"] - y[vessel == "eb"])
+    farthest = int(np.argmax(d))
+    assert d[farthest] > 50.0  # it did have to catch up
+    assert d[farthest:].min() > 0.8 * 25.0  # the ego boat's route is straight until 50 s
 
 
 def test_after_a_ten_second_outage_the_follower_is_back_on_station_within_30_s(tmp_path):

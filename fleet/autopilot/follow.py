@@ -50,13 +50,21 @@ def carrot(i, lead, eta, nu, p):
 
 @njit(cache=True, inline="always")
 def follow_speed(i, lead, eta, nu, p):
-    """Desired speed of follower i: the leader's speed plus the gap gain times the gap."""
+    """Desired speed of follower i: the leader's speed plus the gap gain times the gap it
+    will have when its speed has answered, the gap less the closing speed times the speed
+    reference model's lag (a2 / a3, the model's mean delay: 6 s at 0.5 rad/s). On the gap
+    now a follower catching up at 10 m/s kept its speed until it was past its station: from
+    57 m back it overshot a 25 m station by 9-17 m."""
     sx, sy = station(i, lead, eta, p)
     psi = eta[lead, 2]
-    gap = (sx - eta[i, 0]) * math.cos(psi) + (sy - eta[i, 1]) * math.sin(psi)
+    c, s = math.cos(psi), math.sin(psi)
+    gap = (sx - eta[i, 0]) * c + (sy - eta[i, 1]) * s
     lead_sog = hypot(nu[lead, 0], nu[lead, 1])
-    return min(max(lead_sog + p[ApParam.GAP_GAIN, i] * gap, p[ApParam.V_MIN, i]), p[ApParam.V_MAX,
-                                                                                    i])
+    along = nu[i, 0] * math.cos(eta[i, 2] - psi) - nu[i, 1] * math.sin(eta[i, 2] - psi)
+    lag = p[ApParam.SPEED_A2, i] / p[ApParam.SPEED_A3, i]
+    ahead = gap - max(along - lead_sog, 0.0) * lag
+    return min(max(lead_sog + p[ApParam.GAP_GAIN, i] * ahead, p[ApParam.V_MIN, i]),
+               p[ApParam.V_MAX, i])
 
 
 @njit(cache=True, inline="always")

@@ -392,8 +392,8 @@ def _steer(ctl, ap, net, radio, t):
             est.f[EstimateField.FAILSAFE, bi[BoatInt.ROW, j]] = 1.0  # failsafe may well hold
         # Not started, on the sticks or off, or its engine said to be stopped: the boat cannot
         # answer the autopilot, whose loops would wind up (a follower waiting for its crank
-        # held 18 degrees of handlebar and full throttle, and swung 47 degrees off its track
-        # when the engine caught); its references follow the boat, for a bumpless start.
+        # held 18 degrees of handlebar and 70-85 % throttle, and swung 27-47 degrees off its
+        # track when the engine caught); its references follow the boat: a bumpless start.
         row = bi[BoatInt.ROW, j]
         ctl.unsteered[row] = not (bi[BoatInt.STARTED, j] and bi[BoatInt.STEER, j] == AUTO
                                   and est.f[EstimateField.ENGINE, row])

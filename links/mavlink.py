@@ -175,6 +175,9 @@ STREAM_GROUPS = {
 }
 # SYS_STATUS sensor bits: gyro, accel, mag, GPS, RC, prearm checks.
 SENSORS = 1 | 2 | 4 | 32 | 0x10000 | 0x10000000
+# ArduPilot sets the geofence's health bit unless a fence is breached, present or not (there
+# is none here yet): GCSs read its absence as a breach (MAVProxy says "fence breach").
+HEALTHY_FENCE = M.MAV_SYS_STATUS_GEOFENCE
 GLOBAL_FRAMES = frozenset({M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                            M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
                            M.MAV_FRAME_GLOBAL_TERRAIN_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
@@ -720,7 +723,7 @@ class Endpoint:
             self.emit(M.MAVLink_vfr_hud_message(sog, sog, round(hdg) % 360,
                                                 round(t.throttle_pct), 0.0, 0.0))
         elif msg_id == M.MAVLINK_MSG_ID_SYS_STATUS:
-            health = SENSORS & ~(32 if not t.position_valid else 0)
+            health = (SENSORS & ~(32 if not t.position_valid else 0)) | HEALTHY_FENCE
             self.emit(M.MAVLink_sys_status_message(SENSORS, SENSORS, health, 100, 12600, 100,
                                                    90, 0, t.rx_errors & 0xFFFF, 0, 0, 0, 0))
         elif msg_id == M.MAVLINK_MSG_ID_GPS_RAW_INT:

@@ -61,6 +61,9 @@ def test_mavproxy_sees_the_vehicle_changes_mode_arms_and_lists_waypoints(tmp_pat
     assert "Detected vehicle 2:1" in out, out
     assert re.search(r"Received \d+ parameters", out), out
     assert "AUTO>" in out  # the vessel started on its route: MAVProxy's prompt shows AUTO
+    # SYS_STATUS's geofence health bit is set unless a fence is breached, as ArduPilot's
+    # (MAVProxy's fence module took its absence for a breach)
+    assert "fence breach" not in out, out
     assert "DO_SET_MODE: ACCEPTED" in out and "HOLD>" in out, out
     assert "COMPONENT_ARM_DISARM: ACCEPTED" in out, out
     rows = re.findall(r"^\d+ \d+ (\d+\.\d+) (\d+\.\d+) ", out, re.MULTILINE)

@@ -588,10 +588,9 @@ class Endpoint:
                 self.vehicle.goto(lat, lon)
                 self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
             return
-        if msg.seq != len(up.items):
-            self._mission_ack(sender, M.MAV_MISSION_INVALID_SEQUENCE)
-            self.upload = None
-            return
+        if msg.seq != len(up.items):  # a duplicate or out of order: refused, as ArduPilot
+            self._mission_ack(sender, M.MAV_MISSION_INVALID_SEQUENCE)  # does; the upload goes
+            return  # on (the item asked for is asked again until it comes)
         item = Item(msg.command, msg.frame, (msg.param1, msg.param2, msg.param3, msg.param4),
                     lat, lon, msg.z)
         if msg.seq == 0:
@@ -620,6 +619,14 @@ class Endpoint:
                                                   count, msg.mission_type))
 
     def _on_mission_request_int(self, msg) -> None:
+        self._send_item(msg, legacy=False)
+
+    def _on_mission_request(self, msg) -> None:
+        self._send_item(msg, legacy=True)
+
+    def _send_item(self, msg, legacy: bool) -> None:
+        """The item a MISSION_REQUEST_INT asked for as a MISSION_ITEM_INT; a legacy
+        MISSION_REQUEST's as a MISSION_ITEM (degrees in floats), as ArduPilot answers."""
         if msg.mission_type != M.MAV_MISSION_TYPE_MISSION or msg.seq >= len(self.items):
             self._mission_ack((msg.get_srcSystem(), msg.get_srcComponent()),
                               M.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type)
@@ -627,12 +634,11 @@ class Endpoint:
         t = self.vehicle.telemetry()
         it = self.items[msg.seq]
         lat, lon = t.home if msg.seq == 0 and self.home_first else (it.lat_deg, it.lon_deg)
-        self.emit(M.MAVLink_mission_item_int_message(
-            msg.get_srcSystem(), msg.get_srcComponent(), msg.seq, it.frame, it.command,
-            int(msg.seq == self._current_seq(t)), 1, *it.params, round(lat * 1e7),
-            round(lon * 1e7), it.alt_m, M.MAV_MISSION_TYPE_MISSION))
-
-    _on_mission_request = _on_mission_request_int  # legacy, answered with the INT item
+        kind, x, y = (M.MAVLink_mission_item_message, lat, lon) if legacy else \
+            (M.MAVLink_mission_item_int_message, round(lat * 1e7), round(lon * 1e7))
+        self.emit(kind(msg.get_srcSystem(), msg.get_srcComponent(), msg.seq, it.frame,
+                       it.command, int(msg.seq == self._current_seq(t)), 1, *it.params, x, y,
+                       it.alt_m, M.MAV_MISSION_TYPE_MISSION))
 
     def _on_mission_clear_all(self, msg) -> None:
         if msg.mission_type == M.MAV_MISSION_TYPE_MISSION:

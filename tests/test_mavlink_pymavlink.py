@@ -231,6 +231,46 @@ def test_guided_go_to_and_remote_driving_over_the_bridge(served):
     assert fast is not None  # setNav from the sticks reached the boat
 
 
+def test_a_mission_upload_rides_out_a_repeated_item_and_reads_back_to_a_legacy_request(served):
+    """As ArduPilot: an item sent twice, or out of its turn, is refused with INVALID_SEQUENCE
+    and the upload goes on; a legacy MISSION_REQUEST is answered with a MISSION_ITEM, its
+    position in degrees (fleet once dropped the upload, and answered with MISSION_ITEM_INT)."""
+    s = served(CRUISER, 1)
+    gcs = s.gcs()
+    assert wait_for(gcs, "HEARTBEAT", 10, 1) is not None
+    here = wait_for(gcs, "GLOBAL_POSITION_INT", 5, 1)
+    north = [(here.lat + round(k * 100 / 111320 * 1e7), here.lon) for k in range(3)]
+
+    def item(seq):
+        lat, lon = north[seq]
+        gcs.mav.mission_item_int_send(1, 1, seq, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                      M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, lat, lon, 0,
+                                      M.MAV_MISSION_TYPE_MISSION)
+
+    def asked(seq):
+        return wait_for(gcs, "MISSION_REQUEST_INT", 5, 1, lambda m: m.seq == seq) is not None
+
+    gcs.mav.mission_count_send(1, 1, 3, M.MAV_MISSION_TYPE_MISSION)
+    assert asked(0)
+    item(0)
+    assert asked(1)
+    item(1)
+    assert asked(2)
+    item(1)  # again
+    refused = wait_for(gcs, "MISSION_ACK", 5, 1)
+    assert refused is not None and refused.type == M.MAV_MISSION_INVALID_SEQUENCE
+    item(2)
+    done = wait_for(gcs, "MISSION_ACK", 10, 1)
+    assert done is not None and done.type == M.MAV_MISSION_ACCEPTED
+
+    gcs.mav.mission_request_send(1, 1, 2)  # the legacy request, as old GCSs send it
+    got = wait_for(gcs, "MISSION_ITEM", 5, 1)
+    assert got is not None and got.seq == 2 and got.command == M.MAV_CMD_NAV_WAYPOINT
+    # in float32 (what MISSION_ITEM_INT was made for): 4e-6 degrees, under half a metre
+    assert got.x == pytest.approx(north[2][0] / 1e7, abs=1e-5)
+    assert got.y == pytest.approx(north[2][1] / 1e7, abs=1e-5)
+
+
 def test_the_command_results_are_mavlinks_numbers():
     """links.commands numbers results without loading pymavlink: as MAV_RESULT does."""
     assert (commands.ACCEPTED, commands.DENIED, commands.UNSUPPORTED, commands.FAILED) == (

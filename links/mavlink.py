@@ -413,6 +413,7 @@ class Endpoint:
                 ((p[4] / 1e7, p[5] / 1e7) if frame is not None else (p[4], p[5]))
             if _on_globe(lat, lon):
                 v.set_home(lat, lon)
+                self._home_position()  # unasked, as ArduPilot tells its GCSs of a new home
                 outcome = ACCEPTED
             else:
                 outcome = DENIED
@@ -591,6 +592,10 @@ class Endpoint:
         if msg.seq != len(up.items):  # a duplicate or out of order: refused, as ArduPilot
             self._mission_ack(sender, M.MAV_MISSION_INVALID_SEQUENCE)  # does; the upload goes
             return  # on (the item asked for is asked again until it comes)
+        if msg.command not in M.enums["MAV_CMD"]:  # a command no autopilot knows: the upload
+            self._mission_ack(sender, M.MAV_MISSION_UNSUPPORTED)  # refused, as ArduPilot does
+            self.upload = None
+            return
         item = Item(msg.command, msg.frame, (msg.param1, msg.param2, msg.param3, msg.param4),
                     lat, lon, msg.z)
         if msg.seq == 0:

@@ -271,6 +271,32 @@ def test_a_mission_upload_rides_out_a_repeated_item_and_reads_back_to_a_legacy_r
     assert got.y == pytest.approx(north[2][1] / 1e7, abs=1e-5)
 
 
+def test_set_home_tells_the_gcs_and_a_mission_with_an_unknown_command_is_refused(served):
+    """As ArduPilot: DO_SET_HOME is followed by a HOME_POSITION nobody asked for, and an
+    upload with a command id MAVLink does not define is refused UNSUPPORTED (fleet once
+    accepted it and skipped the item when it came to it)."""
+    s = served(CRUISER, 1)
+    gcs = s.gcs()
+    here = wait_for(gcs, "GLOBAL_POSITION_INT", 10, 1)
+    assert here is not None
+    home = (here.lat + round(50 / 111320 * 1e7), here.lon)
+    gcs.mav.command_int_send(1, 1, M.MAV_FRAME_GLOBAL_INT, M.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0,
+                             0, 0, home[0], home[1], 0)
+    told = wait_for(gcs, "HOME_POSITION", 5, 1)
+    assert told is not None and abs(told.latitude - home[0]) <= 1 and told.longitude == home[1]
+    ack = wait_for(gcs, "COMMAND_ACK", 5, 1, lambda m: m.command == M.MAV_CMD_DO_SET_HOME)
+    assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED
+
+    gcs.mav.mission_count_send(1, 1, 2, M.MAV_MISSION_TYPE_MISSION)
+    for seq, command in ((0, M.MAV_CMD_NAV_WAYPOINT), (1, 31999)):
+        assert wait_for(gcs, "MISSION_REQUEST_INT", 5, 1, lambda m, k=seq: m.seq == k)
+        gcs.mav.mission_item_int_send(1, 1, seq, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command,
+                                      0, 1, 0, 0, 0, 0, home[0], home[1], 0,
+                                      M.MAV_MISSION_TYPE_MISSION)
+    refused = wait_for(gcs, "MISSION_ACK", 5, 1)
+    assert refused is not None and refused.type == M.MAV_MISSION_UNSUPPORTED
+
+
 def test_the_command_results_are_mavlinks_numbers():
     """links.commands numbers results without loading pymavlink: as MAV_RESULT does."""
     assert (commands.ACCEPTED, commands.DENIED, commands.UNSUPPORTED, commands.FAILED) == (

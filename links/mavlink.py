@@ -400,6 +400,8 @@ class Endpoint:
             outcome = self._mode(int(p[1])) if int(p[0]) & 1 else DENIED
         elif cmd == M.MAV_CMD_MISSION_START:
             outcome = v.set_mode(Mode.AUTO) if self.wp_seqs else DENIED
+        elif cmd == M.MAV_CMD_DO_SET_MISSION_CURRENT:  # as ArduPilot: FAILED past the end
+            outcome = ACCEPTED if self._set_current(int(p[0])) else FAILED
         elif cmd == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             outcome = v.set_mode(Mode.RTL)
         elif cmd == M.MAV_CMD_DO_CHANGE_SPEED:
@@ -652,10 +654,16 @@ class Endpoint:
                           msg.mission_type)
 
     def _on_mission_set_current(self, msg) -> None:
-        later = [k for k, seq in enumerate(self.wp_seqs) if seq >= msg.seq]
-        if later and self.vehicle.set_current(later[0]):
-            self.reported_seq = self.wp_seqs[later[0]] - 1
-            self._mission_current()
+        self._set_current(msg.seq)
+
+    def _set_current(self, seq: int) -> bool:
+        """Item seq the current one (the first waypoint from it on); MISSION_CURRENT tells."""
+        later = [k for k, s in enumerate(self.wp_seqs) if s >= seq]
+        if not (later and self.vehicle.set_current(later[0])):
+            return False
+        self.reported_seq = self.wp_seqs[later[0]] - 1
+        self._mission_current()
+        return True
 
     # -- streams --------------------------------------------------------------------------
     def _on_request_data_stream(self, msg) -> None:

@@ -234,7 +234,8 @@ def test_guided_go_to_and_remote_driving_over_the_bridge(served):
 def test_a_mission_upload_rides_out_a_repeated_item_and_reads_back_to_a_legacy_request(served):
     """As ArduPilot: an item sent twice, or out of its turn, is refused with INVALID_SEQUENCE
     and the upload goes on; a legacy MISSION_REQUEST is answered with a MISSION_ITEM, its
-    position in degrees (fleet once dropped the upload, and answered with MISSION_ITEM_INT)."""
+    position in degrees; DO_SET_MISSION_CURRENT jumps (fleet once dropped the upload,
+    answered with MISSION_ITEM_INT, and refused the command UNSUPPORTED)."""
     s = served(CRUISER, 1)
     gcs = s.gcs()
     assert wait_for(gcs, "HEARTBEAT", 10, 1) is not None
@@ -269,6 +270,15 @@ def test_a_mission_upload_rides_out_a_repeated_item_and_reads_back_to_a_legacy_r
     # in float32 (what MISSION_ITEM_INT was made for): 4e-6 degrees, under half a metre
     assert got.x == pytest.approx(north[2][0] / 1e7, abs=1e-5)
     assert got.y == pytest.approx(north[2][1] / 1e7, abs=1e-5)
+
+    # the command form of MISSION_SET_CURRENT jumps as well; past the end it fails
+    for seq, result in ((2, M.MAV_RESULT_ACCEPTED), (9, M.MAV_RESULT_FAILED)):
+        gcs.mav.command_long_send(1, 1, M.MAV_CMD_DO_SET_MISSION_CURRENT, 0, seq, 0, 0, 0, 0,
+                                  0, 0)
+        ack = wait_for(gcs, "COMMAND_ACK", 5, 1,
+                       lambda m: m.command == M.MAV_CMD_DO_SET_MISSION_CURRENT)
+        assert ack is not None and ack.result == result
+    assert wait_for(gcs, "MISSION_CURRENT", 5, 1, lambda m: m.seq == 2) is not None
 
 
 def test_set_home_tells_the_gcs_and_a_mission_with_an_unknown_command_is_refused(served):

@@ -113,7 +113,6 @@ class BoatFloat(Fields):
     COPY_SPACING = "s", "between the copies of this period's setNav"
     R_A_SET = "m", "the radius of acceptance set (it grows with the loss)"
     ANSWERED_NOW = "-", "answers per poll, a quick moving average (LINK_AVERAGING)"
-    DISTANCE = "m", "follow-me: the station's distance now (link-aware: between the two below)"
     MIN_DISTANCE = "m", "link-aware station keeping: the closest station (NaN: off)"
     MAX_DISTANCE = "m", "link-aware station keeping: the farthest station"
     RANGE = "m", "link-aware station keeping: how far from its leader the link was last good"
@@ -358,8 +357,7 @@ def _degrade(ctl, ap, j):
         bf[BoatFloat.RANGE, j] += OPEN_OUT_MPS * ctl.scalars[CtlScalar.PERIOD]
     d = min(max(RANGE_MARGIN * bf[BoatFloat.RANGE, j], bf[BoatFloat.MIN_DISTANCE, j]),
             bf[BoatFloat.MAX_DISTANCE, j])
-    bf[BoatFloat.DISTANCE, j] = d
-    p[ApParam.FOLLOW_DISTANCE, row] = d
+    p[ApParam.FOLLOW_DISTANCE, row] = d  # the station's distance now
     edge = lost_now > CLOSE_IN_LOSS or apart > EDGE_FRACTION * bf[BoatFloat.RANGE, j]
     p[ApParam.PURSUIT_DISTANCE, row] = p[ApParam.R_A, row] if edge \
         else bf[BoatFloat.PURSUIT_SET, j]
@@ -529,7 +527,6 @@ class Controller:
             bf = self.bf[:, j]
             bf[BoatFloat.PURSUIT_SET] = b.pursuit_distance_m
             bf[BoatFloat.R_A_SET] = ap[ApParam.R_A, b.row]
-            bf[BoatFloat.DISTANCE] = ap[ApParam.FOLLOW_DISTANCE, b.row]
             bf[BoatFloat.MIN_DISTANCE], bf[BoatFloat.MAX_DISTANCE] = (b.min_distance_m,
                                                                       b.max_distance_m)
             bf[BoatFloat.RANGE] = ap[ApParam.FOLLOW_DISTANCE, b.row] / RANGE_MARGIN

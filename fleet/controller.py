@@ -111,7 +111,6 @@ class BoatFloat(Fields):
     SENT_PCT = "%", "the period's setNav: throttle"
     NEXT_COPY_T = "s", "when the next copy of the period's setNav and poll goes out"
     COPY_SPACING = "s", "between the copies of this period's setNav"
-    R_A_SET = "m", "the radius of acceptance set (it grows with the loss)"
     ANSWERED_NOW = "-", "answers per poll, a quick moving average (LINK_AVERAGING)"
     MIN_DISTANCE = "m", "link-aware station keeping: the closest station (NaN: off)"
     MAX_DISTANCE = "m", "link-aware station keeping: the farthest station"
@@ -344,7 +343,7 @@ def _degrade(ctl, ap, j):
     """Boat j's radius of acceptance and, link-aware, its station distance for the loss now."""
     bf, row, p = ctl.bf, ctl.bi[BoatInt.ROW, j], ap.params
     lost = 1.0 - bf[BoatFloat.ANSWERED, j]
-    p[ApParam.R_A, row] = bf[BoatFloat.R_A_SET, j] * (1.0 + lost)
+    p[ApParam.R_A, row] = p[ApParam.R_A_SET, row] * (1.0 + lost)
     lead = ap.ints[ApInt.LEADER, row]
     if math.isnan(bf[BoatFloat.MIN_DISTANCE, j]) or lead < 0:
         return
@@ -526,7 +525,6 @@ class Controller:
             ap[ApParam.PURSUIT_DISTANCE, b.row] = b.pursuit_distance_m
             bf = self.bf[:, j]
             bf[BoatFloat.PURSUIT_SET] = b.pursuit_distance_m
-            bf[BoatFloat.R_A_SET] = ap[ApParam.R_A, b.row]
             bf[BoatFloat.MIN_DISTANCE], bf[BoatFloat.MAX_DISTANCE] = (b.min_distance_m,
                                                                       b.max_distance_m)
             bf[BoatFloat.RANGE] = ap[ApParam.FOLLOW_DISTANCE, b.row] / RANGE_MARGIN

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from fleet.autopilot.follow import carrot, drop_breadcrumbs, follow_speed, pursue_if_far
-from fleet.autopilot.guidance import gaussian_speed, los_angle, unwrap, wrap_pi
+from fleet.autopilot.guidance import gaussian_speed, los_angle, orbit_course, unwrap, wrap_pi
 from fleet.autopilot.pid import pid_step
 from fleet.autopilot.reference_model import coefficients, ref3_step
 from fleet.autopilot.settings import AutopilotSettings, FollowSettings
@@ -34,6 +34,8 @@ BREADCRUMB_CAPACITY = 256
 TURN_RAMP_START = math.radians(15.0)  # heading error where the turn throttle starts to apply
 TURN_RAMP_WIDTH = math.radians(30.0)  # and over which it ramps to turn_throttle_pct
 COURSE_CARROT_M = 10_000.0  # the COURSE mode steers to a point this far along its heading
+ORBIT_WIDTH_M = 10.0  # ORBIT: the course turns 45 deg toward the circle at this distance off it
+ORBIT_GAIN = 0.1  # 1/s: ORBIT's desired speed per metre off the circle (0 on it: idle)
 SIDESLIP_MIN_SPEED = 1.0  # m/s: below it a boat's sideslip is not steered out
 
 
@@ -76,7 +78,7 @@ def _param_column(plan: VesselPlan) -> dict[int, float]:
     sa = coefficients(x.speed.reference_omega, x.speed.reference_zeta)
     slip = (x.slip_radius_m or 2 * x.r_a_m) if x.switching == "slip" else 0.0
     col = {
-        ApParam.R_A: x.r_a_m, ApParam.SLIP_RADIUS: slip,
+        ApParam.R_A: x.r_a_m, ApParam.R_A_SET: x.r_a_m, ApParam.SLIP_RADIUS: slip,
         ApParam.MISSED_K: x.missed_factor_k or math.inf,
         ApParam.V_MIN: x.v_min_mps, ApParam.V_MAX: x.v_max_mps, ApParam.SIGMA: x.sigma_rad,
         ApParam.TURN_THROTTLE: x.turn_throttle_pct,
@@ -235,6 +237,13 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
             tx = x + COURSE_CARROT_M * math.cos(p[ApParam.COURSE_HEADING, i])
             ty = y + COURSE_CARROT_M * math.sin(p[ApParam.COURSE_HEADING, i])
             desired = p[ApParam.COURSE_SPEED, i]
+        elif si[ApInt.MODE, i] == ApMode.ORBIT:  # a point along the course that orbits
+            cx, cy, radius = p[ApParam.ORBIT_N, i], p[ApParam.ORBIT_E, i], \
+                p[ApParam.ORBIT_RADIUS, i]
+            chi = orbit_course(x, y, cx, cy, radius, ORBIT_WIDTH_M)
+            tx, ty = x + COURSE_CARROT_M * math.cos(chi), y + COURSE_CARROT_M * math.sin(chi)
+            desired = min(ORBIT_GAIN * max(hypot(x - cx, y - cy) - radius, 0.0),
+                          p[ApParam.V_MAX, i])
         elif has_target:
             k = si[ApInt.ACTIVE, i] % cap
             tx, ty = points[i, k, 0], points[i, k, 1]

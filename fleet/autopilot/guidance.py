@@ -7,6 +7,8 @@ import math
 
 from numba import njit
 
+from links.compiled import hypot
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -32,6 +34,16 @@ def unwrap(accumulation, previous, current):
     accumulate the smallest signed difference between consecutive samples.
     """
     return accumulation + wrap_pi(current - previous)
+
+
+@njit(cache=True)
+def orbit_course(x, y, cx, cy, radius, width):
+    """The course that keeps a vessel on a clockwise circle of radius about (cx, cy): the
+    tangent, turned toward the circle by atan((d - radius) / width) (a vector field, as in
+    Nelson et al. 2007): inward from outside, outward from inside, and from the centre of a
+    circle of radius 0 a loop as tight as the vessel turns."""
+    gamma = math.atan2(y - cy, x - cx)  # bearing of the vessel from the centre
+    return gamma + 0.5 * math.pi + math.atan((hypot(x - cx, y - cy) - radius) / width)
 
 
 @njit(cache=True)

@@ -58,3 +58,13 @@ def course(ap: Autopilot, i: int, x: float, y: float, heading_rad: float,
     ap.params[ApParam.COURSE_HEADING, i] = heading_rad
     ap.params[ApParam.COURSE_SPEED, i] = speed_mps
     ap.ints[ApInt.MODE, i] = ApMode.COURSE
+
+
+def orbit(ap: Autopilot, i: int, x: float, y: float, cx: float, cy: float,
+          radius_m: float) -> None:
+    """Keep circling (cx, cy) clockwise at radius_m, at idle once on the circle: how a water
+    jet, which cannot stop with its engine running, holds a position (docs/mavlink.md)."""
+    _clear(ap, i, x, y)
+    ap.params[ApParam.ORBIT_N, i], ap.params[ApParam.ORBIT_E, i] = cx, cy
+    ap.params[ApParam.ORBIT_RADIUS, i] = radius_m
+    ap.ints[ApInt.MODE, i] = ApMode.ORBIT

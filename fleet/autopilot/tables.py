@@ -13,6 +13,8 @@ class ApParam(Fields):
     """Autopilot parameters, set once per vessel (a GCS may retask them)."""
 
     R_A = "m", "radius of acceptance (Eq. 3.2)"
+    R_A_SET = "m", "the radius of acceptance set; on the controller host R_A grows from it "\
+        "with the link's loss"
     SLIP_RADIUS = "m", "MOOS-IvP slip radius; 0: not used"
     MISSED_K = "-", "k of the missed-waypoint timeout (Eq. 3.4); inf: none"
     V_MIN = "m/s", "lower speed of the Gaussian profile (Eq. 3.12)"
@@ -53,6 +55,9 @@ class ApParam(Fields):
         "breadcrumbs and make for it (inf: never)"
     COURSE_HEADING = "rad", "COURSE mode: the heading held"
     COURSE_SPEED = "m/s", "COURSE mode: the speed held"
+    ORBIT_N = "m", "ORBIT mode: north of the circle's centre"
+    ORBIT_E = "m", "ORBIT mode: east of the circle's centre"
+    ORBIT_RADIUS = "m", "ORBIT mode: the circle's radius (0: as tight as the vessel turns)"
 
 
 class ApState(Fields):
@@ -94,12 +99,14 @@ class ApInt(Fields):
 
 
 class ApMode(IntEnum):
-    """What an autopilot does: COURSE holds a heading at a speed (the GUI's Semi manual)."""
+    """What an autopilot does: HOLD idles with the helm centred, COURSE holds a heading at a
+    speed (the GUI's Semi manual), ORBIT keeps a vessel that cannot stop on a circle."""
 
     HOLD = 0
     ROUTE = 1
     FOLLOW = 2
     COURSE = 3
+    ORBIT = 4
 
 
 MODE_NAMES = tuple(m.name.lower() for m in ApMode)

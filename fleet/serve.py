@@ -28,7 +28,8 @@ from fleet.run import Run, RunResult, write_plots
 from fleet.scenario import Scenario, loopback_address, mavlink_sysids, route_ned
 from fleet.vehicles import ControllerLink, DirectVehicle, Row, RowNavigator
 from links.bridge import Bridge
-from links.mavlink import Endpoint, Mode, passphrase_key
+from links.mavlink import Endpoint, M, Mode, passphrase_key
+from links.mission import Item
 
 TCP_BACKLOG = 4
 TCP_OUTBOX_MAX = 1 << 20  # a TCP client that cannot keep up with this much is dropped
@@ -85,13 +86,20 @@ class Transports:
             self.close()
             raise
 
-    def send(self, i: int, data: bytes) -> None:
-        for peer in {self.gcs} | self.udp_peers[i]:
+    def send(self, i: int, data: bytes, conn=None) -> None:
+        """data to vessel i's connection conn (("udp", peer) or ("tcp", socket)), or to all
+        of them."""
+        peers = {self.gcs} | self.udp_peers[i] if conn is None else \
+            {conn[1]} if conn[0] == "udp" else set()
+        for peer in peers:
             try:
                 self.udp[i].sendto(data, peer)
             except OSError:  # nobody listening there (yet): a GCS comes and goes
                 pass
-        for c, box in list(self.clients[i].items()):
+        clients = self.clients[i] if conn is None else \
+            {conn[1]: self.clients[i][conn[1]]} if conn[0] == "tcp" and conn[1] in self.clients[i] \
+            else {}
+        for c, box in list(clients.items()):
             box += data
             self._flush(i, c)
 
@@ -149,7 +157,7 @@ class Transports:
                     data = b""
                 if not data:
                     self._drop(i, sock)
-                    deliver(i, ("tcp-closed", sock.fileno()), b"")
+                    deliver(i, ("tcp-closed", sock), b"")
                     continue
                 deliver(i, ("tcp", key.data[2]), data)
 
@@ -209,8 +217,9 @@ class Server:
                 if tlog is not None:
                     self.tlogs.append(tlog)
                 self.endpoints.append(Endpoint(
-                    self.sysids[i], vehicle, lambda data, i=i: self.transports.send(i, data),
-                    vehicle.p, key, tlog, mission=vehicle.mission))
+                    self.sysids[i], vehicle,
+                    lambda data, conn, i=i: self.transports.send(i, data, conn),
+                    vehicle.p, key, tlog))
         except BaseException:
             self.close()
             raise
@@ -234,7 +243,7 @@ class Server:
         h = v.autopilot.heading
         route = route_ned(v, origin)
         nav = RowNavigator(rows, origin, (h.reference_omega, h.reference_zeta), leader_sysid,
-                        follow, route_len=0 if route is None else len(route))
+                           follow)
         mode = MODE_OF_AUTOPILOT[int(self.run.autopilot.mode[i])]
         if bridged:
             link = ControllerLink(net.controller, net.controlled_of[i],
@@ -242,10 +251,15 @@ class Server:
             vehicle = Bridge(link, nav, home, nav.params(), mode)
         else:
             vehicle = DirectVehicle(self.run.loop, i, nav, origin, home, nav.params(), mode)
-        if route is not None:
+        vehicle.on_event = lambda kind, vid=v.id, **fields: self.run.events.emit(
+            self.run.world.t, kind, vid, **fields)
+        if route is not None:  # the scenario's route is the mission (in AUTO: run from the start)
             lat_r, lon_r = origin.to_geodetic(route[:, 0], route[:, 1])
-            vehicle.mission = [(float(a), float(b)) for a, b in zip(lat_r, lon_r, strict=True)]
-            vehicle.speeds = [math.nan] * len(vehicle.mission)
+            vehicle.set_mission([Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL, (0, 0, 0, 0),
+                                      *home)]
+                                + [Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                        (0, 0, 0, 0), float(a), float(b))
+                                   for a, b in zip(lat_r, lon_r, strict=True)])
         return vehicle
 
     def _radio(self, i: int):

@@ -44,85 +44,111 @@ class Row:
     row_of_sysid: dict[int, int]
 
 
+LOIT_RADIUS_M = 2.0  # ArduPilot Rover's default
+FENCE_DEFAULTS = {"FENCE_ENABLE": 0, "FENCE_TYPE": 6, "FENCE_ACTION": 1, "FENCE_RADIUS": 300.0,
+                  "FENCE_MARGIN": 2.0, "RALLY_LIMIT_KM": 0.3, "RALLY_INCL_HOME": 1}  # Rover's
 # Parameters that only the endpoint or the bridge read: stored, nothing to change here.
-_STORED = {"SYSID_MYGCS", "CRUISE_SPEED", "FS_ACTION", "FS_TIMEOUT", "FS_GCS_ENABLE",
-           "FOLL_ENABLE", "FOLL_SYSID", "FOLL_DIST_MAX", "FOLL_OFS_X", "FOLL_OFS_Y",
-           "FOLL_OFS_TYPE"}
+_STORED = {"SYSID_MYGCS", "CRUISE_SPEED", "LOIT_RADIUS", "ACRO_TURN_RATE", "SRTL_ACCURACY",
+           "SRTL_POINTS", "FS_ACTION", "FS_TIMEOUT",
+           "FS_GCS_ENABLE", "FOLL_ENABLE", "FOLL_SYSID", "FOLL_DIST_MAX", "FOLL_OFS_X",
+           "FOLL_OFS_Y", "FOLL_OFS_TYPE", *FENCE_DEFAULTS}
 
 
 class RowNavigator:
     """Retasks a vessel's rows; the first row is the one the GCS is told about."""
 
     def __init__(self, rows: list[Row], origin: Origin, reference: tuple[float, float],
-                 foll_sysid: int = 0, follow: tuple[float, float] = (-25.0, 0.0),
-                 route_len: int = 0):
+                 foll_sysid: int = 0, follow: tuple[float, float] = (-25.0, 0.0)):
         """reference: the heading reference model's (omega, zeta) as configured;
-        follow: FOLL_OFS_X, FOLL_OFS_Y of the scenario's follow-me (or a default);
-        route_len: the waypoints of the route the rows were given at the start."""
+        follow: FOLL_OFS_X, FOLL_OFS_Y of the scenario's follow-me (or a default)."""
         self.rows, self.origin = rows, origin
         self.reference = reference
         self.foll_sysid, self.foll_ofs = foll_sysid, follow
-        # The mission waypoints the rows steer through: the first is mission waypoint
-        # `first_index`; -1: what the rows do is not the mission (hold, go-to, follow).
-        self.first_index = 0 if route_len else -1
-        self.route_len = route_len
-        self.last_active = 0
+        r = rows[0]
+        self.wp_radius = float(r.ap.params[ApParam.R_A_SET, r.i])  # WP_RADIUS
+        # The route the rows steer through: its waypoint k is the queue's waypoint k - offset;
+        # passed: how many of its waypoints have been reported passed.
+        self.route_len = self.offset = self.passed = 0
 
     def _ned(self, lat: float, lon: float) -> tuple[float, float]:
         return self.origin.to_ned(lat, lon)
 
-    def _steer_through(self, points: list[tuple[float, float]], speeds: list[float],
-                       first_index: int) -> None:
-        ned = np.array([self._ned(la, lo) for la, lo in points]).reshape(-1, 2)
-        self._steer_through_ned(ned, speeds, first_index)
+    def _radius(self, radius_m: float) -> None:
+        for r in self.rows:
+            r.ap.params[ApParam.R_A, r.i] = r.ap.params[ApParam.R_A_SET, r.i] = radius_m
 
-    def _steer_through_ned(self, ned: np.ndarray, speeds: list[float],
-                           first_index: int) -> None:
+    def _queue(self, ned: np.ndarray) -> None:
         for r in self.rows:
             retask.route(r.ap, r.i, r.eta[r.i, 0], r.eta[r.i, 1], ned)
-            cap = r.ap.points.shape[1]
-            for k, v in enumerate(speeds):  # a mission's DO_CHANGE_SPEED caps its legs
-                if math.isfinite(v):
-                    r.ap.leg_speed[r.i, k % cap] = min(r.ap.leg_speed[r.i, k % cap], v)
-        self.first_index, self.route_len, self.last_active = first_index, len(ned), 0
+
+    def _no_route(self) -> None:
+        self.route_len = self.offset = self.passed = 0
 
     def hold(self) -> None:
         for r in self.rows:
             retask.hold(r.ap, r.i, r.eta[r.i, 0], r.eta[r.i, 1])
-        self.first_index, self.route_len, self.last_active = -1, 0, 0
+        self._no_route()
 
-    def route(self, points: list[tuple[float, float]], speeds: list[float],
-              first_index: int = 0) -> None:
-        """The mission's waypoints from waypoint first_index on."""
-        self._steer_through(points[first_index:], speeds[first_index:], first_index)
+    def route(self, points: list[tuple[float, float]], radius_m: float) -> None:
+        self._radius(radius_m)
+        self._queue(np.array([self._ned(la, lo) for la, lo in points]).reshape(-1, 2))
+        self.route_len, self.offset, self.passed = len(points), 0, 0
 
-    def goto(self, lat_deg: float, lon_deg: float) -> None:
-        self._steer_through([(lat_deg, lon_deg)], [math.nan], -1)
+    def orbit(self, centre: tuple[float, float] | None, radius_m: float) -> None:
+        """Circle centre (None: where the first row is) at radius_m."""
+        cx, cy = self._ned(*(centre or self.here()))
+        for r in self.rows:
+            retask.orbit(r.ap, r.i, r.eta[r.i, 0], r.eta[r.i, 1], cx, cy, radius_m)
+        self._no_route()
 
     def follow(self, sysid: int, ofs_x_m: float, ofs_y_m: float) -> bool:
         if any(sysid not in r.row_of_sysid or r.row_of_sysid[sysid] == r.i for r in self.rows):
             return False
         distance, angle = math.hypot(ofs_x_m, ofs_y_m), math.atan2(ofs_y_m, ofs_x_m)
+        self._radius(self.wp_radius)
         for r in self.rows:
-                retask.follow(r.ap, r.i, r.eta[r.i, 0], r.eta[r.i, 1], r.row_of_sysid[sysid],
+            retask.follow(r.ap, r.i, r.eta[r.i, 0], r.eta[r.i, 1], r.row_of_sysid[sysid],
                           distance, angle)
-        self.first_index, self.route_len, self.last_active = -1, 0, 0
+        self._no_route()
         return True
 
     def set_speed(self, speed_mps: float) -> None:
-        """The speed profile's v_max; a route under way is resumed so its legs take it."""
+        """The speed profile's v_max; a route under way is queued again so its legs take it."""
         for r in self.rows:
             r.ap.params[ApParam.V_MAX, r.i] = speed_mps
             r.ap.params[ApParam.V_MIN, r.i] = min(r.ap.params[ApParam.V_MIN, r.i], speed_mps)
         r = self.rows[0]
         if r.ap.mode[r.i] == ApMode.ROUTE:
             active, count, cap = r.ap.active[r.i], r.ap.count[r.i], r.ap.points.shape[1]
-            ahead = np.array([r.ap.points[r.i, k % cap] for k in range(active, count)])
-            first = self.first_index + active if self.first_index >= 0 else -1
-            self._steer_through_ned(ahead, [math.nan] * len(ahead), first)
+            self._queue(np.array([r.ap.points[r.i, k % cap] for k in range(active, count)]))
+            self.offset += active
+
+    def course(self, heading_rad: float, speed_mps: float) -> None:
+        """Hold a heading at a speed; already doing so: the new ones, the references on."""
+        for r in self.rows:
+            if r.ap.mode[r.i] == ApMode.COURSE:
+                r.ap.params[ApParam.COURSE_HEADING, r.i] = heading_rad
+                r.ap.params[ApParam.COURSE_SPEED, r.i] = speed_mps
+            else:
+                retask.course(r.ap, r.i, r.eta[r.i, 0], r.eta[r.i, 1], heading_rad, speed_mps)
+        self._no_route()
+
+    def heading_rad(self) -> float:
+        r = self.rows[0]
+        return float(r.eta[r.i, 2])
+
+    def here(self) -> tuple[float, float]:
+        r = self.rows[0]
+        lat, lon = self.origin.to_geodetic(r.eta[r.i:r.i + 1, 0], r.eta[r.i:r.i + 1, 1])
+        return float(lat[0]), float(lon[0])
+
+    def distance_m(self, lat_deg: float, lon_deg: float) -> float:
+        r = self.rows[0]
+        x, y = self._ned(lat_deg, lon_deg)
+        return math.hypot(x - r.eta[r.i, 0], y - r.eta[r.i, 1])
 
     def set_param(self, name: str, value: float) -> bool:
-        fields = {"WP_RADIUS": (ApParam.R_A,),
+        fields = {"WP_RADIUS": (ApParam.R_A, ApParam.R_A_SET),
                   "ATC_STR_RAT_P": (ApParam.KP_H0, ApParam.KP_H1),
                   "ATC_STR_RAT_I": (ApParam.KI_H0, ApParam.KI_H1),
                   "ATC_STR_RAT_D": (ApParam.KD_H0, ApParam.KD_H1),
@@ -131,6 +157,8 @@ class RowNavigator:
                   "THS_VMIN": (ApParam.V_MIN,), "THS_SIGMA": (ApParam.SIGMA,)}
         if name in _STORED:
             return True
+        if name == "WP_RADIUS":
+            self.wp_radius = value
         if name == "WP_SPEED":
             self.set_speed(value)
             return True
@@ -156,7 +184,9 @@ class RowNavigator:
         p = r.ap.params[:, r.i]
         missed = p[ApParam.MISSED_K]
         return {
-            "SYSID_MYGCS": 255, "FRAME_CLASS": 2, "WP_RADIUS": p[ApParam.R_A],
+            "SYSID_MYGCS": 255, "FRAME_CLASS": 2, "WP_RADIUS": self.wp_radius,
+            "LOIT_RADIUS": LOIT_RADIUS_M, "ACRO_TURN_RATE": 180.0, "SRTL_ACCURACY": 2.0,
+            "SRTL_POINTS": 300, **FENCE_DEFAULTS,
             "WP_SPEED": p[ApParam.V_MAX], "CRUISE_SPEED": p[ApParam.V_MAX], "FS_ACTION": 2,
             "FS_TIMEOUT": 5.0, "FS_GCS_ENABLE": 0, "FOLL_ENABLE": 1,
             "FOLL_SYSID": self.foll_sysid, "FOLL_DIST_MAX": 500.0,
@@ -173,8 +203,6 @@ class RowNavigator:
         r = self.rows[0]
         ap, i = r.ap, r.i
         active, count = ap.active[i], ap.count[i]
-        if self.first_index >= 0:
-            t.mission_index = self.first_index + min(active, self.route_len)
         if active < count:
             cap = ap.points.shape[1]
             tx, ty = ap.points[i, active % cap]
@@ -184,13 +212,11 @@ class RowNavigator:
             t.xtrack_m = float(cross_track(i, x, y, ap.state, ap.ints, ap.points))
 
     def take_reached(self) -> list[int]:
-        """Mission waypoints passed since the last call."""
+        """The route's waypoints passed since the last call."""
         r = self.rows[0]
-        active = min(r.ap.active[r.i], self.route_len)
-        out = []
-        if self.first_index >= 0:
-            out = [self.first_index + k for k in range(self.last_active, active)]
-        self.last_active = active
+        passed = min(self.offset + r.ap.active[r.i], self.route_len) if self.route_len else 0
+        out = list(range(self.passed, passed))
+        self.passed = max(self.passed, passed)
         return out
 
 
@@ -240,6 +266,7 @@ class DirectVehicle(NavigatedVehicle):
                       armed=bool(self.loop.command[Actuation.ENGINE, i]), mode=self.mode,
                       home=self.home)
         self.nav.fill(t)
+        self._fill(t)
         return t
 
     def arm(self, armed: bool) -> Outcome:
@@ -257,6 +284,6 @@ class DirectVehicle(NavigatedVehicle):
         command[Actuation.HELM_RAD, i] = steering * self.w.prop.params[JetParam.BAR_MAX, i]
         command[Actuation.THROTTLE_PCT, i] = throttle * 100.0
 
-    def sticks(self, steering: float, throttle: float) -> None:
+    def _drive(self, steering: float, throttle: float) -> None:
         if self.mode in MANUAL_MODES:
-            self._sticks(True, steering, throttle)
+            self._sticks(True, steering, max(0.0, throttle))

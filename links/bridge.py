@@ -8,11 +8,14 @@ The table (docs/mavlink.md):
 | arm / disarm | `RRstart` / `RRstop` | |
 | MANUAL (0) | `RRrelayMan`, `RR_Aut2Man` | nothing: the rider drives |
 | STEERING (3), remote driving | automatic relays* | `setNav` from MANUAL_CONTROL sticks |
-| HOLD (4) | automatic relays* | `setNav000/000` (idle, centred) |
+| HOLD (4) | automatic relays* | `setNav` circling where HOLD came, as tight as it turns |
+| LOITER (5) | automatic relays* | `setNav` circling on LOIT_RADIUS |
 | AUTO (10) | automatic relays* | `setNav` from the autopilot on the uploaded mission |
 | GUIDED (15) | automatic relays* | `setNav` to the DO_REPOSITION / SET_POSITION_TARGET point |
+| ACRO (1), SIMPLE (7) | automatic relays* | `setNav` on the course the sticks set |
+| SMART_RTL (12) | automatic relays* | `setNav` back along the path driven, then circling |
 | FOLLOW (6) | automatic relays* | `setNav` following FOLL_SYSID at FOLL_OFS_X/Y |
-| RTL (11) | automatic relays* | `setNav` back to home, or behind FOLL_SYSID when set |
+| RTL (11) | automatic relays* | `setNav` home, then circling there; behind FOLL_SYSID if set |
 
 *automatic relays: `RRinit` (unless the boat reports its steering initialised), `RR_Man2Aut`,
 `RRrelayAut`, each only when the boat's status flags do not already show it.
@@ -20,7 +23,8 @@ The table (docs/mavlink.md):
 The bridge sees its boat only through what `RR_getData` returned: position, speed, heading
 and status flags, with their age; RADIO_STATUS comes from the link's last radio figures. A
 mode change or arm is acknowledged to the GCS when the boat has acknowledged every command it
-needed (links.mavlink turns a pending Outcome into IN_PROGRESS, then the final result).
+needed (links.mavlink holds a pending Outcome's ACK until then: FAILED after
+COMMAND_TIMEOUT_S); until then the heartbeat shows the mode the boat is in.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ import math
 from typing import Protocol
 
 from links.arduino import STEERING_LIMIT_DEG, BoatData, Op
-from links.commands import ACCEPTED, STEER_AUTO, STEER_IDLE, STEER_OFF, STEER_STICKS, Outcome
+from links.commands import ACCEPTED, STEER_AUTO, STEER_OFF, STEER_STICKS, Outcome
 from links.mavlink import Mode, Telemetry
 from links.vehicle import NavigatedVehicle, Navigator
 
@@ -106,6 +110,7 @@ class Bridge(NavigatedVehicle):
             t.noise = rssi_byte(noise)
             t.rx_errors = lost
         self.nav.fill(t)
+        self._fill(t)
         return t
 
     def take_events(self) -> list[tuple[str, int]]:
@@ -121,8 +126,8 @@ class Bridge(NavigatedVehicle):
 
     def _enter(self, mode: Mode) -> Outcome:
         """The steering each period, and the commands the boat needs for the mode."""
-        self.link.steer({Mode.MANUAL: STEER_OFF, Mode.STEERING: STEER_STICKS,
-                         Mode.HOLD: STEER_IDLE}.get(mode, STEER_AUTO))
+        self.link.steer({Mode.MANUAL: STEER_OFF, Mode.STEERING: STEER_STICKS}.get(mode,
+                                                                                  STEER_AUTO))
         status = self._status()
         if mode == Mode.MANUAL:
             ops = [op for op, flag in ((Op.RR_RELAY_MAN, "A"), (Op.RR_AUT2MAN, "S"))
@@ -132,6 +137,7 @@ class Bridge(NavigatedVehicle):
                                        (Op.RR_RELAY_AUT, "A")) if flag not in status]
         return AllOf([self.link.command(op) for op in ops])
 
-    def sticks(self, steering: float, throttle: float) -> None:
+    def _drive(self, steering: float, throttle: float) -> None:
         if self.mode == Mode.STEERING:
-            self.link.steer(STEER_STICKS, (steering * STEERING_LIMIT_DEG, throttle * 100.0))
+            self.link.steer(STEER_STICKS, (steering * STEERING_LIMIT_DEG,
+                                           max(0.0, throttle) * 100.0))

@@ -28,6 +28,8 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink: signing needs MAVLi
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from links.commands import ACCEPTED, DENIED, FAILED, UNSUPPORTED, Outcome
+from links.fence import FENCE_COMMANDS, RALLY_COMMANDS
+from links.mission import NAV_COMMANDS, Item
 
 M = mavlink
 COMPONENT = 1  # MAV_COMP_ID_AUTOPILOT1: GCSs make vehicles of compid 1 only
@@ -56,9 +58,9 @@ class Mode(IntEnum):
     INITIALISING = 16
 
 
-SERVED_MODES = frozenset({Mode.MANUAL, Mode.STEERING, Mode.HOLD, Mode.FOLLOW, Mode.AUTO,
-                          Mode.RTL, Mode.GUIDED})
-MANUAL_MODES = frozenset({Mode.MANUAL, Mode.STEERING})
+SERVED_MODES = frozenset(set(Mode) - {Mode.INITIALISING})
+MANUAL_MODES = frozenset({Mode.MANUAL, Mode.STEERING})  # the sticks drive the actuators
+STICK_MODES = MANUAL_MODES | {Mode.ACRO, Mode.SIMPLE}  # MANUAL_CONTROL is taken
 
 
 @dataclass
@@ -76,7 +78,13 @@ class Telemetry:
     armed: bool = False
     mode: Mode = Mode.HOLD
     home: tuple[float, float] = (0.0, 0.0)
-    mission_index: int = -1  # the mission waypoint steered to (len: done; -1: not on it)
+    mission_seq: int = 0  # the mission item being run, or to run when AUTO resumes it
+    mission_state: int = M.MISSION_STATE_NO_MISSION
+    fence_present: bool = False  # a fence is uploaded, or FENCE_TYPE has its circle
+    fence_enabled: bool = False
+    fence_breached: bool = False
+    fence_breaches: int = 0
+    fence_breach_t: float = 0.0  # s, simulated: the last breach
     wp_dist_m: float = 0.0
     target_bearing_deg: float = 0.0
     xtrack_m: float = 0.0
@@ -95,15 +103,22 @@ class Vehicle(Protocol):
     def telemetry(self) -> Telemetry: ...
     def arm(self, armed: bool) -> Outcome: ...
     def set_mode(self, mode: Mode) -> Outcome: ...
-    def set_mission(self, points: list[tuple[float, float]], speeds: list[float]) -> None: ...
-    def set_current(self, index: int) -> bool: ...  # restart the mission at waypoint index
+    items: list[Item]  # the mission (links.mission); item 0 is home
+    fence_items: list[Item]  # mission type 1 (links.fence)
+    rally_items: list[Item]  # mission type 2
+    def set_fence(self, items: list[Item]) -> str | None: ...  # why it is refused, or None
+    def set_rally(self, items: list[Item]) -> None: ...
+    def set_mission(self, items: list[Item]) -> None: ...
+    def set_current(self, seq: int) -> bool: ...  # the mission goes on from item seq
     def goto(self, lat_deg: float, lon_deg: float) -> Outcome: ...
     def set_speed(self, speed_mps: float) -> bool: ...
     def set_home(self, lat_deg: float, lon_deg: float) -> None: ...
     def sticks(self, steering: float, throttle: float) -> None: ...
     def set_param(self, name: str, value: float) -> bool: ...
     def gcs_lost(self, action: int) -> None: ...  # FS_ACTION: 0 none, 1 RTL, 2 hold
-    def take_events(self) -> list[tuple[str, int]]: ...  # (STATUSTEXT, waypoint reached or -1)
+    def has_mission(self) -> bool: ...  # something to drive to in it
+    def step(self, t: float) -> None: ...  # modes confirmed, the mission run, arrivals
+    def take_events(self) -> list[tuple[str, int]]: ...  # (STATUSTEXT, item reached or -1)
 
 
 # -- parameters -----------------------------------------------------------------------------
@@ -126,10 +141,23 @@ PARAMS = (
     Param("FRAME_CLASS", INT8, 2, 2, "2: boat", False),
     Param("WP_RADIUS", REAL32, 0.5, 100, "m: radius of acceptance r_a (Eq. 3.2)"),
     Param("WP_SPEED", REAL32, 0.5, 20, "m/s: v_max of the speed profile in AUTO, FOLLOW"),
+    Param("LOIT_RADIUS", REAL32, 0, 200, "m: LOITER's circle, and GUIDED's and RTL's at the end"),
+    Param("ACRO_TURN_RATE", REAL32, 1, 360, "deg/s: ACRO's turn rate at full steering stick"),
+    Param("SRTL_ACCURACY", REAL32, 0, 50, "m: SMART_RTL's path keeps points this far apart"),
+    Param("SRTL_POINTS", INT16, 10, 1000, "SMART_RTL's path: at most this many points"),
     Param("CRUISE_SPEED", REAL32, 0.5, 20, "m/s: v_max in GUIDED and RTL"),
     Param("FS_ACTION", INT8, 0, 2, "GCS failsafe action: 0 none, 1 RTL, 2 hold"),
     Param("FS_TIMEOUT", REAL32, 1, 100, "s: GCS heartbeat silence before FS_ACTION"),
     Param("FS_GCS_ENABLE", INT8, 0, 1, "1: the GCS failsafe is armed"),
+    Param("FENCE_ENABLE", INT8, 0, 1, "1: the fence is checked"),
+    Param("FENCE_TYPE", INT8, 0, 15, "bits: 2 the circle of FENCE_RADIUS about home, 4 the "
+          "uploaded zones (altitude bits 1, 8: no meaning on water)"),
+    Param("FENCE_ACTION", INT8, 0, 4, "on a breach: 0 report, 1 RTL, 2 HOLD, 3 and 4 as 1, 2"),
+    Param("FENCE_RADIUS", REAL32, 30, 10000, "m: the circle fence about home"),
+    Param("FENCE_MARGIN", REAL32, 1, 10, "m: kept, for ArduPilot's avoidance (not modelled)"),
+    Param("RALLY_LIMIT_KM", REAL32, 0, 1000, "km: a nearest rally point farther: RTL goes home "
+          "(0: no limit)"),
+    Param("RALLY_INCL_HOME", INT8, 0, 1, "1: RTL goes home when home is nearer than a rally point"),
     Param("FOLL_ENABLE", INT8, 0, 1, "1: FOLLOW mode may be entered"),
     Param("FOLL_SYSID", INT16, 0, 254, "sysid of the vessel FOLLOW follows (0: none)"),
     Param("FOLL_DIST_MAX", REAL32, 1, 10000, "m: farther than this, FOLLOW is refused"),
@@ -158,13 +186,15 @@ DEFAULT_RATES_HZ = {
     M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 2.0, M.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
     M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 1.0, M.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
     M.MAVLINK_MSG_ID_RADIO_STATUS: 1.0, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 0.0,
+    M.MAVLINK_MSG_ID_FENCE_STATUS: 1.0,  # while the fence is enabled
 }
 # REQUEST_DATA_STREAM's groups (MAV_DATA_STREAM), as ArduPilot fills them.
 STREAM_GROUPS = {
     M.MAV_DATA_STREAM_RAW_SENSORS: (M.MAVLINK_MSG_ID_GPS_RAW_INT,),
     M.MAV_DATA_STREAM_EXTENDED_STATUS: (M.MAVLINK_MSG_ID_SYS_STATUS, M.MAVLINK_MSG_ID_GPS_RAW_INT,
                                         M.MAVLINK_MSG_ID_MISSION_CURRENT,
-                                        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT),
+                                        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT,
+                                        M.MAVLINK_MSG_ID_FENCE_STATUS),
     M.MAV_DATA_STREAM_RC_CHANNELS: (M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,),
     M.MAV_DATA_STREAM_POSITION: (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
     M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
@@ -175,9 +205,9 @@ STREAM_GROUPS = {
 }
 # SYS_STATUS sensor bits: gyro, accel, mag, GPS, RC, prearm checks.
 SENSORS = 1 | 2 | 4 | 32 | 0x10000 | 0x10000000
-# ArduPilot sets the geofence's health bit unless a fence is breached, present or not (there
-# is none here yet): GCSs read its absence as a breach (MAVProxy says "fence breach").
-HEALTHY_FENCE = M.MAV_SYS_STATUS_GEOFENCE
+# ArduPilot sets the geofence's health bit unless a fence is breached, present or not: GCSs
+# read its absence as a breach (MAVProxy says "fence breach").
+FENCE_BIT = M.MAV_SYS_STATUS_GEOFENCE
 GLOBAL_FRAMES = frozenset({M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                            M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
                            M.MAV_FRAME_GLOBAL_TERRAIN_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
@@ -213,28 +243,17 @@ class Counters:
     sent: int = 0
 
 
-@dataclass(frozen=True)
-class Item:
-    """One mission item as a GCS uploaded it (seq is its place in the list)."""
-
-    command: int
-    frame: int
-    params: tuple[float, float, float, float]
-    lat_deg: float
-    lon_deg: float
-    alt_m: float = 0.0
-
-
 @dataclass
 class _Upload:
-    """A mission upload under way: from whom, how far, and whether its item 0 is home."""
+    """A mission upload under way: from whom, on which connection, how far."""
 
     count: int
     sender: tuple[int, int]
+    conn: object
+    mission_type: int = M.MAV_MISSION_TYPE_MISSION
     items: list = field(default_factory=list)
     asked_t: float = 0.0
     tries: int = 0
-    home_first: bool = True
 
 
 @dataclass
@@ -243,16 +262,17 @@ class _PendingAck:
     outcome: Outcome
     target: tuple[int, int]  # the sender's sysid, compid
     deadline_t: float
+    conn: object  # the connection it came on: the answer goes back there
 
 
 class Endpoint:
-    """One vessel's MAVLink vehicle. send(bytes) goes to all of its connections."""
+    """One vessel's MAVLink vehicle. send(bytes, conn) goes to connection conn, or to all of
+    its connections when conn is None: answers (COMMAND_ACK, the mission protocol, MAVFTP) go
+    back on the connection their request came on, as ArduPilot answers on its channel."""
 
-    def __init__(self, sysid: int, vehicle: Vehicle, send: Callable[[bytes], None],
+    def __init__(self, sysid: int, vehicle: Vehicle, send: Callable[[bytes, object], None],
                  params: dict[str, float], key: bytes | None = None,
-                 tlog: BinaryIO | None = None, clock: Callable[[], float] = time.time,
-                 mission: list[tuple[float, float]] = ()):
-        """mission: the waypoints the vehicle already steers through (its scenario route)."""
+                 tlog: BinaryIO | None = None, clock: Callable[[], float] = time.time):
         self.sysid, self.vehicle, self._send = sysid, vehicle, send
         self.key, self.tlog, self.clock = key, tlog, clock
         self.counters = Counters()
@@ -264,16 +284,7 @@ class Endpoint:
         self.parsers: dict[object, M.MAVLink] = {}
         self.intervals = {m: (1.0 / hz if hz > 0 else None) for m, hz in DEFAULT_RATES_HZ.items()}
         self.next_due = dict.fromkeys(self.intervals, 0.0)
-        # The mission as uploaded (waypoints, DO_CHANGE_SPEED items); waypoint k is item
-        # wp_seqs[k]. Item 0 is home (ArduPilot's convention, as QGC and MAVProxy upload)
-        # unless the uploader marks it current, as MAVSDK does: then it is a waypoint.
-        self.items: list[Item] = []
-        self.wp_seqs: list[int] = []
-        self.reported_seq = -1  # items up to this one have been reported reached
-        home = Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL, (0, 0, 0, 0), 0.0, 0.0)
-        self._adopt([home] + [Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                                   (0, 0, 0, 0), la, lo) for la, lo in mission],
-                    home_first=True, tell_vehicle=False)
+        self.conn = None  # the connection of the message being handled
         self.upload: _Upload | None = None
         self.pending: list[_PendingAck] = []
         self.param_queue: list[int] = []  # indices of a PARAM_REQUEST_LIST still to stream
@@ -292,14 +303,19 @@ class Endpoint:
         return mav
 
     # -- output ---------------------------------------------------------------------------
-    def emit(self, msg, radio: bool = False) -> None:
+    def emit(self, msg, radio: bool = False, conn=None) -> None:
+        """msg to connection conn, or to all of them."""
         mav = self.radio if radio else self.mav
         self._out.buf.clear()
         mav.send(msg)
         data = bytes(self._out.buf)
         self.counters.sent += 1
         self._log(data)
-        self._send(data)
+        self._send(data, conn)
+
+    def reply(self, msg) -> None:
+        """msg to the connection the message being handled came on."""
+        self.emit(msg, conn=self.conn)
 
     def _log(self, data: bytes) -> None:
         if self.tlog is not None:  # .tlog: 8-byte big-endian microseconds, then the packet
@@ -327,7 +343,7 @@ class Endpoint:
 
     def receive(self, conn, data: bytes, t: float) -> None:
         """Bytes from one connection (UDP datagram or TCP chunk)."""
-        self.t = t
+        self.t, self.conn = t, conn
         p = self._parser(conn)
         before = (p.signing.reject_count, p.signing.badsig_count) if self.key else (0, 0)
         try:
@@ -376,8 +392,9 @@ class Endpoint:
             handler(msg)
 
     # -- commands -------------------------------------------------------------------------
-    def _ack(self, command: int, result: int, target: tuple[int, int]) -> None:
-        self.emit(M.MAVLink_command_ack_message(command, result, 0, 0, target[0], target[1]))
+    def _ack(self, command: int, result: int, target: tuple[int, int], conn) -> None:
+        self.emit(M.MAVLink_command_ack_message(command, result, 0, 0, target[0], target[1]),
+                  conn=conn)
 
     def _on_command_long(self, msg) -> None:
         self._command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
@@ -399,7 +416,7 @@ class Endpoint:
         elif cmd == M.MAV_CMD_DO_SET_MODE:
             outcome = self._mode(int(p[1])) if int(p[0]) & 1 else DENIED
         elif cmd == M.MAV_CMD_MISSION_START:
-            outcome = v.set_mode(Mode.AUTO) if self.wp_seqs else DENIED
+            outcome = self._mode(Mode.AUTO)
         elif cmd == M.MAV_CMD_DO_SET_MISSION_CURRENT:  # as ArduPilot: FAILED past the end
             outcome = ACCEPTED if self._set_current(int(p[0])) else FAILED
         elif cmd == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
@@ -435,11 +452,12 @@ class Endpoint:
 
     def _resolve(self, cmd: int, outcome: Outcome | int, sender: tuple[int, int]) -> None:
         if isinstance(outcome, int):
-            self._ack(cmd, outcome, sender)
+            self._ack(cmd, outcome, sender, self.conn)
         elif outcome.result is not None:
-            self._ack(cmd, outcome.result, sender)
+            self._ack(cmd, outcome.result, sender, self.conn)
         else:  # the boat has not confirmed yet: ack when it does (tick)
-            self.pending.append(_PendingAck(cmd, outcome, sender, self.t + COMMAND_TIMEOUT_S))
+            self.pending.append(_PendingAck(cmd, outcome, sender, self.t + COMMAND_TIMEOUT_S,
+                                            self.conn))
 
     def _mode(self, mode: int) -> Outcome | int:
         try:
@@ -448,7 +466,7 @@ class Endpoint:
             return DENIED
         if m not in SERVED_MODES:
             return UNSUPPORTED
-        if m == Mode.AUTO and not self.wp_seqs:
+        if m == Mode.AUTO and not self.vehicle.has_mission():
             return DENIED
         if m == Mode.FOLLOW and not (self.values["FOLL_ENABLE"] and self.values["FOLL_SYSID"]):
             return DENIED
@@ -470,19 +488,19 @@ class Endpoint:
                 msg.lat_int, msg.lon_int, msg.alt, 0, 0, 0, 0, 0, 0, 0, 0))
 
     def _on_manual_control(self, msg) -> None:
-        if self.vehicle.telemetry().mode not in MANUAL_MODES:
+        """y: steering, z: throttle, both -1000..1000 (a Rover's, as QGC's joystick sends)."""
+        if self.vehicle.telemetry().mode not in STICK_MODES:
             return
         steer = 0.0 if msg.y == 32767 else max(-1.0, min(1.0, msg.y / 1000.0))
-        throttle = 0.0 if msg.z == 32767 else max(0.0, min(1.0, msg.z / 1000.0))
+        throttle = 0.0 if msg.z == 32767 else max(-1.0, min(1.0, msg.z / 1000.0))
         self.vehicle.sticks(steer, throttle)
 
     def _on_rc_channels_override(self, msg) -> None:
-        if self.vehicle.telemetry().mode not in MANUAL_MODES:
+        if self.vehicle.telemetry().mode not in STICK_MODES:
             return
-        def pwm(v, low):  # 0 and 65535 release the channel
-            return None if v in (0, 65535) else max(low, min(1.0, (v - 1500) / 500.0))
-        steer, throttle = pwm(msg.chan1_raw, -1.0), pwm(msg.chan3_raw, 0.0)
-        self.vehicle.sticks(steer or 0.0, throttle or 0.0)
+        def pwm(v):  # 0 and 65535 release the channel
+            return 0.0 if v in (0, 65535) else max(-1.0, min(1.0, (v - 1500) / 500.0))
+        self.vehicle.sticks(pwm(msg.chan1_raw), pwm(msg.chan3_raw))
 
     def _on_file_transfer_protocol(self, msg) -> None:
         """MAVFTP: no files here (NAK, file not found): QGC falls back to the parameter list."""
@@ -491,8 +509,8 @@ class Endpoint:
         nak = struct.pack("<HBBBBBBI", (seq + 1) & 0xFFFF, req[2] if len(req) > 2 else 0,
                           FTP_NAK, 1, req[3] if len(req) > 3 else 0, 0, 0, 0)
         payload = list(nak + bytes([FTP_FILE_NOT_FOUND])) + [0] * (251 - len(nak) - 1)
-        self.emit(M.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(),
-                                                           msg.get_srcComponent(), payload))
+        self.reply(M.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(),
+                                                            msg.get_srcComponent(), payload))
 
     # -- parameters -----------------------------------------------------------------------
     def _param_value(self, k: int) -> None:
@@ -522,58 +540,53 @@ class Endpoint:
             self.values[p.name] = value
         self._param_value(k)  # the new value, or the old one: that is the answer
 
-    # -- missions -------------------------------------------------------------------------
-    def _adopt(self, items: list[Item], home_first: bool, tell_vehicle: bool = True) -> None:
-        """A new mission; the vehicle gets its waypoints and speeds."""
-        self.items, self.home_first = items, home_first
-        self.wp_seqs, points, speeds, speed = [], [], [], math.nan
-        first = 1 if home_first else 0
-        for seq, it in enumerate(self.items[first:], start=first):
-            if it.command == M.MAV_CMD_DO_CHANGE_SPEED and it.params[1] > 0:
-                speed = it.params[1]
-            elif it.command == M.MAV_CMD_NAV_WAYPOINT:
-                self.wp_seqs.append(seq)
-                points.append((it.lat_deg, it.lon_deg))
-                speeds.append(speed)
-        self.reported_seq = -1
-        if tell_vehicle:
-            self.vehicle.set_mission(points, speeds)
-
-    def _current_seq(self, t: Telemetry) -> int:
-        if not self.wp_seqs or t.mission_index < 0:
-            return 0
-        if t.mission_index >= len(self.wp_seqs):
-            return len(self.items) - 1  # done: the last item
-        return self.wp_seqs[t.mission_index]
-
-    def _reached(self, index: int) -> None:
-        """Waypoint index reached: it and the DO items after it, up to the next waypoint."""
-        if not 0 <= index < len(self.wp_seqs):
+    # -- missions -----------------------------------------------------------------------
+    # The mission is the vehicle's (links.mission runs it); item 0 is home, as ArduPilot's.
+    def _reached(self, seq: int) -> None:
+        """Item seq done: it and the DO commands after it, up to the next navigation one."""
+        items = self.vehicle.items
+        if not 0 < seq < len(items):
             return
-        last = self.wp_seqs[index + 1] - 1 if index + 1 < len(self.wp_seqs) \
-            else len(self.items) - 1
-        for seq in range(max(self.reported_seq + 1, self.wp_seqs[index]), last + 1):
-            self.emit(M.MAVLink_mission_item_reached_message(seq))
-        self.reported_seq = max(self.reported_seq, last)
+        last = seq
+        while last + 1 < len(items) and items[last + 1].command > M.MAV_CMD_NAV_LAST:
+            last += 1
+        for k in range(seq, last + 1):
+            self.emit(M.MAVLink_mission_item_reached_message(k))
+
+    def _items(self, mission_type: int) -> list[Item] | None:
+        """The vehicle's items of a mission type (None: a type not served)."""
+        v = self.vehicle
+        return {M.MAV_MISSION_TYPE_MISSION: v.items, M.MAV_MISSION_TYPE_FENCE: v.fence_items,
+                M.MAV_MISSION_TYPE_RALLY: v.rally_items}.get(mission_type)
+
+    def _adopt(self, mission_type: int, items: list[Item]) -> str | None:
+        """Items of a mission type for the vehicle; why they are refused, if they are."""
+        if mission_type == M.MAV_MISSION_TYPE_FENCE:
+            return self.vehicle.set_fence(items)
+        if mission_type == M.MAV_MISSION_TYPE_RALLY:
+            self.vehicle.set_rally(items)
+        else:
+            self.vehicle.set_mission(items)
+        return None
 
     def _on_mission_count(self, msg) -> None:
         sender = (msg.get_srcSystem(), msg.get_srcComponent())
-        if msg.mission_type != M.MAV_MISSION_TYPE_MISSION:
+        if self._items(msg.mission_type) is None:
             self._mission_ack(sender, M.MAV_MISSION_UNSUPPORTED, msg.mission_type)
             return
         if msg.count == 0:
-            self._adopt([], home_first=False)
-            self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
+            self._adopt(msg.mission_type, [])
+            self._mission_ack(sender, M.MAV_MISSION_ACCEPTED, msg.mission_type)
             return
-        self.upload = _Upload(msg.count, sender)
+        self.upload = _Upload(msg.count, sender, self.conn, msg.mission_type)
         self._request_item()
 
     def _request_item(self) -> None:
         up = self.upload
         up.asked_t, up.tries = self.t, up.tries + 1
         self.emit(M.MAVLink_mission_request_int_message(up.sender[0], up.sender[1],
-                                                        len(up.items),
-                                                        M.MAV_MISSION_TYPE_MISSION))
+                                                        len(up.items), up.mission_type),
+                  conn=up.conn)
 
     def _on_mission_item_int(self, msg) -> None:
         self._item(msg, msg.x / 1e7, msg.y / 1e7)
@@ -584,28 +597,24 @@ class Endpoint:
     def _item(self, msg, lat: float, lon: float) -> None:
         up = self.upload
         sender = (msg.get_srcSystem(), msg.get_srcComponent())
-        if msg.mission_type != M.MAV_MISSION_TYPE_MISSION:
-            return
+        kind = msg.mission_type
         if up is None:
-            if msg.current == 2:  # a guided go-to
+            if msg.current == 2 and kind == M.MAV_MISSION_TYPE_MISSION:  # a guided go-to
                 self.vehicle.goto(lat, lon)
                 self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
             return
-        if msg.seq != len(up.items):  # a duplicate or out of order: refused, as ArduPilot
-            self._mission_ack(sender, M.MAV_MISSION_INVALID_SEQUENCE)  # does; the upload goes
-            return  # on (the item asked for is asked again until it comes)
+        if kind != up.mission_type or msg.seq != len(up.items):  # a duplicate or out of
+            self._mission_ack(sender, M.MAV_MISSION_INVALID_SEQUENCE, kind)  # order: refused,
+            return  # as ArduPilot does; the upload goes on (the item is asked for again)
         if msg.command not in M.enums["MAV_CMD"]:  # a command no autopilot knows: the upload
-            self._mission_ack(sender, M.MAV_MISSION_UNSUPPORTED)  # refused, as ArduPilot does
+            self._mission_ack(sender, M.MAV_MISSION_UNSUPPORTED, kind)  # refused, as ArduPilot
             self.upload = None
             return
         item = Item(msg.command, msg.frame, (msg.param1, msg.param2, msg.param3, msg.param4),
                     lat, lon, msg.z)
-        if msg.seq == 0:
-            up.home_first = msg.current == 0
-        navigates = msg.seq > 0 or not up.home_first
-        if navigates and item.command == M.MAV_CMD_NAV_WAYPOINT and \
-                (item.frame not in GLOBAL_FRAMES or not _on_globe(lat, lon)):
-            self._mission_ack(sender, M.MAV_MISSION_INVALID)
+        if ((msg.seq > 0 or kind != M.MAV_MISSION_TYPE_MISSION) and not _placed(item)) or \
+                (kind == M.MAV_MISSION_TYPE_RALLY and item.command not in RALLY_COMMANDS):
+            self._mission_ack(sender, M.MAV_MISSION_INVALID, kind)  # a point off the globe
             self.upload = None
             return
         up.items.append(item)
@@ -614,16 +623,19 @@ class Endpoint:
             self._request_item()
             return
         self.upload = None
-        self._adopt(up.items, up.home_first)
-        self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
+        refused = self._adopt(kind, up.items)
+        if refused:
+            self.statustext(refused, M.MAV_SEVERITY_WARNING)
+        self._mission_ack(sender, M.MAV_MISSION_INVALID if refused else M.MAV_MISSION_ACCEPTED,
+                          kind)
 
     def _mission_ack(self, sender, result: int, mission_type: int = 0) -> None:
-        self.emit(M.MAVLink_mission_ack_message(sender[0], sender[1], result, mission_type))
+        self.reply(M.MAVLink_mission_ack_message(sender[0], sender[1], result, mission_type))
 
     def _on_mission_request_list(self, msg) -> None:
-        count = len(self.items) if msg.mission_type == M.MAV_MISSION_TYPE_MISSION else 0
-        self.emit(M.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(),
-                                                  count, msg.mission_type))
+        count = len(self._items(msg.mission_type) or [])
+        self.reply(M.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                   count, msg.mission_type))
 
     def _on_mission_request_int(self, msg) -> None:
         self._send_item(msg, legacy=False)
@@ -634,22 +646,26 @@ class Endpoint:
     def _send_item(self, msg, legacy: bool) -> None:
         """The item a MISSION_REQUEST_INT asked for as a MISSION_ITEM_INT; a legacy
         MISSION_REQUEST's as a MISSION_ITEM (degrees in floats), as ArduPilot answers."""
-        if msg.mission_type != M.MAV_MISSION_TYPE_MISSION or msg.seq >= len(self.items):
+        items = self._items(msg.mission_type) or []
+        if msg.seq >= len(items):
             self._mission_ack((msg.get_srcSystem(), msg.get_srcComponent()),
                               M.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type)
             return
         t = self.vehicle.telemetry()
-        it = self.items[msg.seq]
-        lat, lon = t.home if msg.seq == 0 and self.home_first else (it.lat_deg, it.lon_deg)
+        it = items[msg.seq]
+        mission = msg.mission_type == M.MAV_MISSION_TYPE_MISSION
+        lat, lon = t.home if msg.seq == 0 and mission else (it.lat_deg, it.lon_deg)
         kind, x, y = (M.MAVLink_mission_item_message, lat, lon) if legacy else \
             (M.MAVLink_mission_item_int_message, round(lat * 1e7), round(lon * 1e7))
-        self.emit(kind(msg.get_srcSystem(), msg.get_srcComponent(), msg.seq, it.frame,
-                       it.command, int(msg.seq == self._current_seq(t)), 1, *it.params, x, y,
-                       it.alt_m, M.MAV_MISSION_TYPE_MISSION))
+        self.reply(kind(msg.get_srcSystem(), msg.get_srcComponent(), msg.seq, it.frame,
+                        it.command, int(mission and msg.seq == t.mission_seq), 1, *it.params,
+                        x, y, it.alt_m, msg.mission_type))
 
     def _on_mission_clear_all(self, msg) -> None:
-        if msg.mission_type == M.MAV_MISSION_TYPE_MISSION:
-            self._adopt([], home_first=False)
+        for kind in (M.MAV_MISSION_TYPE_MISSION, M.MAV_MISSION_TYPE_FENCE,
+                     M.MAV_MISSION_TYPE_RALLY):
+            if msg.mission_type in (kind, M.MAV_MISSION_TYPE_ALL):
+                self._adopt(kind, [])
         self._mission_ack((msg.get_srcSystem(), msg.get_srcComponent()), M.MAV_MISSION_ACCEPTED,
                           msg.mission_type)
 
@@ -657,11 +673,9 @@ class Endpoint:
         self._set_current(msg.seq)
 
     def _set_current(self, seq: int) -> bool:
-        """Item seq the current one (the first waypoint from it on); MISSION_CURRENT tells."""
-        later = [k for k, s in enumerate(self.wp_seqs) if s >= seq]
-        if not (later and self.vehicle.set_current(later[0])):
+        """The mission goes on from item seq; MISSION_CURRENT tells."""
+        if not self.vehicle.set_current(seq):
             return False
-        self.reported_seq = self.wp_seqs[later[0]] - 1
         self._mission_current()
         return True
 
@@ -694,7 +708,9 @@ class Endpoint:
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                     | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-                    | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
+                    | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+                    | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                    | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
             major, minor, patch = VERSION
             self.emit(M.MAVLink_autopilot_version_message(
                 caps, major << 24 | minor << 16 | patch << 8 | 255, 0, 0, 0,
@@ -715,14 +731,8 @@ class Endpoint:
 
     def _mission_current(self) -> None:
         t = self.vehicle.telemetry()
-        done = bool(self.wp_seqs) and t.mission_index >= len(self.wp_seqs)
-        state = (M.MISSION_STATE_NO_MISSION if not self.wp_seqs else
-                 M.MISSION_STATE_COMPLETE if done else
-                 M.MISSION_STATE_ACTIVE if t.mode == Mode.AUTO else
-                 M.MISSION_STATE_NOT_STARTED if t.mission_index <= 0 else
-                 M.MISSION_STATE_PAUSED)
-        self.emit(M.MAVLink_mission_current_message(self._current_seq(t), len(self.items),
-                                                    state, 0))
+        self.emit(M.MAVLink_mission_current_message(t.mission_seq, len(self.vehicle.items),
+                                                    t.mission_state, 0))
 
     def _stream(self, msg_id: int, t: Telemetry) -> None:
         ms = int(self.t * 1000) & 0xFFFFFFFF
@@ -742,9 +752,18 @@ class Endpoint:
             self.emit(M.MAVLink_vfr_hud_message(sog, sog, round(hdg) % 360,
                                                 round(t.throttle_pct), 0.0, 0.0))
         elif msg_id == M.MAVLINK_MSG_ID_SYS_STATUS:
-            health = (SENSORS & ~(32 if not t.position_valid else 0)) | HEALTHY_FENCE
-            self.emit(M.MAVLink_sys_status_message(SENSORS, SENSORS, health, 100, 12600, 100,
+            present = SENSORS | (FENCE_BIT if t.fence_present else 0)
+            enabled = SENSORS | (FENCE_BIT if t.fence_enabled else 0)
+            health = (SENSORS & ~(32 if not t.position_valid else 0)) | \
+                (0 if t.fence_breached else FENCE_BIT)
+            self.emit(M.MAVLink_sys_status_message(present, enabled, health, 100, 12600, 100,
                                                    90, 0, t.rx_errors & 0xFFFF, 0, 0, 0, 0))
+        elif msg_id == M.MAVLINK_MSG_ID_FENCE_STATUS:
+            if t.fence_enabled:
+                self.emit(M.MAVLink_fence_status_message(
+                    int(t.fence_breached), t.fence_breaches & 0xFFFF,
+                    M.FENCE_BREACH_BOUNDARY if t.fence_breaches else M.FENCE_BREACH_NONE,
+                    int(t.fence_breach_t * 1000) & 0xFFFFFFFF, M.FENCE_MITIGATE_UNKNOWN))
         elif msg_id == M.MAVLINK_MSG_ID_GPS_RAW_INT:
             self.emit(M.MAVLink_gps_raw_int_message(
                 int(self.t * 1e6), 3 if t.position_valid else 0, lat, lon, 0, 150, 200,
@@ -777,9 +796,10 @@ class Endpoint:
 
     def _heartbeat(self, t: Telemetry) -> None:
         base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        if t.mode in MANUAL_MODES:
+        if t.mode in STICK_MODES:
             base |= M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
-        if t.mode in (Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.FOLLOW):
+        if t.mode in (Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.FOLLOW, Mode.LOITER,
+                      Mode.SMART_RTL):
             base |= M.MAV_MODE_FLAG_GUIDED_ENABLED
         if t.armed:
             base |= M.MAV_MODE_FLAG_SAFETY_ARMED
@@ -808,13 +828,16 @@ class Endpoint:
             if p.outcome.result is not None or t >= p.deadline_t:
                 self.pending.remove(p)
                 self._ack(p.command, FAILED if p.outcome.result is None else p.outcome.result,
-                          p.target)
+                          p.target, p.conn)
         if self.upload is not None and t - self.upload.asked_t >= MISSION_RETRY_S:
             if self.upload.tries >= MISSION_TRIES:
-                self._mission_ack(self.upload.sender, M.MAV_MISSION_OPERATION_CANCELLED)
-                self.upload = None
+                up, self.upload = self.upload, None
+                self.emit(M.MAVLink_mission_ack_message(
+                    up.sender[0], up.sender[1], M.MAV_MISSION_OPERATION_CANCELLED,
+                    up.mission_type), conn=up.conn)
             else:
                 self._request_item()
+        self.vehicle.step(t)
         for text, reached in self.vehicle.take_events():
             if text:
                 self.statustext(text)
@@ -834,6 +857,20 @@ class Endpoint:
 def _text(field) -> str:
     raw = field if isinstance(field, str) else field.decode("ascii", "replace")
     return raw.rstrip("\x00")
+
+
+def _placed(it: Item) -> bool:
+    """The point a mission item needs is on the globe, in a global frame (a loiter's 0, 0 is
+    where the vessel is; RTL and DO_SET_HOME 'here' need none)."""
+    if it.command == M.MAV_CMD_DO_SET_HOME:
+        needs = it.params[0] < 0.5
+    elif it.command in FENCE_COMMANDS or it.command in RALLY_COMMANDS:
+        needs = True
+    elif it.command in NAV_COMMANDS and it.command != M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+        needs = it.command == M.MAV_CMD_NAV_WAYPOINT or (it.lat_deg, it.lon_deg) != (0, 0)
+    else:
+        return True
+    return not needs or (it.frame in GLOBAL_FRAMES and _on_globe(it.lat_deg, it.lon_deg))
 
 
 def _on_globe(lat: float, lon: float) -> bool:

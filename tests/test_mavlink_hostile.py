@@ -78,7 +78,7 @@ def server():
 def answers_a_parameter_request(server, k):
     ep = server.endpoints[k]
     sent = []
-    send, ep._send = ep._send, sent.append
+    send, ep._send = ep._send, lambda data, conn: sent.append(data)
     try:
         mav = M.MAVLink(None, srcSystem=255, srcComponent=190)
         ep.receive("check", mav.param_request_read_encode(ep.sysid, 1, b"WP_RADIUS", -1)

@@ -76,11 +76,13 @@ def test_mavsdk_flies_a_mission_over_the_link_and_follows_the_ego_boat(fleet):
     Action(rr).arm()
     assert until(lambda: tel.armed(), 10)
     deg_e = 1.0 / (M_PER_DEG * math.cos(math.radians(start.latitude_deg)))
+    # MAVSDK's Mission plugin sends its first item as item 0, which ArduPilot (and fleet)
+    # take as home: the first item is where the boat is (docs/mavlink.md).
     items = [MissionItem(latitude_deg=start.latitude_deg + dn / M_PER_DEG,
                          longitude_deg=start.longitude_deg + de * deg_e,
                          relative_altitude_m=0.0, speed_m_s=5.0, is_fly_through=True,
                          acceptance_radius_m=8.0)
-             for dn, de in ((50, 0), (50, 50), (20, 20))]  # ends 40 m from the ego boat
+             for dn, de in ((0, 0), (50, 0), (50, 50), (20, 20))]  # ends 40 m from the ego boat
     mission = Mission(rr)
     mission.upload_mission(MissionPlan(items))
     mission.start_mission()
@@ -90,11 +92,11 @@ def test_mavsdk_flies_a_mission_over_the_link_and_follows_the_ego_boat(fleet):
     def finished():
         p = mission.mission_progress()
         seen.append(p.current)
-        return p.total == 3 and p.current == 3
+        return p.total == 4 and p.current == 4
 
     assert until(finished, 90, 0.5)  # ~80 s of sea at 4x over the simulated Wi-Fi
     assert mission.is_mission_finished()
-    assert sorted(set(seen))[-3:] == [1, 2, 3]  # progress moved through the items
+    assert sorted(set(seen))[-3:] == [2, 3, 4]  # progress moved through the items
 
     Action(rr).hold()
     assert until(lambda: tel.flight_mode() == FlightMode.HOLD, 10)
@@ -116,7 +118,7 @@ def test_mavsdk_flies_a_mission_over_the_link_and_follows_the_ego_boat(fleet):
     assert code == 0, out
     track = pq.read_table(served.out / "tracks.parquet").to_pydict()
     rows = [k for k, v in enumerate(track["vessel"]) if v == "rr1"]
-    for it in items:  # the true boat passed every waypoint, not only its GCS view of itself
+    for it in items[1:]:  # the true boat passed every waypoint, not only its GCS view of itself
         miss = min(math.hypot((track["lat"][k] - it.latitude_deg) * M_PER_DEG,
                               (track["lon"][k] - it.longitude_deg) / deg_e) for k in rows)
         assert miss < 15.0, (items.index(it), miss)

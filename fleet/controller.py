@@ -51,7 +51,6 @@ from links.commands import (
     ACCEPTED,
     FAILED,
     STEER_AUTO,
-    STEER_IDLE,
     STEER_OFF,
     STEER_STICKS,
     Outcome,
@@ -66,8 +65,8 @@ AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_REL
 MANUAL_STARTUP = (Op.RR_CONNECT,)
 MAX_SUBSTEP_S = 0.05  # the controller's autopilot advances a period in steps of at most this
 QUEUE_CAPACITY = 32  # state-changing commands waiting for their ACK, per boat
-STEER_KINDS = (STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF)
-AUTO, STICKS, IDLE, OFF = range(len(STEER_KINDS))
+STEER_KINDS = (STEER_AUTO, STEER_STICKS, STEER_OFF)
+AUTO, STICKS, OFF = range(len(STEER_KINDS))
 # Degrading gracefully as the link's loss rises, judged by the controller's own count of the
 # answers missing (BoatFloat.ANSWERED, its moving average over about 1 / ANSWER_AVERAGING
 # polls; one hop delivers with about its square root):
@@ -125,7 +124,7 @@ class BoatInt(Fields):
     NODE = "-", "its board's network node"
     MANUAL = "0/1", "the rider drives (the Manual mode)"
     STARTED = "0/1", "its startup commands are through"
-    STEER = "-", "what each period sends: AUTO, STICKS, IDLE or OFF"
+    STEER = "-", "what each period sends: AUTO, STICKS or OFF"
     SEND_NEXT = "0/1", "send the next queued command now (an ACK came)"
     RTT_COUNT = "-", "answered polls"
     Q_HEAD = "-", "the command queue's head"

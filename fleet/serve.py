@@ -253,6 +253,8 @@ class Server:
             vehicle = DirectVehicle(self.run.loop, i, nav, origin, home, nav.params(), mode)
         vehicle.on_event = lambda kind, vid=v.id, **fields: self.run.events.emit(
             self.run.world.t, kind, vid, **fields)
+        if mode == Mode.HOLD:  # a vessel with no plan holds as MAVLink's HOLD does: circling
+            vehicle.orbit(None, 0.0)
         if route is not None:  # the scenario's route is the mission (in AUTO: run from the start)
             lat_r, lon_r = origin.to_geodetic(route[:, 0], route[:, 1])
             vehicle.set_mission([Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL, (0, 0, 0, 0),

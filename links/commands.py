@@ -10,9 +10,8 @@ from __future__ import annotations
 ACCEPTED, DENIED, UNSUPPORTED, FAILED = 0, 2, 3, 4
 
 # What the host sends a boat each period once its commands are through: setNav from the
-# autopilot, setNav from a remote driver's sticks, setNav idle and centred, or nothing (the
-# rider has the boat).
-STEER_AUTO, STEER_STICKS, STEER_IDLE, STEER_OFF = "auto", "sticks", "idle", "off"
+# autopilot, setNav from a remote driver's sticks, or nothing (the rider has the boat).
+STEER_AUTO, STEER_STICKS, STEER_OFF = "auto", "sticks", "off"
 
 
 class Outcome:

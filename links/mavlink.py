@@ -186,15 +186,13 @@ DEFAULT_RATES_HZ = {
     M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 2.0, M.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
     M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 1.0, M.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
     M.MAVLINK_MSG_ID_RADIO_STATUS: 1.0, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 0.0,
-    M.MAVLINK_MSG_ID_FENCE_STATUS: 1.0,  # while the fence is enabled
 }
 # REQUEST_DATA_STREAM's groups (MAV_DATA_STREAM), as ArduPilot fills them.
 STREAM_GROUPS = {
     M.MAV_DATA_STREAM_RAW_SENSORS: (M.MAVLINK_MSG_ID_GPS_RAW_INT,),
     M.MAV_DATA_STREAM_EXTENDED_STATUS: (M.MAVLINK_MSG_ID_SYS_STATUS, M.MAVLINK_MSG_ID_GPS_RAW_INT,
                                         M.MAVLINK_MSG_ID_MISSION_CURRENT,
-                                        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT,
-                                        M.MAVLINK_MSG_ID_FENCE_STATUS),
+                                        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT),
     M.MAV_DATA_STREAM_RC_CHANNELS: (M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,),
     M.MAV_DATA_STREAM_POSITION: (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
     M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
@@ -719,6 +717,9 @@ class Endpoint:
         if msg_id == M.MAVLINK_MSG_ID_HOME_POSITION:
             self._home_position()
             return True
+        if msg_id == M.MAVLINK_MSG_ID_FENCE_STATUS:
+            self._fence_status(self.vehicle.telemetry())
+            return True
         if msg_id in DEFAULT_RATES_HZ:
             self._stream(msg_id, self.vehicle.telemetry())
             return True
@@ -758,12 +759,8 @@ class Endpoint:
                 (0 if t.fence_breached else FENCE_BIT)
             self.emit(M.MAVLink_sys_status_message(present, enabled, health, 100, 12600, 100,
                                                    90, 0, t.rx_errors & 0xFFFF, 0, 0, 0, 0))
-        elif msg_id == M.MAVLINK_MSG_ID_FENCE_STATUS:
-            if t.fence_enabled:
-                self.emit(M.MAVLink_fence_status_message(
-                    int(t.fence_breached), t.fence_breaches & 0xFFFF,
-                    M.FENCE_BREACH_BOUNDARY if t.fence_breaches else M.FENCE_BREACH_NONE,
-                    int(t.fence_breach_t * 1000) & 0xFFFFFFFF, M.FENCE_MITIGATE_UNKNOWN))
+            if t.fence_enabled:  # with SYS_STATUS while the fence is enabled, as ArduPilot
+                self._fence_status(t)
         elif msg_id == M.MAVLINK_MSG_ID_GPS_RAW_INT:
             self.emit(M.MAVLink_gps_raw_int_message(
                 int(self.t * 1e6), 3 if t.position_valid else 0, lat, lon, 0, 150, 200,
@@ -793,6 +790,12 @@ class Endpoint:
                 self.emit(M.MAVLink_radio_status_message(t.rssi, t.remrssi, 100, t.noise,
                                                          t.noise, t.rx_errors & 0xFFFF,
                                                          t.fixed & 0xFFFF), radio=True)
+
+    def _fence_status(self, t: Telemetry) -> None:
+        self.emit(M.MAVLink_fence_status_message(
+            int(t.fence_breached), t.fence_breaches & 0xFFFF,
+            M.FENCE_BREACH_BOUNDARY if t.fence_breaches else M.FENCE_BREACH_NONE,
+            int(t.fence_breach_t * 1000) & 0xFFFFFFFF, M.FENCE_MITIGATE_UNKNOWN))
 
     def _heartbeat(self, t: Telemetry) -> None:
         base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED

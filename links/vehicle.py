@@ -91,7 +91,15 @@ class NavigatedVehicle:
             self.pending = (mode, self.mode, outcome)
         elif outcome.result == ACCEPTED:
             self._in_effect(mode)
+        else:
+            self._back_to(self.mode)
         return outcome
+
+    def _back_to(self, mode: Mode) -> None:
+        """A mode change the boat refused: the mode in effect steers again (its commands'
+        answers are not waited for: what the boat already does is what they ask)."""
+        self._navigate(mode)
+        self._enter(mode)
 
     def _in_effect(self, mode: Mode) -> None:
         self.mode, self.pending = mode, None
@@ -325,7 +333,7 @@ class NavigatedVehicle:
             if outcome.result == ACCEPTED:
                 self._in_effect(to)
             else:
-                self._navigate(before)
+                self._back_to(before)
         self._check_fence()
         passed = self.nav.take_reached()
         if self.run is not None:

@@ -32,7 +32,12 @@ ints16 = st.integers(0, 65535)
 ints32 = st.integers(-(2**31), 2**31 - 1)
 COMMANDS = [400, 176, 300, 20, 178, 192, 179, 410, 511, 512, 520, 246, 0, 65535]
 PARAM_NAMES = [p.encode() for p in ("WP_RADIUS", "WP_SPEED", "FOLL_SYSID", "FS_ACTION",
-                                    "THS_MISSED_K", "THS_REF_OMEGA", "SYSID_THISMAV", "NOPE")]
+                                    "THS_MISSED_K", "THS_REF_OMEGA", "SYSID_THISMAV", "NOPE",
+                                    "FENCE_ENABLE", "FENCE_ACTION", "LOIT_RADIUS")]
+# Mission items: waypoints, loiters, RTL, jumps, conditions, speeds, fences, rally points.
+ITEM_COMMANDS = [16, 178, 21, 0, 17, 19, 20, 177, 112, 114, 179, 5001, 5002, 5003, 5004, 5100]
+MISSION_TYPES = [0, 1, 2, 3, 255]
+small = st.integers(0, 4) | st.integers(0, 65535)  # counts and seqs an upload may complete
 
 
 def messages(target):
@@ -47,11 +52,12 @@ def messages(target):
                   st.integers(0, 255), st.integers(0, 2**32 - 1)),
         st.builds(lambda n, v, k: M.MAVLink_param_set_message(target, 1, n, v, k),
                   st.sampled_from(PARAM_NAMES), numbers, st.integers(0, 10)),
-        st.builds(lambda c: M.MAVLink_mission_count_message(target, 1, c, 0), ints16),
-        st.builds(lambda s, cmd, x, y, p: M.MAVLink_mission_item_int_message(
-            target, 1, s, 6, cmd, s % 3, 1, *p, x, y, 0.0, 0),
-            ints16, st.sampled_from([16, 178, 21, 0]), ints32, ints32,
-            st.lists(numbers, min_size=4, max_size=4)),
+        st.builds(lambda c, k: M.MAVLink_mission_count_message(target, 1, c, k), small,
+                  st.sampled_from(MISSION_TYPES)),
+        st.builds(lambda s, cmd, x, y, p, k: M.MAVLink_mission_item_int_message(
+            target, 1, s, 6, cmd, s % 3, 1, *p, x, y, 0.0, k),
+            small, st.sampled_from(ITEM_COMMANDS), ints32, ints32,
+            st.lists(numbers, min_size=4, max_size=4), st.sampled_from(MISSION_TYPES[:3])),
         st.builds(lambda s: M.MAVLink_mission_request_int_message(target, 1, s, 0), ints16),
         st.builds(lambda s: M.MAVLink_mission_set_current_message(target, 1, s), ints16),
         st.builds(lambda x, y, z: M.MAVLink_manual_control_message(target, x, y, z, 0, 0),

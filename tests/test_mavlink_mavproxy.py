@@ -27,8 +27,10 @@ vessels:
 MAVPROXY = str(Path(sys.executable).with_name("mavproxy.py"))
 
 
-def drive_mavproxy(served, folder) -> str:
-    """MAVProxy on vessel 1's TCP port, a few commands on its stdin; what it printed."""
+def drive_mavproxy(served, folder, commands=(("mode HOLD", 3), ("arm throttle", 3),
+                                             ("wp list", 4), ("param show WP_RADIUS", 2))) -> str:
+    """MAVProxy on vessel 1's TCP port, commands (and a pause after each, s) on its stdin;
+    what it printed."""
     env = dict(os.environ, MAVLINK20="1")
     mp = subprocess.Popen(
         [MAVPROXY, f"--master=tcp:127.0.0.1:{served.tcp_base + 10}", "--target-system=2",
@@ -37,8 +39,7 @@ def drive_mavproxy(served, folder) -> str:
         env=env, cwd=folder)
     try:
         time.sleep(6)  # heartbeat, parameters
-        for command, pause in (("mode HOLD", 3), ("arm throttle", 3), ("wp list", 4),
-                               ("param show WP_RADIUS", 2)):
+        for command, pause in commands:
             mp.stdin.write(command + "\n")
             mp.stdin.flush()
             time.sleep(pause)
@@ -69,4 +70,30 @@ def test_mavproxy_sees_the_vehicle_changes_mode_arms_and_lists_waypoints(tmp_pat
     rows = re.findall(r"^\d+ \d+ (\d+\.\d+) (\d+\.\d+) ", out, re.MULTILINE)
     assert len(rows) == 4, out  # home and the three waypoints of the route
     assert re.search(r"WP_RADIUS\s+8\.0", out), out
+    assert code == 0, served_out
+
+
+def test_mavproxy_loads_and_lists_a_fence_and_sees_the_breach_when_it_is_enabled(tmp_path):
+    """MAVProxy's fence module uploads a polygon from a file (mission type 1) and reads it
+    back; the fence lies away from the boat, so FENCE_ENABLE makes a breach: the vehicle says
+    so and goes RTL (FENCE_ACTION 1), and MAVProxy reads SYS_STATUS as enabled, then
+    breached; its rally module lists the (empty) rally points."""
+    square = [(57.6765, 11.8395), (57.6765, 11.8405), (57.6755, 11.8405), (57.6755, 11.8395)]
+    lines = ["QGC WPL 110"] + [f"{k}\t0\t0\t5001\t4\t0\t0\t0\t{la}\t{lo}\t0\t1"
+                               for k, (la, lo) in enumerate(square)]
+    (tmp_path / "fence.txt").write_text("\n".join(lines) + "\n")
+    served = Served(SCENARIO, tmp_path, 2)
+    try:
+        out = drive_mavproxy(served, tmp_path, (
+            ("fence load fence.txt", 4), ("fence list", 4), ("param set FENCE_ENABLE 1", 4),
+            ("rally list", 3)))
+    finally:
+        code, served_out = served.stop()
+    assert "Loaded 4 fence items" in out, out
+    assert "Sent all 4 fence items" in out, out
+    assert out.count("57.6765") >= 2 and out.count("11.8405") >= 2, out  # listed back
+    before, enabled, after = out.partition("fence enabled")
+    assert enabled and "fence breach" not in before, out
+    assert "AP: Fence breach: RTL" in out and "fence breach" in after and "RTL>" in after, out
+    assert "Requesting 0 rally items" in out, out
     assert code == 0, served_out

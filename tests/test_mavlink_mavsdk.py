@@ -11,6 +11,8 @@ from mavsdk import ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.action.action import Action
 from mavsdk.plugins.follow_me.follow_me import FollowMe
 from mavsdk.plugins.mission.mission import Mission, MissionItem, MissionPlan
+from mavsdk.plugins.mission_raw.mission_raw import MissionItem as RawItem
+from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
 from mavsdk.plugins.param.param import Param
 from mavsdk.plugins.telemetry.telemetry import FlightMode, Telemetry
 from serving import Served
@@ -122,3 +124,35 @@ def test_mavsdk_flies_a_mission_over_the_link_and_follows_the_ego_boat(fleet):
         miss = min(math.hypot((track["lat"][k] - it.latitude_deg) * M_PER_DEG,
                               (track["lon"][k] - it.longitude_deg) / deg_e) for k in rows)
         assert miss < 15.0, (items.index(it), miss)
+
+
+def test_mavsdk_mission_raw_round_trips_and_flies_a_hold_and_a_return_home(fleet):
+    """MissionRaw (what MAVSDK users on ArduPilot use): item 0 home, a waypoint with a 5 s
+    hold and its own 10 m radius, RTL. Read back as sent (item 0 as the vehicle's home);
+    flown to its end, the vessel in HOLD at home."""
+    served, sdk = fleet
+    assert until(lambda: sdk.system_count() == 4, 20)
+    rr = {s.get_system_id(): s for s in sdk.get_systems()}[4]  # rr3, on the world's autopilot
+    tel = Telemetry(rr)
+    assert until(lambda: not math.isnan(tel.position().latitude_deg), 10)
+    here = tel.position()
+    north = round((here.latitude_deg + 60 / M_PER_DEG) * 1e7)
+    lat, lon = round(here.latitude_deg * 1e7), round(here.longitude_deg * 1e7)
+    rel, cmd = 6, 2  # MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV_FRAME_MISSION
+    items = [RawItem(0, 0, 16, 0, 1, 0, 0, 0, 0, lat, lon, 0, 0),
+             RawItem(1, rel, 16, 1, 1, 5, 10, 0, 0, north, lon, 0, 0),
+             RawItem(2, cmd, 20, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0)]
+    raw = MissionRaw(rr)
+    raw.upload_mission(items)
+    back = raw.download_mission()
+    assert [(i.seq, i.command) for i in back] == [(0, 16), (1, 16), (2, 20)]
+    assert (back[1].param1, back[1].param2, back[1].x, back[1].y) == (5, 10, north, lon)
+    raw.start_mission()
+    assert until(lambda: tel.flight_mode() == FlightMode.MISSION, 10)
+    assert until(lambda: tel.flight_mode() == FlightMode.HOLD, 120, 0.5)  # done: HOLD
+    p = raw.mission_progress()
+    assert (p.current, p.total) == (3, 3)
+    home = tel.position()
+    assert abs(home.latitude_deg - here.latitude_deg) * M_PER_DEG < 30.0
+    code, out = served.stop()
+    assert code == 0, out

@@ -109,6 +109,11 @@ def test_a_boat_that_runs_out_of_its_fence_returns_to_the_nearest_rally_point(fl
     assert until(lambda: sdk.system_count() == 1, 20)
     system = sdk.get_systems()[0]
     assert wait_for(tcp, "HEARTBEAT", 10, 1) is not None
+    tcp.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0,
+                              M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+    version = wait_for(tcp, "AUTOPILOT_VERSION", 5, 1)
+    for bit in (M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE, M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY):
+        assert version is not None and version.capabilities & bit
     tcp.mav.command_long_send(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, Mode.HOLD, 0, 0, 0, 0, 0)
     assert wait_for(tcp, "HEARTBEAT", 5, 1, lambda m: m.custom_mode == Mode.HOLD)
     time.sleep(40 / SPEEDUP)  # on its circle

@@ -78,7 +78,8 @@ def farthest_m(centre, points) -> tuple[float, float]:
 def test_hold_and_loiter_keep_a_running_jet_within_its_turning_circle(served):
     """At 8 m/s, then HOLD: a jet idling runs on at 2.1 m/s (fleet's HOLD once did, 76 m in
     25 s); now it circles where HOLD came, as tight as it turns (the Rescuerunner's idle
-    turning circle is 34 m across: docs/vessels.md). LOITER does the same on LOIT_RADIUS."""
+    turning circle is 34 m across: docs/vessels.md). LOITER does the same on LOIT_RADIUS, and
+    GUIDED before it is given a point as HOLD (fleet's ran on at 2.2 m/s)."""
     s = served(JET, 1, speedup=SPEEDUP)
     gcs = s.gcs()
     assert wait_for(gcs, "HEARTBEAT", 10, 1) is not None
@@ -94,6 +95,10 @@ def test_hold_and_loiter_keep_a_running_jet_within_its_turning_circle(served):
     track(gcs, 60)
     nearest, farthest = farthest_m(centre, track(gcs, 80))
     assert 30.0 < nearest and farthest < 50.0  # on its 40 m circle
+
+    centre = entered(gcs, Mode.GUIDED)  # no point yet: it holds as HOLD does
+    track(gcs, 30)
+    assert farthest_m(centre, track(gcs, 60))[1] < 30.0
 
 
 def mission(gcs, items, sysid=1):
@@ -114,6 +119,27 @@ def offset(here, north_m: float, east_m: float = 0.0) -> tuple[int, int]:
 
 
 WP, REL = M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+
+
+def flown(gcs, sim_s: float):
+    """A mission watched until "Mission Complete" (or sim_s simulated seconds): the items
+    reached {seq: (t, position)}, the STATUSTEXTs, and [(t, speed, position)]; t in
+    simulated seconds (wall x SPEEDUP)."""
+    reached, texts, speeds = {}, [], []
+    deadline = time.monotonic() + sim_s / SPEEDUP
+    while time.monotonic() < deadline and "Mission Complete" not in texts:
+        m = gcs.recv_match(type=["MISSION_ITEM_REACHED", "STATUSTEXT", "GLOBAL_POSITION_INT"],
+                           blocking=True, timeout=1)
+        if m is None or m.get_srcSystem() != 1:
+            continue
+        now = time.monotonic() * SPEEDUP
+        if m.get_type() == "MISSION_ITEM_REACHED":
+            reached.setdefault(m.seq, (now, speeds[-1][2] if speeds else None))
+        elif m.get_type() == "STATUSTEXT":
+            texts.append(m.text)
+        else:
+            speeds.append((now, math.hypot(m.vx, m.vy) / 100, (m.lat, m.lon)))
+    return reached, texts, speeds
 
 
 def test_a_mission_with_hold_time_radius_speed_and_return_to_launch(served):
@@ -139,21 +165,7 @@ def test_a_mission_with_hold_time_radius_speed_and_return_to_launch(served):
     gcs.mav.command_long_send(1, 1, M.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0)
     assert wait_for(gcs, "HEARTBEAT", 5, 1, lambda m: m.custom_mode == Mode.AUTO) is not None
 
-    reached, texts, speeds, positions = {}, [], [], []
-    deadline = time.monotonic() + 600 / SPEEDUP
-    while time.monotonic() < deadline and "Mission Complete" not in texts:
-        m = gcs.recv_match(type=["MISSION_ITEM_REACHED", "STATUSTEXT", "GLOBAL_POSITION_INT"],
-                           blocking=True, timeout=1)
-        if m is None or m.get_srcSystem() != 1:
-            continue
-        now = time.monotonic() * SPEEDUP
-        if m.get_type() == "MISSION_ITEM_REACHED":
-            reached.setdefault(m.seq, (now, positions[-1] if positions else None))
-        elif m.get_type() == "STATUSTEXT":
-            texts.append(m.text)
-        else:
-            positions.append((m.lat, m.lon))
-            speeds.append((now, math.hypot(m.vx, m.vy) / 100, (m.lat, m.lon)))
+    reached, texts, speeds = flown(gcs, 600)
     assert "Mission Complete" in texts, (texts, reached)
     assert [k for k in sorted(reached)] == [2, 3, 4]
     assert wait_for(gcs, "HEARTBEAT", 5, 1, lambda m: m.custom_mode == Mode.HOLD) is not None
@@ -170,6 +182,41 @@ def test_a_mission_with_hold_time_radius_speed_and_return_to_launch(served):
     assert math.hypot(*metres(wp2, reached[3][1])) > 8.0
     # Home at the end.
     assert math.hypot(*metres(here, reached[4][1])) < 15.0
+
+
+def test_a_timed_loiter_and_a_distance_condition(served):
+    """CONDITION_DISTANCE holds back the speed change after it until the boat is within 40 m
+    of the waypoint it drives to; NAV_LOITER_TIME circles its point on its 25 m radius for
+    25 s, then the mission goes on (fleet once accepted these and skipped them)."""
+    s = served(JET, 1, speedup=SPEEDUP)
+    gcs = s.gcs()
+    p = wait_for(gcs, "GLOBAL_POSITION_INT", 10, 1)
+    here = (p.lat, p.lon)
+    a, b, c = offset(here, 150), offset(here, 300), offset(here, 400)
+    mission(gcs, [(WP, REL, 0, 0, 0, 0, *here),
+                  (WP, REL, 0, 0, 0, 0, *a),
+                  (M.MAV_CMD_CONDITION_DISTANCE, M.MAV_FRAME_MISSION, 40, 0, 0, 0, 0, 0),
+                  (M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_FRAME_MISSION, 1, 3.0, -1, 0, 0, 0),
+                  (M.MAV_CMD_NAV_LOITER_TIME, REL, 25, 0, 25, 0, *b),
+                  (WP, REL, 0, 0, 0, 0, *c)])  # uploaded in AUTO: run at once
+    reached, texts, speeds = flown(gcs, 400)
+    assert "Mission Complete" in texts, (texts, reached)
+    assert sorted(reached) == [1, 2, 3, 4, 5]  # the DO items with the waypoint before them
+
+    t_a = reached[1][0]
+
+    def speed_at(lo_m, hi_m):  # speeds on the way to a, lo..hi metres from it
+        return [v for t, v, q in speeds if t < t_a and lo_m < math.hypot(*metres(a, q)) < hi_m]
+
+    assert min(v for t, v, q in speeds[:len(speeds) // 8]) > 6.0  # WP_SPEED's 8 at first
+    slowed = [v for t, v, q in speeds if t_a + 15 < t < reached[4][0] - 40]
+    assert slowed and max(slowed) < 4.0  # 3 m/s, from 40 m before a
+    assert speed_at(60, 100) and min(speed_at(60, 100)) > 5.0  # not before
+    # The loiter: 25 s on its circle about b, then on to c.
+    on_circle = [t for t, _, q in speeds if 15 < math.hypot(*metres(b, q)) < 35]
+    assert reached[4][0] - min(on_circle) >= 24.0
+    late = [q for t, _, q in speeds if min(on_circle) + 5 < t < reached[4][0]]
+    assert all(math.hypot(*metres(b, q)) < 40.0 for q in late)
 
 
 def test_jumps_that_never_reach_a_waypoint_end_the_mission_and_item_0_is_home(served):

@@ -1,15 +1,18 @@
 """One MAVLink endpoint per vessel: an ArduPilot Rover in boat frame, as GCSs see it.
 
 notes/mavlink.md lists what QGroundControl, MAVProxy and MAVSDK need; this module serves it:
-heartbeat, modes, AUTOPILOT_VERSION, parameters, missions, commands with acknowledgements,
-telemetry streams at requested rates, HOME_POSITION, STATUSTEXT on events, RADIO_STATUS (as a
-radio component), UNSUPPORTED for what it does not serve, MAVLink 2 signing, and a .tlog.
+heartbeat, modes, AUTOPILOT_VERSION, parameters, the mission protocol (missions, fences and
+rally points), commands with acknowledgements, telemetry streams at requested rates,
+HOME_POSITION, FENCE_STATUS, STATUSTEXT on events, RADIO_STATUS (as a radio component),
+UNSUPPORTED for what it does not serve, MAVLink 2 signing, and a .tlog.
 
 The endpoint does no I/O and knows nothing of the world: `receive(conn, data, t)` takes bytes
 from one connection (a UDP peer, a TCP client), `tick(t)` emits what is due, and everything
-goes out through `send(bytes)` to all of the vessel's connections. What the vehicle is and
-does comes from a `Vehicle` (fleet.vehicles: a vessel on the world's autopilot; links.bridge:
-a Rescuerunner driven over the Arduino link).
+goes out through `send(bytes, conn)`: answers to the connection the request came on, the rest
+to all of the vessel's connections. What the vehicle is and does comes from a `Vehicle`
+(links.vehicle: modes, and missions run by links.mission, fences by links.fence;
+fleet.vehicles: a vessel on the world's autopilot; links.bridge: a Rescuerunner driven over
+the Arduino link).
 """
 
 from __future__ import annotations
@@ -541,15 +544,9 @@ class Endpoint:
     # -- missions -----------------------------------------------------------------------
     # The mission is the vehicle's (links.mission runs it); item 0 is home, as ArduPilot's.
     def _reached(self, seq: int) -> None:
-        """Item seq done: it and the DO commands after it, up to the next navigation one."""
-        items = self.vehicle.items
-        if not 0 < seq < len(items):
-            return
-        last = seq
-        while last + 1 < len(items) and items[last + 1].command > M.MAV_CMD_NAV_LAST:
-            last += 1
-        for k in range(seq, last + 1):
-            self.emit(M.MAVLink_mission_item_reached_message(k))
+        """Item seq done (links.mission says when, as ArduPilot does)."""
+        if 0 < seq < len(self.vehicle.items):
+            self.emit(M.MAVLink_mission_item_reached_message(seq))
 
     def _items(self, mission_type: int) -> list[Item] | None:
         """The vehicle's items of a mission type (None: a type not served)."""

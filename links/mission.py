@@ -75,7 +75,8 @@ class MissionRun:
     def __init__(self, items: list[Item], helm: Helm, t: float, seq: int = 1):
         self.items, self.helm = items, helm
         self.jumps_done: dict[int, int] = {}  # DO_JUMP seq: times taken
-        self.reached: list[int] = []  # items done since the caller last took them
+        self.reached: list[int] = []  # items done since the caller last took them (the
+        # navigation commands when complete, the DO commands and conditions as they run)
         self.done = False
         self.seq = 0  # the navigation command being run
         self.route_seqs: list[int] = []  # the waypoints of the route the navigator steers
@@ -184,6 +185,7 @@ class MissionRun:
             elif it.command == M.MAV_CMD_DO_SET_HOME:
                 self.helm.home = self.helm.here() if it.params[0] > 0.5 \
                     else (it.lat_deg, it.lon_deg)
+            self.reached.append(self.do_seq)  # done (ArduPilot reports a DO as it runs)
             self.do_seq += 1
 
     def _condition_met(self, it: Item, t: float) -> bool:

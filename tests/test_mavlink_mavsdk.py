@@ -100,8 +100,10 @@ def test_mavsdk_flies_a_mission_over_the_link_and_follows_the_ego_boat(fleet):
     assert mission.is_mission_finished()
     assert sorted(set(seen))[-3:] == [2, 3, 4]  # progress moved through the items
 
-    Action(rr).hold()
-    assert until(lambda: tel.flight_mode() == FlightMode.HOLD, 10)
+    # MAVSDK calls it finished once the last item, a DO_CHANGE_SPEED, has run: as the last
+    # leg begins, as ArduPilot reports it. At its end the mission leaves the boat in HOLD
+    # (ArduPilot's MIS_DONE_BEHAVE 0).
+    assert until(lambda: tel.flight_mode() == FlightMode.HOLD, 60)
 
     FollowMe(rr).start()
     assert until(lambda: tel.flight_mode() == FlightMode.FOLLOW_ME, 10)

@@ -167,7 +167,7 @@ def test_a_mission_with_hold_time_radius_speed_and_return_to_launch(served):
 
     reached, texts, speeds = flown(gcs, 600)
     assert "Mission Complete" in texts, (texts, reached)
-    assert [k for k in sorted(reached)] == [2, 3, 4]
+    assert sorted(reached) == [1, 2, 3, 4]  # the speed as it ran, then the navigation
     assert wait_for(gcs, "HEARTBEAT", 5, 1, lambda m: m.custom_mode == Mode.HOLD) is not None
     # The legs at 2.5 m/s (the jet's idle is 2.1): nowhere near WP_SPEED's 8.
     t_wp1 = reached[2][0]
@@ -201,7 +201,7 @@ def test_a_timed_loiter_and_a_distance_condition(served):
                   (WP, REL, 0, 0, 0, 0, *c)])  # uploaded in AUTO: run at once
     reached, texts, speeds = flown(gcs, 400)
     assert "Mission Complete" in texts, (texts, reached)
-    assert sorted(reached) == [1, 2, 3, 4, 5]  # the DO items with the waypoint before them
+    assert sorted(reached) == [1, 2, 3, 4, 5]  # the condition and the speed as they ran
 
     t_a = reached[1][0]
 

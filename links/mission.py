@@ -17,8 +17,9 @@ ArduPilot's does (a loop of jumps with nothing to drive to in it).
   vessel is within param1 m of the point it drives to.
 
 Other commands are skipped. Consecutive waypoints with the same radius and no hold are given
-to the navigator as one route, so that its speed profile sees the turns ahead (thesis Eq.
-3.12); a hold, a different radius, a jump or another kind of command starts a new one.
+to the navigator as one route (up to MAX_ROUTE of them), so that its speed profile sees the
+turns ahead (thesis Eq. 3.12); a hold, a different radius, a jump or another kind of command
+starts a new one.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from typing import Protocol
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 MAX_JUMPS = 64  # jumps one search for the next navigation command may take
+MAX_ROUTE = 64  # waypoints given to the navigator at once (its queue holds more: 256)
 MAX_SPEED_MPS = 20.0  # DO_CHANGE_SPEED above this is taken as this (WP_SPEED's maximum)
 WAYPOINT, LOITER_TIME, LOITER_UNLIM, RTL = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_TIME,
                                             M.MAV_CMD_NAV_LOITER_UNLIM,
@@ -113,7 +115,8 @@ class MissionRun:
         seqs = [seq]
         radius = self._radius(self.items[seq])
         k = seq + 1
-        while self.items[seqs[-1]].params[0] <= 0 and k < len(self.items):
+        while self.items[seqs[-1]].params[0] <= 0 and k < len(self.items) \
+                and len(seqs) < MAX_ROUTE:
             it = self.items[k]
             if it.command == M.MAV_CMD_DO_JUMP:
                 break

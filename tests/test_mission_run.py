@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from links.mission import MAX_JUMPS, Item, MissionRun
+from links.mission import MAX_JUMPS, MAX_ROUTE, Item, MissionRun
 
 
 class Helm:
@@ -114,3 +114,11 @@ def test_a_jump_to_itself_ends_the_mission_after_max_jumps():
     run, _, done = fly([wp, wp, jump])
     assert run.done and done == [1]
     assert run.jumps_done[2] == MAX_JUMPS
+
+
+def test_a_long_mission_goes_to_the_navigator_in_routes_its_queue_holds():
+    wp = [Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_GLOBAL, (0, 0, 0, 0), 57 + k * 1e-4, 11)
+          for k in range(301)]
+    run, helm, done = fly(wp, steps=1000)
+    assert run.done and done == list(range(1, 301))
+    assert max(len(r) for r in helm.routes) == MAX_ROUTE

@@ -89,18 +89,19 @@ class Transports:
     def send(self, i: int, data: bytes, conn=None) -> None:
         """data to vessel i's connection conn (("udp", peer) or ("tcp", socket)), or to all
         of them."""
-        peers = {self.gcs} | self.udp_peers[i] if conn is None else \
-            {conn[1]} if conn[0] == "udp" else set()
+        if conn is None:
+            peers, clients = {self.gcs} | self.udp_peers[i], list(self.clients[i])
+        elif conn[0] == "udp":
+            peers, clients = {conn[1]}, []
+        else:  # a TCP client, while it is connected
+            peers, clients = set(), [c for c in conn[1:2] if c in self.clients[i]]
         for peer in peers:
             try:
                 self.udp[i].sendto(data, peer)
             except OSError:  # nobody listening there (yet): a GCS comes and goes
                 pass
-        clients = self.clients[i] if conn is None else \
-            {conn[1]: self.clients[i][conn[1]]} if conn[0] == "tcp" and conn[1] in self.clients[i] \
-            else {}
-        for c, box in list(clients.items()):
-            box += data
+        for c in clients:
+            self.clients[i][c] += data
             self._flush(i, c)
 
     def _flush(self, i: int, c: socket.socket) -> None:

@@ -142,11 +142,6 @@ class RowNavigator:
         lat, lon = self.origin.to_geodetic(r.eta[r.i:r.i + 1, 0], r.eta[r.i:r.i + 1, 1])
         return float(lat[0]), float(lon[0])
 
-    def distance_m(self, lat_deg: float, lon_deg: float) -> float:
-        r = self.rows[0]
-        x, y = self._ned(lat_deg, lon_deg)
-        return math.hypot(x - r.eta[r.i, 0], y - r.eta[r.i, 1])
-
     def set_param(self, name: str, value: float) -> bool:
         fields = {"WP_RADIUS": (ApParam.R_A, ApParam.R_A_SET),
                   "ATC_STR_RAT_P": (ApParam.KP_H0, ApParam.KP_H1),

@@ -10,7 +10,8 @@ refused, as ArduPilot's fence loader refuses what it cannot use.
 
 Breached: outside every inclusion zone while there is one, or inside an exclusion zone; and,
 with FENCE_TYPE's circle bit, farther than FENCE_RADIUS from home. Distances are on a plane
-tangent at the point checked (the zones are harbour-sized).
+tangent at the point checked (links.geodesy: the zones are harbour-sized). A return point is
+accepted and kept with the items; a boat's breach drives it by FENCE_ACTION, not to it.
 """
 
 from __future__ import annotations
@@ -20,9 +21,9 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
+from links.geodesy import distance_m, metres
 from links.mission import Item
 
-EARTH_RADIUS_M = 6_371_000.0
 POLYGON_INCLUSION, POLYGON_EXCLUSION = (M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
                                         M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
 CIRCLE_INCLUSION, CIRCLE_EXCLUSION = (M.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
@@ -34,22 +35,10 @@ FENCE_TYPE_CIRCLE = 2  # FENCE_TYPE bit: the circle of FENCE_RADIUS about home
 FENCE_TYPE_POLYGON = 4  # FENCE_TYPE bit: the uploaded zones
 
 
-def metres(origin: tuple[float, float], point: tuple[float, float]) -> tuple[float, float]:
-    """North, east of point from origin, on the plane tangent at origin."""
-    north = math.radians(point[0] - origin[0]) * EARTH_RADIUS_M
-    east = math.radians(point[1] - origin[1]) * EARTH_RADIUS_M * math.cos(math.radians(origin[0]))
-    return north, east
-
-
-def distance_m(a: tuple[float, float], b: tuple[float, float]) -> float:
-    return math.hypot(*metres(a, b))
-
-
 @dataclass
 class Zones:
     inclusion: list = field(default_factory=list)  # polygons [(lat, lon)...] and circles
     exclusion: list = field(default_factory=list)  # (lat, lon, radius_m)
-    return_point: tuple[float, float] | None = None
 
 
 def _crosses(polygon: list[tuple[float, float]]) -> bool:
@@ -95,9 +84,7 @@ def zones(items: list[Item]) -> Zones | str:
                 return f"Fence: circle at item {k} has radius {it.params[0]}"
             circle = (it.lat_deg, it.lon_deg, it.params[0])
             (out.inclusion if it.command == CIRCLE_INCLUSION else out.exclusion).append(circle)
-        elif it.command == M.MAV_CMD_NAV_FENCE_RETURN_POINT:
-            out.return_point = (it.lat_deg, it.lon_deg)
-        else:
+        elif it.command != M.MAV_CMD_NAV_FENCE_RETURN_POINT:
             return f"Fence: item {k} is command {it.command}, not a fence's"
         k += 1
     return out

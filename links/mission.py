@@ -30,6 +30,8 @@ from typing import Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
+from links.geodesy import distance_m
+
 MAX_JUMPS = 64  # jumps one search for the next navigation command may take
 MAX_ROUTE = 64  # waypoints given to the navigator at once (its queue holds more: 256)
 MAX_SPEED_MPS = 20.0  # DO_CHANGE_SPEED above this is taken as this (WP_SPEED's maximum)
@@ -64,7 +66,6 @@ class Helm(Protocol):
     def route(self, points: list[tuple[float, float]], radius_m: float) -> None: ...
     def orbit(self, centre: tuple[float, float] | None, radius_m: float) -> None: ...
     def set_speed(self, speed_mps: float) -> bool: ...
-    def distance_m(self, lat_deg: float, lon_deg: float) -> float: ...
     def here(self) -> tuple[float, float]: ...
     def rtl_point(self) -> tuple[float, float]: ...  # home, or the nearest rally point
     def param(self, name: str) -> float: ...
@@ -196,7 +197,7 @@ class MissionRun:
             return t - self.condition_t >= it.params[0]
         target = self.items[self.seq]
         lat, lon = self.rtl_target if target.command == RTL else self._point(target)
-        return self.helm.distance_m(lat, lon) <= it.params[0]
+        return distance_m(self.helm.here(), (lat, lon)) <= it.params[0]
 
     def step(self, t: float, passed: list[int]) -> None:
         """passed: the route's waypoints (their index in it) the navigator went past."""
@@ -215,7 +216,7 @@ class MissionRun:
                 self._complete(t)
         elif it.command == LOITER_TIME and self.until_t == math.inf:
             lat, lon = self._point(it)
-            if self.helm.distance_m(lat, lon) <= self._loiter_radius(it) + \
+            if distance_m(self.helm.here(), (lat, lon)) <= self._loiter_radius(it) + \
                     self.helm.param("WP_RADIUS"):
                 self.until_t = t + it.params[0]
         if not self.done and t >= self.until_t:

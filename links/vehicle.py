@@ -21,7 +21,8 @@ from collections.abc import Callable
 from typing import Protocol
 
 from links.commands import ACCEPTED, DENIED, Outcome
-from links.fence import FENCE_TYPE_CIRCLE, Zones, breached, distance_m, rally_or_home, zones
+from links.fence import FENCE_TYPE_CIRCLE, Zones, breached, rally_or_home, zones
+from links.geodesy import distance_m
 from links.mavlink import STICK_MODES, M, Mode, Telemetry
 from links.mission import NAV_COMMANDS, Item, MissionRun, is_nav
 
@@ -45,7 +46,6 @@ class Navigator(Protocol):
     def take_reached(self) -> list[int]: ...  # the route's waypoints passed since the last call
     def here(self) -> tuple[float, float]: ...  # lat, lon the rows steer on
     def heading_rad(self) -> float: ...
-    def distance_m(self, lat_deg: float, lon_deg: float) -> float: ...
     def params(self) -> dict[str, float]: ...
 
 
@@ -194,9 +194,6 @@ class NavigatedVehicle:
 
     def here(self) -> tuple[float, float]:
         return self.nav.here()
-
-    def distance_m(self, lat_deg: float, lon_deg: float) -> float:
-        return self.nav.distance_m(lat_deg, lon_deg)
 
     def param(self, name: str) -> float:
         return self.p[name]

@@ -60,3 +60,21 @@ def twice(sc: Scenario, folder: Path, duration: float, files: tuple[str, ...]) -
         assert result.steps == round(duration / sc.dt)
     for f in files:
         assert digest(folder / "a" / f) == digest(folder / "b" / f), f
+
+
+@pytest.fixture
+def served(tmp_path):
+    """start(scenario_text, vessels, **kw): `fleet serve` as a process (tests/serving.py's
+    Served), stopped after the test."""
+    from serving import Served  # the MAVLink tests' helpers; pymavlink only where needed
+
+    running = []
+
+    def start(text, vessels, **kw):
+        s = Served(text, tmp_path, vessels, **kw)
+        running.append(s)
+        return s
+
+    yield start
+    for s in running:
+        s.stop()

@@ -93,6 +93,17 @@ class Served:
         return json.loads((self.out / "metrics.json").read_text())
 
 
+def until(check, timeout_s: float, every_s: float = 0.2):
+    """check() polled until it gives something true (returned) or timeout_s has passed."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = check()
+        if value:
+            return value
+        time.sleep(every_s)
+    return check()
+
+
 def wait_for(conn, kind: str, timeout_s: float, sysid: int | None = None, where=None):
     """The first message of a type (from sysid, satisfying where), or None."""
     deadline = time.monotonic() + timeout_s

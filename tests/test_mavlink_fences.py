@@ -20,7 +20,7 @@ from mavsdk.plugins.geofence.geofence import (
     Point,
     Polygon,
 )
-from serving import Served, mavutil, wait_for
+from serving import Served, mavutil, until, wait_for
 
 from links.mavlink import Mode
 
@@ -37,16 +37,6 @@ vessels:
     route: {waypoints: [[3000, 0]]}
     autopilot: {v_max_mps: 6}
 """
-
-
-def until(check, timeout_s, every_s=0.2):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = check()
-        if value:
-            return value
-        time.sleep(every_s)
-    return check()
 
 
 def at(here: tuple[float, float], north_m: float, east_m: float) -> tuple[float, float]:

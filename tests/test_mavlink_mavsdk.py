@@ -3,7 +3,6 @@ seen, position and health read, a Rescuerunner armed, a mission uploaded, starte
 to its end over the Arduino link, hold, then Follow me behind the ego boat."""
 
 import math
-import time
 
 import pyarrow.parquet as pq
 import pytest
@@ -15,7 +14,7 @@ from mavsdk.plugins.mission_raw.mission_raw import MissionItem as RawItem
 from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
 from mavsdk.plugins.param.param import Param
 from mavsdk.plugins.telemetry.telemetry import FlightMode, Telemetry
-from serving import Served
+from serving import Served, until
 
 FLEET = """
 name: mavsdk-fleet
@@ -37,16 +36,6 @@ vessels:
     start: {x: -60}
 """
 M_PER_DEG = 111_320.0
-
-
-def until(check, timeout_s, every_s=0.2):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = check()
-        if value:
-            return value
-        time.sleep(every_s)
-    return check()
 
 
 @pytest.fixture

@@ -10,8 +10,7 @@ import math
 import socket
 import time
 
-import pytest
-from serving import Served, mavutil, wait_for
+from serving import mavutil, wait_for
 
 from links.mavlink import Mode
 
@@ -28,20 +27,6 @@ vessels:
     autopilot: {v_max_mps: 8}
 """
 SPEEDUP = 8.0
-
-
-@pytest.fixture
-def served(tmp_path):
-    running = []
-
-    def start(text, vessels, **kw):
-        s = Served(text, tmp_path, vessels, **kw)
-        running.append(s)
-        return s
-
-    yield start
-    for s in running:
-        s.stop()
 
 
 def metres(a, b) -> tuple[float, float]:

@@ -5,7 +5,7 @@ GCS failsafe, the .tlog."""
 import time
 
 import pytest
-from serving import RawGcs, Served, mavutil, wait_for
+from serving import RawGcs, mavutil, wait_for
 
 from links import commands
 from links.mavlink import PARAMS, Mode, passphrase_key
@@ -34,20 +34,6 @@ vessels:
 links:
   per_link: {rr: {model: fixed, drop_pct: 35, latency_ms: 3}}
 """
-
-
-@pytest.fixture
-def served(tmp_path):
-    running = []
-
-    def start(text, vessels, **kw):
-        s = Served(text, tmp_path, vessels, **kw)
-        running.append(s)
-        return s
-
-    yield start
-    for s in running:
-        s.stop()
 
 
 def params_of(conn, sysid, timeout_s=10.0):

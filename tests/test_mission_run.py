@@ -45,9 +45,6 @@ class Helm:
         self.speeds.append(speed_mps)
         return True
 
-    def distance_m(self, lat_deg, lon_deg):
-        return 1e9 if math.isnan(lat_deg) else 0.0
-
     def here(self):
         return self.home
 

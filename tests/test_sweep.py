@@ -90,7 +90,8 @@ def test_ctrl_c_mid_sweep_keeps_every_finished_run_and_shows_only_fleets_words(t
         while time.monotonic() < deadline and proc.poll() is None and seen < 2:
             time.sleep(0.2)
             if results.exists():
-                seen = pq.read_table(results).num_rows
+                with results.open("rb") as f:  # one open: the sweep may replace it meanwhile
+                    seen = pq.read_table(f).num_rows
         assert seen >= 2, "no run finished"
         os.killpg(proc.pid, signal.SIGINT)
         _, stderr = proc.communicate(timeout=120)

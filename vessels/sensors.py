@@ -27,6 +27,7 @@ import numpy as np
 
 from links.arduino import BoatData
 from links.compiled import leaf
+from links.nmea0183 import KNOTS_PER_MPS, nmea
 from links.table import Fields
 from vessels.episodes import KIND, A, B, episode_at, episodes
 from vessels.imu import Imu, ImuSettings, ImuState, imu_read
@@ -40,7 +41,6 @@ NOISE_RING = 2 * NOISE_BLOCK
 FIX_OK, FIX_NONE, FIX_CORRUPT = 0, 1, 2
 GPS_EVENT_KINDS = ("dropout", "glitch", "corrupt")
 GPS_DROPOUT, GPS_GLITCH, GPS_CORRUPT = range(3)
-KNOTS_PER_MPS = 3600.0 / 1852.0
 
 
 @dataclass(frozen=True)
@@ -163,14 +163,6 @@ def sense(st, k, t, lat_deg, lon_deg, sog_mps, cog_rad):
     fix[SensorFix.LAT_E7, k] = nmea_angle_e7(lat)
     fix[SensorFix.SPEED_CMS, k] = nmea_speed_cms(speed)
     return True
-
-
-def nmea(body: str) -> str:
-    """A sentence with its checksum: body is what goes between '$' and '*'."""
-    check = 0
-    for c in body.encode("ascii"):
-        check ^= c
-    return f"${body}*{check:02X}"
 
 
 def _angle(e7: int, degree_digits: int, hemispheres: str) -> str:

@@ -115,8 +115,28 @@ def _with_firmware(sc, firmware: str | None):
     return sc.model_copy(update={"links": sc.links.model_copy(update={"onboard": onboard})})
 
 
+def _with_marine(sc, args: argparse.Namespace):
+    """sc with the command line's marine network options (--can-interface, --can-channel,
+    --can-log, and fleet serve's --nmea0183...) in its nmea2000 and nmea0183 sections."""
+    from fleet.scenario import with_sections
+
+    sections = {}
+    bus = {k: v for k, v in (("interface", args.can_interface), ("channel", args.can_channel),
+                             ("log", True if args.can_log else None)) if v is not None}
+    if bus:
+        sections["nmea2000"] = bus
+    n0183 = {k: v for k, v in (("address", getattr(args, "nmea0183", None)),
+                               ("vessel", getattr(args, "nmea0183_vessel", None)),
+                               ("steer", True if getattr(args, "nmea0183_steer", False)
+                                else None)) if v is not None}
+    if n0183:
+        sections["nmea0183"] = n0183
+    return with_sections(sc, "command line", **sections) if sections else sc
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from fleet.firmware import FirmwareError
+    from fleet.marine import MarineError
     from fleet.run import run_scenario
 
     sc = load_scenario(args.scenario)
@@ -125,13 +145,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         update["seed"] = args.seed
     if args.duration is not None:
         update["duration"] = args.duration
-    sc = _with_firmware(sc.model_copy(update=update), args.firmware)
+    sc = _with_marine(_with_firmware(sc.model_copy(update=update), args.firmware), args)
     folder = out_folder(args.out, sc.name, args.force)
     out = folder.path
     say_if_compiling()
     try:
         result = run_scenario(sc, out, progress=not args.quiet)
-    except (ScenarioError, FirmwareError) as exc:  # found as the run was built: it never ran
+    except (ScenarioError, FirmwareError, MarineError) as exc:  # found as the run was built
         folder.take_back()
         if isinstance(exc, ScenarioError):
             raise
@@ -152,7 +172,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from fleet.firmware import FirmwareError
     from fleet.serve import Server, warm_up
 
-    sc = _with_firmware(load_scenario(args.scenario), args.firmware)
+    sc = _with_marine(_with_firmware(load_scenario(args.scenario), args.firmware), args)
     ports = {k: v for k, v in (("tcp_base_port", 0 if args.no_tcp else args.tcp_base_port),
                                ("udp_base_port", args.udp_base_port)) if v is not None}
     if ports:
@@ -173,6 +193,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
             if sc.mavlink.tcp_base_port else ""
         udp = server.transports.udp[i].getsockname()[1]
         print(f"sysid {sysid}: {v.id} ({v.type}) -> udp {gcs} from 127.0.0.1:{udp}{tcp}")
+    for line in server.marine_banner():
+        print(line)
     print(f"serving {sc.name} at {args.speedup:g}x; Ctrl-C stops; outputs in {out}", flush=True)
     wall = time.monotonic()
     result = server.serve(args.duration or math.inf)
@@ -320,6 +342,15 @@ def _out_options(p: argparse.ArgumentParser, default: str) -> None:
                    help="write into a --out folder that is not empty")
 
 
+def _can_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--can-interface", choices=("virtual", "udp_multicast", "socketcan"),
+                   help="put the vessels on an NMEA 2000 bus of this python-can interface "
+                   "(default the scenario's nmea2000.interface; docs/marine.md)")
+    p.add_argument("--can-channel", help="the bus's channel (virtual: a name, udp_multicast: "
+                   "a group address, socketcan: can0...)")
+    p.add_argument("--can-log", action="store_true", help="write the bus to can.log")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fleet", description=(
         "Multi-vessel simulator for autonomous Rescuerunners following a lead rescue boat."))
@@ -337,6 +368,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="what runs the boards of networked vessels (default: the "
                      "scenario's links.onboard.firmware): python, the firmware as host "
                      "processes (sitl) or its AVR image under simavr; make firmware builds them")
+    _can_options(run)
     run.set_defaults(func=cmd_run)
 
     srv = sub.add_parser("serve", help="run a scenario in real time, every vessel a MAVLink "
@@ -357,6 +389,13 @@ def build_parser() -> argparse.ArgumentParser:
     srv.add_argument("--no-tcp", action="store_true", help="no TCP servers")
     srv.add_argument("--udp-base-port", type=_port, metavar="N",
                      help="vessel i's UDP socket on N + i (default: a free port each)")
+    _can_options(srv)
+    srv.add_argument("--nmea0183", metavar="HOST:PORT", help="NMEA 0183 over IP: vessel k's "
+                     "sentences on a TCP server at HOST:PORT + k and as UDP datagrams to it "
+                     "(default port 10110; docs/marine.md)")
+    srv.add_argument("--nmea0183-vessel", metavar="ID", help="only this vessel, on PORT")
+    srv.add_argument("--nmea0183-steer", action="store_true", help="an RMB from a TCP "
+                     "client (a chart plotter's autopilot) sends that vessel to its destination")
     srv.set_defaults(func=cmd_serve)
 
     val = sub.add_parser("validate", help="check scenario files without running them")

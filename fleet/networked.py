@@ -199,8 +199,9 @@ def _at_most(field: str, by_board: dict[int, list], vessels: list[VesselConfig],
 
 def run_streams(sc: Scenario) -> list[np.random.SeedSequence]:
     """The run's deterministic streams from its seed: the boards', the links', the sensed
-    vessels' (fleet.sensed)."""
-    return np.random.SeedSequence(sc.seed).spawn(3)
+    vessels' (fleet.sensed), the marine instruments' (fleet.marine). A child's draws do not
+    depend on how many are spawned: a stream added at the end changes no other."""
+    return np.random.SeedSequence(sc.seed).spawn(4)
 
 
 def board_generators(sc: Scenario, n: int) -> list[np.random.Generator]:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from fleet import marine
 from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.tables import MODE_NAMES, ApEvent, ApState
 from fleet.environment import build_sea
@@ -137,6 +138,9 @@ class Run:
             self.networked = NetworkedLoop(sc, self.vessels, self.world,
                                            lambda v, lead: vessel_plan(v, origin, lead),
                                            capacity, poll_every_egoboat=serving)
+        self.marine = None  # a bus that will not open, a port in use: no folder either
+        if marine.wanted(sc, self.vessels, serving):
+            self.marine = marine.Marine(sc, self.vessels, self.world, self._emit, serving)
         if out_dir is not None:
             out_dir.mkdir(parents=True, exist_ok=True)
             (out_dir / "scenario.yaml").write_text(dump_scenario(sc), encoding="utf-8")
@@ -161,6 +165,11 @@ class Run:
             self.sensed = SensedState(sc, self.vessels, self.world, sensed, run_streams(sc)[2])
         self.loop = Loop(self.world, self.autopilot, engine_on, self.networked, self.link_log,
                          self.sensed)
+        if self.marine is not None:
+            self.marine.start(out_dir)
+
+    def _emit(self, t: float, kind: str, i: int, **fields) -> None:
+        self.events.emit(t, kind, self.ids[i], **fields)
 
     # -- per step -----------------------------------------------------------------------------
     def _log_events(self, t: float, first: int, count: int) -> None:
@@ -244,6 +253,8 @@ class Run:
                     k += 1
                     self._log_step(self.loop.step())
                     self.metrics.update(w.t, w.eta, w.nu, ap)
+                    if self.marine is not None:
+                        self.marine.step(w.t)
                     if k % self.sample_every == 0:
                         self._sample()
                     if between_steps is not None:
@@ -270,6 +281,8 @@ class Run:
             if self.networked is not None:
                 self.networked.close()
                 self.link_log.close()
+            if self.marine is not None:
+                self.marine.close()
         metrics = {
             "scenario": self.sc.name, "seed": self.sc.seed, "status": status, "error": error,
             "duration_s": w.t, "steps": w.steps,
@@ -283,6 +296,8 @@ class Run:
                 metrics["vessels"][self.ids[i]].update(entry)
             metrics["links"] = self.networked.link_metrics()
             metrics["datagrams_truncated"] = self.networked.net.truncated
+        if self.marine is not None:
+            metrics.update(self.marine.metrics())
         if self.out_dir is not None:
             (self.out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n",
                                                       encoding="utf-8")

@@ -147,6 +147,9 @@ class VesselConfig(Strict):
     dynamics: Literal["3dof", "6dof"] | None = Field(
         None, description="6dof: it heaves, rolls and pitches too (default: its type's, "
         "3dof for both types)")
+    nmea2000: bool | None = Field(
+        None, description="a node on the NMEA 2000 bus (default: every vessel when the "
+        "scenario has an nmea2000 section, none otherwise)")
 
     @field_validator("type")
     @classmethod
@@ -304,6 +307,52 @@ class MavlinkSettings(Strict):
         "(as MAVProxy's `signing key`); unsigned and wrongly signed commands are dropped")
 
 
+class Nmea2000Settings(Strict):
+    """The vessels' NMEA 2000 bus (docs/marine.md)."""
+
+    interface: Literal["virtual", "udp_multicast", "socketcan"] = Field(
+        "virtual", description="python-can's interface: virtual (in this process), "
+        "udp_multicast (between processes on this machine), socketcan (a real CAN port)")
+    channel: str | None = Field(
+        None, min_length=1, description="its channel (default: fleet for virtual, python-can's "
+        "group for udp_multicast, can0 for socketcan)")
+    log: bool = Field(False, description="write every frame on the bus to can.log (candump -L)")
+    gateway: str | None = Field(
+        None, pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$", description="HOST:PORT on loopback: every "
+        "frame also as Yacht Devices RAW lines over UDP, as a YDWG-02 Wi-Fi gateway sends them "
+        "(what Signal K's ydwg02-udp-canboatjs provider reads)")
+    first_address: int = Field(
+        10, ge=0, le=251, description="the address vessel k prefers: first_address + k "
+        "(the claim procedure moves it where another node holds it)")
+
+    @field_validator("gateway")
+    @classmethod
+    def _gateway_on_loopback(cls, v: str | None) -> str | None:
+        if v is not None:
+            loopback_address(v)
+        return v
+
+
+class Nmea0183Settings(Strict):
+    """NMEA 0183 over IP (docs/marine.md): own-ship sentences out, RMB in."""
+
+    address: str = Field(
+        "127.0.0.1:10110", pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$", description="HOST:PORT on "
+        "loopback: a TCP server there and UDP datagrams to it; vessel k on PORT + k")
+    vessel: str | None = Field(
+        None, description="only this vessel, on PORT (default: every vessel)")
+    steer: bool = Field(
+        False, description="an RMB from a TCP client (a chart plotter's autopilot output) "
+        "sends that vessel to its destination in GUIDED (fleet serve)")
+    interval_s: float = Field(1.0, gt=0, description="how often the sentences go out")
+
+    @field_validator("address")
+    @classmethod
+    def _on_loopback(cls, v: str) -> str:
+        loopback_address(v)
+        return v
+
+
 class Scenario(Strict):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=80)
     description: str = ""
@@ -319,6 +368,8 @@ class Scenario(Strict):
     groups: list[Group] = []
     links: Links = Links()
     mavlink: MavlinkSettings = MavlinkSettings()
+    nmea2000: Nmea2000Settings | None = None
+    nmea0183: Nmea0183Settings | None = None
     outputs: Outputs = Outputs()
 
     def all_vessels(self) -> list[VesselConfig]:
@@ -534,6 +585,14 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
     for name in sc.links.per_link:
         if name not in by_id:
             problems.append((("links", "per_link", name), f"no vessel with id {name!r}"))
+    n0183 = sc.nmea0183
+    if n0183 is not None:
+        port = loopback_address(n0183.address)[1]
+        if n0183.vessel is not None and n0183.vessel not in by_id:
+            problems.append((("nmea0183", "vessel"), f"no vessel with id {n0183.vessel!r}"))
+        elif n0183.vessel is None and port + len(vessels) - 1 > 65535:
+            problems.append((("nmea0183", "address"), f"{len(vessels)} vessels from port "
+                             f"{port} go past 65535: name one vessel, or a lower port"))
     for v in vessels:  # a follow chain must end at a vessel that follows no one
         chain, cur = [v.id], v
         while cur.follow is not None and cur.follow.leader in by_id:
@@ -571,6 +630,27 @@ def parse_scenario(text: str, filename: str = "<scenario>") -> Scenario:
     if cross:
         raise ScenarioError([f"{filename}:{_line_of(root, loc)}: {_field_path(loc)}: {msg}"
                              for loc, msg in cross])
+    return sc
+
+
+def with_sections(sc: Scenario, where: str, **sections: dict) -> Scenario:
+    """sc with its named sections' fields updated (each a dict of fields, on top of the
+    section as it is), validated as a scenario file's would be; ScenarioError naming `where`
+    (the command line's options) for anything wrong."""
+    update = {}
+    try:
+        for name, fields in sections.items():
+            current = getattr(sc, name)
+            model = Scenario.model_fields[name].annotation.__args__[0]
+            base = current.model_dump() if current is not None else {}
+            update[name] = model.model_validate({**base, **fields})
+    except ValidationError as exc:
+        raise ScenarioError([f"{where}: {_field_path(e['loc'])}: {e['msg']}"
+                             for e in exc.errors()]) from None
+    sc = sc.model_copy(update=update)
+    cross = _cross_checks(sc)
+    if cross:
+        raise ScenarioError([f"{where}: {_field_path(loc)}: {msg}" for loc, msg in cross])
     return sc
 
 

@@ -24,8 +24,15 @@ import time
 from pathlib import Path
 
 from fleet.autopilot.tables import ApMode
+from fleet.marine import bus_vessels
 from fleet.run import Run, RunResult, write_plots
-from fleet.scenario import Scenario, loopback_address, mavlink_sysids, route_ned
+from fleet.scenario import (
+    Nmea2000Settings,
+    Scenario,
+    loopback_address,
+    mavlink_sysids,
+    route_ned,
+)
 from fleet.vehicles import ControllerLink, DirectVehicle, Row, RowNavigator
 from links.bridge import Bridge
 from links.mavlink import Endpoint, M, Mode, passphrase_key
@@ -185,8 +192,12 @@ def warm_up(sc: Scenario) -> None:
     during a first compile would wait for it."""
     onboard = sc.links.onboard.model_copy(update={"firmware": "python"})
     quiet = sc.outputs.model_copy(update={"plots": False})
+    # The marine network's kernels too, on a bus of its own and with no ports of its own.
+    on_bus = bus_vessels(sc, sc.all_vessels())
+    bus = Nmea2000Settings(channel="fleet-warm-up") if on_bus else None
     Run(sc.model_copy(update={"links": sc.links.model_copy(update={"onboard": onboard}),
-                              "outputs": quiet}), None, serving=True).execute(WARM_UP_S)
+                              "outputs": quiet, "nmea2000": bus, "nmea0183": None}),
+        None, serving=True).execute(WARM_UP_S)
 
 
 class Server:
@@ -224,6 +235,33 @@ class Server:
         except BaseException:
             self.close()
             raise
+        marine = self.run.marine
+        self.n0183 = marine.n0183 if marine is not None else None
+        if self.n0183 is not None:
+            self.n0183.on_steer = self._steer
+
+    def marine_banner(self) -> list[str]:
+        """What the console says of the marine network (docs/marine.md)."""
+        marine, out = self.run.marine, []
+        if marine is not None and marine.bus is not None:
+            b = marine.bus
+            gateway = f", gateway udp {b.gateway_address[0]}:{b.gateway_address[1]}" \
+                if b.gateway is not None else ""
+            out.append(f"nmea2000: {len(b.nodes)} nodes on the {b.interface} bus "
+                       f"{b.channel!r}{gateway}")
+        if self.n0183 is not None:
+            for i, (host, port) in zip(self.n0183.rows, self.n0183.addresses, strict=True):
+                out.append(f"nmea0183: {self.run.ids[i]} -> tcp and udp {host}:{port}")
+        return out
+
+    def _steer(self, i: int, target) -> None:
+        """A chart plotter's RMB: vessel i goes to the active leg's destination (GUIDED)."""
+        ep = self.endpoints[i]
+        if ep.vehicle.arrival == (target.lat_deg, target.lon_deg):
+            return  # the same leg, said again
+        ep.vehicle.goto(target.lat_deg, target.lon_deg)
+        self.run.events.emit(self.run.world.t, "nmea0183_steer", self.run.ids[i],
+                             waypoint=target.waypoint, lat=target.lat_deg, lon=target.lon_deg)
 
     def _vehicle(self, i, v, world, origin, index_of_sysid):
         lat, lon = origin.to_geodetic(world.eta[i:i + 1, 0], world.eta[i:i + 1, 1])
@@ -284,6 +322,8 @@ class Server:
     def _between(self, t: float) -> None:
         for ep in self.endpoints:
             ep.tick(t)
+        if self.n0183 is not None:
+            self.n0183.poll(t)
         due = self.wall0 + (t + self.sc.dt) / self.speedup
         while True:
             left = due - time.monotonic()
@@ -312,6 +352,8 @@ class Server:
         self.transports.close()
         for f in self.tlogs:
             f.close()
+        if getattr(self, "run", None) is not None and self.run.marine is not None:
+            self.run.marine.close()
 
 
 def _interrupt(signum, frame):

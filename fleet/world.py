@@ -209,6 +209,7 @@ class World:
         self.vert_p = np.column_stack([t.vertical(bool(d)) for t, d in
                                        zip(types, six_dof, strict=True)]) if n \
             else Vertical.zeros(0)
+        self.six_dof = np.asarray(six_dof, dtype=bool)
         self.any_six_dof = bool(np.any(six_dof))
         self.vert = np.zeros((n, 6))  # z, phi, theta, w, p, q of the 6-DOF vessels
         self.nu_dot = np.zeros((n, 3))

@@ -16,7 +16,7 @@ FIRMWARE_DEBS := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz \
-	sketches docs
+	sketches docs signalk
 
 # What running needs (make demo: about 620 MB), then the test extras on top (MAVProxy and
 # MAVSDK, the real GCS clients of the MAVLink tests, bring most of the rest).
@@ -89,10 +89,23 @@ fuzz: firmware $(STAMP)
 firmware-test: firmware
 	ctest --test-dir $(FW)/host --output-on-failure
 
+# The Signal K server the marine tests read the vessels back from (tests/test_signalk.py),
+# from npm at a version that runs on Debian's Node.js 20 (2.24 on need Node.js 22).
+SIGNALK := build/signalk/node_modules/signalk-server/bin/signalk-server
+$(SIGNALK):
+	@mkdir -p build; command -v npm >/dev/null || { echo "signalk: apt-get install nodejs npm"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install \
+	    -y -qq --no-install-recommends nodejs npm >build/apt-node.log 2>&1; }
+	$(call quietly,signalk: npm install signalk-server@2.23.0,build/signalk.log,\
+	  mkdir -p build/signalk && npm install --prefix build/signalk --no-audit --no-fund \
+	  --loglevel=error signalk-server@2.23.0)
+
+signalk: $(SIGNALK)
+
 # Three tiers: the whole suite compiled; a subset with numba's bounds checks on (a slip in a
 # kernel raises instead of corrupting memory); the reference tier, plain Python against the
 # compiled code (tests/test_reference_tier.py).
-test: lint firmware-test fuzz
+test: lint firmware-test fuzz $(SIGNALK)
 	$(BIN)/python -m pytest
 	NUMBA_BOUNDSCHECK=1 $(BIN)/python -m pytest -m boundscheck
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -m reference

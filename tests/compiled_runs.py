@@ -10,7 +10,7 @@ from conftest import ROOT, digest
 
 from fleet.scenario import dump_scenario, load_scenario
 
-OUTPUTS = ("tracks.parquet", "events.jsonl", "metrics.json", "links.parquet")
+OUTPUTS = ("tracks.parquet", "events.jsonl", "metrics.json", "links.parquet", "can.log")
 SWITCHES = ("NUMBA_DISABLE_JIT", "NUMBA_BOUNDSCHECK", "FLEET_NUMBA_NRT")
 
 

@@ -5,10 +5,10 @@ byte (make test runs this file in that mode: `NUMBA_DISABLE_JIT=1 pytest -m refe
 import numba
 import pytest
 from compiled_runs import assert_same_outputs, run_in_process, without_plots
-from conftest import completed
+from conftest import ROOT, completed
 
 from fleet.run import run_scenario
-from fleet.scenario import load_scenario
+from fleet.scenario import Nmea2000Settings, dump_scenario, load_scenario
 
 pytestmark = pytest.mark.reference
 
@@ -48,3 +48,16 @@ def test_a_hull_contact_is_the_same_in_plain_python(tmp_path):
     assert all(v["contacts"] >= 1 for v in result.metrics["vessels"].values())
     run_in_process(path, tmp_path / "compiled", 8.0)
     assert_same_outputs(tmp_path / "plain", tmp_path / "compiled")
+
+
+def test_the_marine_bus_is_the_same_in_plain_python(tmp_path):
+    """Its instruments and the frame encoders (6-DOF vessels: attitude too), compiled or not."""
+    sc = load_scenario(ROOT / "scenarios" / "rough_sea.yaml")
+    path = tmp_path / "rough_sea_bus.yaml"
+    path.write_text(dump_scenario(sc.model_copy(update={
+        "outputs": sc.outputs.model_copy(update={"plots": False}),
+        "nmea2000": Nmea2000Settings(log=True)})))
+    completed(run_scenario(load_scenario(path), tmp_path / "plain", duration=6.0))
+    run_in_process(path, tmp_path / "compiled", 6.0)
+    assert_same_outputs(tmp_path / "plain", tmp_path / "compiled")
+    assert (tmp_path / "plain" / "can.log").stat().st_size > 10_000

@@ -13,10 +13,11 @@ FUZZ_SECONDS ?= 20
 # Debian packages of the firmware builds (docs/firmware.md); cmake and ninja come with the machine.
 FIRMWARE_DEBS := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev \
 	libgtest-dev clang libclang-rt-14-dev cmake ninja-build
+TEST_DEBS := can-utils
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz \
-	sketches docs signalk
+	sketches docs signalk test-deps
 
 # What running needs (make demo: about 620 MB), then the test extras on top (MAVProxy and
 # MAVSDK, the real GCS clients of the MAVLink tests, bring most of the rest).
@@ -43,17 +44,23 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(call quietly,lint-imports: the layers' contract,build/lint-imports.log,$(BIN)/lint-imports)
 
-# Installs those of the firmware's Debian packages that are missing, and nothing else (no
-# upgrade of what is installed: --no-upgrade); apt's words go to build/apt.log.
-firmware-deps:
-	@missing=$$(for p in $(FIRMWARE_DEBS); do \
+# $(call apt_install,WHAT,PACKAGES): those of the Debian packages that are missing, and
+# nothing else (no upgrade of what is installed: --no-upgrade); apt's words in build/apt.log.
+apt_install = @missing=$$(for p in $(2); do \
 	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' \
 	    || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
-	  mkdir -p build; echo "firmware-deps: apt-get install" $$missing "(log: build/apt.log)"; \
+	  mkdir -p build; echo "$(1): apt-get install" $$missing "(log: build/apt.log)"; \
 	  { $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install \
 	    -y -qq --no-install-recommends --no-upgrade $$missing; } >build/apt.log 2>&1 \
 	  || { tail -20 build/apt.log; exit 1; }; fi
+
+firmware-deps:
+	$(call apt_install,firmware-deps,$(FIRMWARE_DEBS))
+
+# can-utils: log2asc reads the runs' can.log in tests/test_marine.py.
+test-deps:
+	$(call apt_install,test-deps,$(TEST_DEBS))
 
 # Host (GoogleTest, SITL, simavr bridge), AVR (rescuerunner.elf, egoboat.elf) and fuzzers.
 firmware: firmware-deps
@@ -105,7 +112,7 @@ signalk: $(SIGNALK)
 # Three tiers: the whole suite compiled; a subset with numba's bounds checks on (a slip in a
 # kernel raises instead of corrupting memory); the reference tier, plain Python against the
 # compiled code (tests/test_reference_tier.py).
-test: lint firmware-test fuzz $(SIGNALK)
+test: lint firmware-test fuzz test-deps $(SIGNALK)
 	$(BIN)/python -m pytest
 	NUMBA_BOUNDSCHECK=1 $(BIN)/python -m pytest -m boundscheck
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -m reference

@@ -59,7 +59,12 @@ PGNS = np.array(PERIODIC, dtype=np.int64)
 EVERY = np.array([EVERY_TICKS[p] for p in PERIODIC], dtype=np.int64)
 PRIORITIES = np.array([n2k.PRIORITY[p] for p in PERIODIC], dtype=np.int64)
 FRAMES_PER_NODE = 16  # at most, in one tick: every PGN due, 129029's seven frames among them
-HEX = np.frombuffer("".join(f"{b:02X}" for b in range(256)).encode(), np.uint8).reshape(256, 2)
+
+
+def hex_digits(rows: np.ndarray, m: int) -> np.ndarray:
+    """The bytes of m rows as upper-case hex digits, (m, 2 x bytes per row) ASCII codes."""
+    text = np.ascontiguousarray(rows).tobytes().hex().upper().encode("ascii")
+    return np.frombuffer(text, np.uint8).reshape(m, -1)
 
 
 @njit(cache=True)
@@ -122,10 +127,9 @@ class FrameLog:
         p, m = len(head), ids.size
         lines = np.empty((m, p + 28), dtype=np.uint8)
         lines[:, :p] = np.frombuffer(head, np.uint8)
-        shifts = np.array([24, 16, 8, 0], dtype=np.int64)
-        lines[:, p:p + 8] = HEX[(ids[:, None] >> shifts) & 0xFF].reshape(m, 8)
+        lines[:, p:p + 8] = hex_digits(ids.astype(">u4"), m)
         lines[:, p + 8] = ord("#")
-        lines[:, p + 9:p + 25] = HEX[data].reshape(m, 16)
+        lines[:, p + 9:p + 25] = hex_digits(data, m)
         lines[:, p + 25:] = np.frombuffer(b" T\n" if sent else b" R\n", np.uint8)
         self.file.write(lines.tobytes())
 
@@ -257,11 +261,10 @@ class Nmea2000Bus:
         m = ids.size
         lines = np.empty((m, 49), dtype=np.uint8)
         lines[:, :15] = np.frombuffer(head, np.uint8)
-        shifts = np.array([24, 16, 8, 0], dtype=np.int64)
-        lines[:, 15:23] = HEX[(ids[:, None] >> shifts) & 0xFF].reshape(m, 8)
+        lines[:, 15:23] = hex_digits(ids.astype(">u4"), m)
         spaced = lines[:, 23:47].reshape(m, 8, 3)
         spaced[:, :, 0] = ord(" ")
-        spaced[:, :, 1:] = HEX[data]
+        spaced[:, :, 1:] = hex_digits(data, m).reshape(m, 8, 2)
         lines[:, 47:] = np.frombuffer(b"\r\n", np.uint8)
         per = DATAGRAM_MAX // 49
         for k in range(0, m, per):

@@ -309,7 +309,7 @@ class Server:
         if k is None:
             return None
         rssi, snr = net.last_radio[k]  # nan before the first datagram, or without a model
-        c = net.net.counters[k]
+        c = net.net.counters_of(k)
         return float(rssi), float(rssi - snr), c.lost, c.sent
 
     def _deliver(self, i: int, conn, data: bytes) -> None:

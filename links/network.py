@@ -321,8 +321,11 @@ class SimNetwork:
 
     @property
     def counters(self) -> list[LinkCounters]:
-        c = self.tables.link_count
-        return [LinkCounters(*row) for row in c.T.tolist()]
+        return [self.counters_of(k) for k in range(self.tables.link_count.shape[1])]
+
+    def counters_of(self, link: int) -> LinkCounters:
+        """One link's counters (fleet serve asks for each vessel's, every stream)."""
+        return LinkCounters(*self.tables.link_count[:, link].tolist())
 
     def take_log(self) -> np.ndarray:
         """The Wi-Fi records (LogField columns) since the last call."""

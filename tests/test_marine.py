@@ -52,6 +52,15 @@ def test_every_frame_a_run_logs_decodes_and_says_what_the_instruments_measure(tm
                     "--quiet", "--can-log"], cwd=ROOT, check=True, timeout=600)
     frames = list(can.LogReader(str(out / "can.log")))
     messages = decoded(out / "can.log")
+    # can-utils reads it too (make test installs them): every frame, sent, its id and data
+    asc = subprocess.run(["log2asc", "-I", str(out / "can.log"), "fleet"], check=True,
+                         capture_output=True, text=True, timeout=60).stdout.splitlines()
+    tx = [line.split() for line in asc if " Tx " in line]
+    assert len(tx) == len(frames)
+    assert [int(x[2].rstrip("x"), 16) for x in tx[:500]] == [f.arbitration_id
+                                                              for f in frames[:500]]
+    assert [bytes.fromhex("".join(x[6:])) for x in tx[:500]] == [bytes(f.data)
+                                                                  for f in frames[:500]]
     assert len(frames) > 5000
     single = [f for f in frames if n2k.parse_can_id(f.arbitration_id)[1]
               not in n2k.FAST_PACKET_PGNS]
@@ -127,6 +136,7 @@ class OtherNode:
                                        {f.id: f.value for f in d.fields}))
 
 
+@pytest.mark.boundscheck
 def test_a_clash_an_iso_request_and_bad_frames_on_a_shared_bus(tmp_path):
     channel = f"test-{time.monotonic_ns()}"
     sc = parse_scenario(convoy(f"nmea2000: {{channel: {channel}}}", duration=6))

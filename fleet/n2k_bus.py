@@ -1,12 +1,13 @@
 """The vessels as nodes on an NMEA 2000 bus (python-can), each with its own claimed address.
 
 Every TICK_S of the run's time the nodes send the PGNs that are due (links.nmea2000's
-INTERVAL_S, canboat's defaults; attitude only from a 6-DOF vessel's stick), once their claim's
-250 ms are over, each PGN for every node at once (links.nmea2000's encoders take arrays). The
-bus's frames from other nodes are read: address claims (the procedure of
-links.nmea2000.AddressClaim), ISO requests (address claim, product information, a NAK for
-anything else addressed to a node). A frame that is not NMEA 2000 (an 11-bit id, a request
-that is not 3 bytes) is counted and dropped; an event says so at most once a second.
+INTERVAL_S, canboat's defaults; attitude only from a 6-DOF vessel), once their claim's
+250 ms are over: every node's frames of the tick are written by one compiled pass
+(`_encode`, with links.nmea2000's writers). The bus's frames from other nodes are read:
+address claims (the procedure of links.nmea2000.AddressClaim) and ISO requests (address
+claim, product information, a NAK for anything else addressed to a node). A frame that is
+not NMEA 2000 (an 11-bit id, a request that is not 3 bytes) is counted and dropped; an event
+says so at most once a second.
 
 Outputs: can.log (candump -L lines: `(seconds) channel ID#DATA T|R`, the run's clock from
 midnight UTC of its date; can-utils' canplayer and python-can's LogReader read it) when

@@ -24,27 +24,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from serve_scaling import WARMUP_S, cpu_s, scenario
-from serving import Served
+from serving import Served, free_tcp_base
 
 from fleet.run import Run
 from fleet.scenario import parse_scenario
-
-
-def free_port_range(n: int) -> int:
-    for base in range(30000, 60000, 1000):
-        try:
-            socks = []
-            for k in range(n):
-                s = socket.socket()
-                socks.append(s)
-                s.bind(("127.0.0.1", base + k))
-            return base
-        except OSError:
-            continue
-        finally:
-            for s in socks:
-                s.close()
-    raise RuntimeError("no free port range")
 
 
 def marine(n: int, gateway_port: int, port: int) -> str:
@@ -87,7 +70,7 @@ def main() -> None:
     args = ap.parse_args()
     for n in [int(x) for x in args.vessels.split(",")]:
         base = scenario(n)
-        port = free_port_range(n)
+        port = free_tcp_base(n, step=1)
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as g:
             g.bind(("127.0.0.1", 0))
             gateway = g.getsockname()[1]

@@ -19,7 +19,7 @@ import socket
 
 import numpy as np
 
-from fleet.marine import EPOCH, Reading, utc_of
+from fleet.marine import EPOCH, Drops, Reading, utc_of
 from fleet.scenario import Scenario, VesselConfig, loopback_address
 from links import nmea0183 as n0183
 
@@ -60,8 +60,7 @@ class Nmea0183Server:
             raise
         self.next_t = 0.0
         self.sentences = self.lines_in = 0
-        self.dropped: dict[str, int] = {}
-        self.reported_t, self.unreported = -math.inf, 0
+        self.dropped = Drops(emit, "nmea0183_sentence_dropped", rows[0])
         self.steered = 0
 
     def due(self, t: float) -> bool:
@@ -119,7 +118,7 @@ class Nmea0183Server:
             *lines, rest = inbox.split(b"\n")
             inbox[:] = rest
             if len(inbox) > LINE_MAX:
-                self._bad(t, "line too long")
+                self.dropped.count(t, "line too long")
                 inbox.clear()
             for line in lines:
                 self._line(k, line, t)
@@ -134,9 +133,9 @@ class Nmea0183Server:
                     self.steered += 1
                     self.on_steer(self.rows[k], target)
         except UnicodeDecodeError:
-            self._bad(t, "not ASCII")
+            self.dropped.count(t, "not ASCII")
         except n0183.NmeaError as exc:
-            self._bad(t, str(exc))
+            self.dropped.count(t, str(exc))
 
     def _flush(self, sock: socket.socket) -> None:
         _, box, _ = self.clients[sock]
@@ -158,17 +157,9 @@ class Nmea0183Server:
             pass
         sock.close()
 
-    def _bad(self, t: float, reason: str) -> None:
-        self.dropped[reason] = self.dropped.get(reason, 0) + 1
-        self.unreported += 1
-        if t - self.reported_t >= 1.0:
-            self.emit(t, "nmea0183_sentence_dropped", self.rows[0], count=self.unreported,
-                      reason=reason)
-            self.reported_t, self.unreported = t, 0
-
     def metrics(self) -> dict:
         return {"sentences_sent": self.sentences, "lines_received": self.lines_in,
-                "lines_dropped": sum(self.dropped.values()), "dropped_by_reason": self.dropped,
+                "lines_dropped": self.dropped.total, "dropped_by_reason": self.dropped.by_reason,
                 "rmb_steered": self.steered}
 
     def close(self) -> None:

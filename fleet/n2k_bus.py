@@ -28,7 +28,7 @@ import numpy as np
 from can.interfaces.virtual import VirtualBus
 from numba import njit
 
-from fleet.marine import MarineError, Reading, utc_of
+from fleet.marine import Drops, MarineError, Reading, utc_of
 from fleet.scenario import Nmea2000Settings, Scenario, VesselConfig, loopback_address
 from links import nmea2000 as n2k
 
@@ -168,8 +168,7 @@ class Nmea2000Bus:
         self.data_buf = np.zeros((FRAMES_PER_NODE * len(rows), 8), dtype=np.uint8)
         self.scratch = np.zeros((1, n2k.GNSS_POSITION_SIZE), dtype=np.uint8)
         self.sent = self.received = 0
-        self.dropped: dict[str, int] = {}
-        self.reported_t, self.unreported = -math.inf, 0
+        self.dropped = Drops(emit, "nmea2000_frame_dropped", rows[0])
         self.address_changes = 0
         self._ids: list[np.ndarray] = []  # the tick's frames: identifiers and 8-byte payloads
         self._data: list[np.ndarray] = []
@@ -245,7 +244,7 @@ class Nmea2000Bus:
                                      data=raw[8 * k:8 * k + 8], is_extended_id=True,
                                      is_rx=False))
                 except can.CanError:
-                    self._drop(t, "the bus refused a frame")
+                    self.dropped.count(t, "the bus refused a frame")
                     self.sent -= 1
         self.sent += ids.size
         if self.log is not None:
@@ -281,24 +280,24 @@ class Nmea2000Bus:
             try:
                 m = self.bus.recv(0.0)
             except can.CanError:
-                self._drop(t, "bus error")
+                self.dropped.count(t, "bus error")
                 continue
             if m is None:
                 break
             heard.append(m)
             self.received += 1
             if not m.is_extended_id or m.is_remote_frame or m.is_error_frame or m.dlc > 8:
-                self._drop(t, "not an NMEA 2000 frame")
+                self.dropped.count(t, "not an NMEA 2000 frame")
                 continue
             _, pgn, src, dst = n2k.parse_can_id(m.arbitration_id)
             if pgn == n2k.PGN_ADDRESS_CLAIM:
                 if len(m.data) != 8:
-                    self._drop(t, "address claim not 8 bytes")
+                    self.dropped.count(t, "address claim not 8 bytes")
                     continue
                 self._heard_claim(src, int.from_bytes(m.data, "little"), t)
             elif pgn == n2k.PGN_ISO_REQUEST:
                 if len(m.data) != 3:
-                    self._drop(t, "ISO request not 3 bytes")
+                    self.dropped.count(t, "ISO request not 3 bytes")
                     continue
                 self._request(int.from_bytes(m.data, "little"), src, dst)
         if heard and self.log is not None:
@@ -342,17 +341,9 @@ class Nmea2000Bus:
         self._send_one(k, n2k.PGN_ADDRESS_CLAIM, node.name.data(), source=node.address)
         self._heard_claim(node.address, node.name.value(), t)  # the other nodes here
 
-    def _drop(self, t: float, reason: str) -> None:
-        self.dropped[reason] = self.dropped.get(reason, 0) + 1
-        self.unreported += 1
-        if t - self.reported_t >= 1.0:
-            self.emit(t, "nmea2000_frame_dropped", self.rows[0], count=self.unreported,
-                      reason=reason)
-            self.reported_t, self.unreported = t, 0
-
     def metrics(self) -> dict:
         return {"frames_sent": self.sent, "frames_received": self.received,
-                "frames_dropped": sum(self.dropped.values()), "dropped_by_reason": self.dropped,
+                "frames_dropped": self.dropped.total, "dropped_by_reason": self.dropped.by_reason,
                 "address_changes": self.address_changes,
                 "addresses": {v: node.address for v, node in zip(self.ids, self.nodes,
                                                                  strict=True)}}

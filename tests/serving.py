@@ -26,16 +26,17 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
-def free_tcp_base(n: int) -> int:
-    """A base port with base + 10 i free for i < n (fleet serve's TCP layout)."""
+def free_tcp_base(n: int, step: int = 10) -> int:
+    """A base port with base + step i free for i < n (fleet serve's TCP layout: step 10; its
+    NMEA 0183 servers: step 1)."""
     for _ in range(50):
-        base = random.randrange(20000, 60000 - 10 * n, 10)
+        base = random.randrange(20000, 60000 - step * n, step)
         socks = []
         try:
             for i in range(n):
                 s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
                 socks.append(s)
-                s.bind(("127.0.0.1", base + 10 * i))
+                s.bind(("127.0.0.1", base + step * i))
             return base
         except OSError:
             continue

@@ -195,30 +195,10 @@ def nmea0183_scenario(port: int, steer: bool) -> str:
                   duration=600)
 
 
-def free_tcp_ports(n: int) -> int:
-    import random
-
-    for _ in range(50):
-        base = random.randrange(20000, 60000)
-        socks = []
-        try:
-            for k in range(n):
-                s = socket.socket()
-                socks.append(s)
-                s.bind(("127.0.0.1", base + k))
-            return base
-        except OSError:
-            continue
-        finally:
-            for s in socks:
-                s.close()
-    raise RuntimeError("no free ports")
-
-
 def test_nmea0183_sentences_parse_and_an_rmb_steers_the_vessel(served):
-    from serving import until, wait_for
+    from serving import free_tcp_base, until, wait_for
 
-    port = free_tcp_ports(4)
+    port = free_tcp_base(4, step=1)
     s = served(nmea0183_scenario(port, steer=True), 4, speedup=4.0)
     udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     udp.bind(("127.0.0.1", port + 1))  # rr1's datagrams

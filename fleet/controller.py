@@ -61,7 +61,10 @@ from links.table import Fields
 from vessels.catalog import VesselType
 from vessels.waterjet import Actuation
 
-AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_INIT, Op.RR_MAN2AUT, Op.RR_RELAY_AUT)
+# The pulley is engaged before the steering is initialised: RRinit with it slack drives nothing,
+# takes the handlebar where it stands for the left stop and centres it up to 30 degrees off
+# (at 30-60 % loss, when RR_Man2Aut came late, the boat then turned on its own and was lost).
+AUTO_STARTUP = (Op.RR_CONNECT, Op.RR_START, Op.RR_MAN2AUT, Op.RR_INIT, Op.RR_RELAY_AUT)
 MANUAL_STARTUP = (Op.RR_CONNECT,)
 MAX_SUBSTEP_S = 0.05  # the controller's autopilot advances a period in steps of at most this
 QUEUE_CAPACITY = 32  # state-changing commands waiting for their ACK, per boat

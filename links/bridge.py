@@ -17,7 +17,7 @@ The table (docs/mavlink.md):
 | FOLLOW (6) | automatic relays* | `setNav` following FOLL_SYSID at FOLL_OFS_X/Y |
 | RTL (11) | automatic relays* | `setNav` home, then circling there; behind FOLL_SYSID if set |
 
-*automatic relays: `RRinit` (unless the boat reports its steering initialised), `RR_Man2Aut`,
+*automatic relays: `RR_Man2Aut`, `RRinit` (unless the boat reports its steering initialised),
 `RRrelayAut`, each only when the boat's status flags do not already show it.
 
 The bridge sees its boat only through what `RR_getData` returned: position, speed, heading
@@ -132,8 +132,8 @@ class Bridge(NavigatedVehicle):
         if mode == Mode.MANUAL:
             ops = [op for op, flag in ((Op.RR_RELAY_MAN, "A"), (Op.RR_AUT2MAN, "S"))
                    if flag in status or not status]
-        else:
-            ops = [op for op, flag in ((Op.RR_INIT, "I"), (Op.RR_MAN2AUT, "S"),
+        else:  # the pulley before the initialisation (fleet.controller.AUTO_STARTUP: why)
+            ops = [op for op, flag in ((Op.RR_MAN2AUT, "S"), (Op.RR_INIT, "I"),
                                        (Op.RR_RELAY_AUT, "A")) if flag not in status]
         return AllOf([self.link.command(op) for op in ops])
 

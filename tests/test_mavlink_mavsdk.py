@@ -127,17 +127,19 @@ def test_mavsdk_mission_raw_round_trips_and_flies_a_hold_and_a_return_home(fleet
     tel = Telemetry(rr)
     assert until(lambda: not math.isnan(tel.position().latitude_deg), 10)
     here = tel.position()
-    north = round((here.latitude_deg + 60 / M_PER_DEG) * 1e7)
+    # 60 m south: clear of the ego boat, which lies still 60 m north of rr3 (a waypoint on it
+    # ran rr3 into it, and the return home, slowed, ended on the missed-waypoint timeout)
+    south = round((here.latitude_deg - 60 / M_PER_DEG) * 1e7)
     lat, lon = round(here.latitude_deg * 1e7), round(here.longitude_deg * 1e7)
     rel, cmd = 6, 2  # MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV_FRAME_MISSION
     items = [RawItem(0, 0, 16, 0, 1, 0, 0, 0, 0, lat, lon, 0, 0),
-             RawItem(1, rel, 16, 1, 1, 5, 10, 0, 0, north, lon, 0, 0),
+             RawItem(1, rel, 16, 1, 1, 5, 10, 0, 0, south, lon, 0, 0),
              RawItem(2, cmd, 20, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0)]
     raw = MissionRaw(rr)
     raw.upload_mission(items)
     back = raw.download_mission()
     assert [(i.seq, i.command) for i in back] == [(0, 16), (1, 16), (2, 20)]
-    assert (back[1].param1, back[1].param2, back[1].x, back[1].y) == (5, 10, north, lon)
+    assert (back[1].param1, back[1].param2, back[1].x, back[1].y) == (5, 10, south, lon)
     raw.start_mission()
     assert until(lambda: tel.flight_mode() == FlightMode.MISSION, 10)
     assert until(lambda: tel.flight_mode() == FlightMode.HOLD, 120, 0.5)  # done: HOLD

@@ -121,14 +121,14 @@ def test_at_the_edge_of_range_a_leaders_turn_does_not_take_the_follower_out_of_i
 
 @needs_firmware
 @pytest.mark.parametrize(("firmware", "duration", "lag_allowed"),
-                         [("sitl", 90.0, 1.2), ("simavr", 40.0, 1.6)])
+                         [("sitl", 90.0, 1.2), ("simavr", 40.0, 1.2)])
 def test_the_real_firmware_is_steered_through_the_loss(tmp_path, firmware, duration,
                                                        lag_allowed):
     """The boards do not change: the compiled firmware (host build, and the AVR image under
-    simavr, at about real time) follows at 50 % loss without its failsafe firing. The host
-    build holds its station as the Python model of the board does; under simavr the follower
-    weaves and lags (36 m after 30-40 s, 49 m after 40-60 s, against 28 and 24 m on the
-    Python board): a gap the note of issue 17 records."""
+    simavr, at about real time) follows at 50 % loss without its failsafe firing, and holds
+    its station as the Python model of the board does. (Under simavr the follower weaved and
+    lagged, 36-49 m against 24-28 m, until the controller engaged the pulley before RRinit;
+    since then 26 m, seed 11.)"""
     sc = with_radio(SCENARIOS / "loss_study.yaml", 11, drop_pct=50)
     onboard = sc.links.onboard.model_copy(update={"firmware": firmware})
     outputs = sc.outputs.model_copy(update={"station_settle_s": 30.0})

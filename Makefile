@@ -13,7 +13,7 @@ FUZZ_SECONDS ?= 20
 # Debian packages of the firmware builds (docs/firmware.md); cmake and ninja come with the machine.
 FIRMWARE_DEBS := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev \
 	libgtest-dev clang libclang-rt-14-dev cmake ninja-build
-TEST_DEBS := can-utils
+TEST_DEBS := can-utils chromium chromium-driver
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz \
@@ -58,7 +58,8 @@ apt_install = @missing=$$(for p in $(2); do \
 firmware-deps:
 	$(call apt_install,firmware-deps,$(FIRMWARE_DEBS))
 
-# can-utils: log2asc reads the runs' can.log in tests/test_marine.py.
+# can-utils: log2asc reads the runs' can.log in tests/test_marine.py; chromium and its
+# driver: the station's page in a real browser (tests/test_station.py).
 test-deps:
 	$(call apt_install,test-deps,$(TEST_DEBS))
 

@@ -1,4 +1,4 @@
-"""The `fleet` command: run, serve, validate, thesis, manoeuvre, calibrate, sweep."""
+"""The `fleet` command: run, serve, view, validate, thesis, manoeuvre, calibrate, sweep."""
 
 from __future__ import annotations
 
@@ -13,7 +13,13 @@ import typing
 from dataclasses import dataclass
 from pathlib import Path
 
-from fleet.scenario import MavlinkSettings, OnboardSettings, ScenarioError, load_scenario
+from fleet.scenario import (
+    MavlinkSettings,
+    OnboardSettings,
+    ScenarioError,
+    load_scenario,
+    loopback_address,
+)
 
 # Exit statuses (README, "Commands"): 1 a run failed (a sweep: every run), 3 some of a sweep's runs.
 EXIT_OK, EXIT_FAILED_RUN, EXIT_BAD_INPUT, EXIT_SOME_FAILED = 0, 1, 2, 3
@@ -181,7 +187,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     out = folder.path
     say_if_compiling()
     try:
-        server = Server(sc, out, args.speedup, args.gcs)
+        server = Server(sc, out, args.speedup, args.gcs, args.web, args.foxglove)
     except (OSError, ValueError, FirmwareError) as exc:
         folder.take_back()
         print(f"fleet serve: {exc}", file=sys.stderr)
@@ -195,6 +201,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
         print(f"sysid {sysid}: {v.id} ({v.type}) -> udp {gcs} from 127.0.0.1:{udp}{tcp}")
     for line in server.marine_banner():
         print(line)
+    if server.station is not None:
+        host, port = server.station.web.address
+        print(f"station: http://{host}:{port}/")
+    if server.foxglove is not None:
+        print(f"foxglove: ws://{args.foxglove[0]}:{server.foxglove.port}")
     print(f"serving {sc.name} at {args.speedup:g}x; Ctrl-C stops; outputs in {out}", flush=True)
     wall = time.monotonic()
     result = server.serve(args.duration or math.inf)
@@ -215,6 +226,33 @@ def _gcs(text: str) -> str:
             f"a loopback HOST:PORT such as 127.0.0.1:14550 or localhost:14550: {text!r} "
             f"({reason})") from None
     return text
+
+
+def _web(text: str) -> tuple[str, int]:
+    """--web, --foxglove: a loopback HOST:PORT (nothing else is listened on)."""
+    try:
+        return loopback_address(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"a loopback HOST:PORT such as 127.0.0.1:8080: {text!r} ({exc})") from None
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from fleet.view import Replay, ViewError
+
+    try:
+        replay = Replay(Path(args.run_dir), args.web)
+    except (ViewError, OSError, ValueError) as exc:
+        print(f"fleet view: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    host, port = replay.web.address
+    print(f"viewing {args.run_dir} ({replay.duration:.1f} s, {len(replay.ids)} vessels) at "
+          f"http://{host}:{port}/; Ctrl-C stops", flush=True)
+    try:
+        replay.serve()
+    except KeyboardInterrupt:
+        pass
+    return EXIT_OK
 
 
 def _port(text: str) -> int:
@@ -396,7 +434,20 @@ def build_parser() -> argparse.ArgumentParser:
     srv.add_argument("--nmea0183-vessel", metavar="ID", help="only this vessel, on PORT")
     srv.add_argument("--nmea0183-steer", action="store_true", help="an RMB from a TCP "
                      "client (a chart plotter's autopilot) sends that vessel to its destination")
+    srv.add_argument("--web", type=_web, metavar="HOST:PORT", help="the operator station: "
+                     "a live map of the fleet and the thesis GUI's controls in a browser page "
+                     "at http://HOST:PORT/ (docs/station.md)")
+    srv.add_argument("--foxglove", type=_web, metavar="HOST:PORT", help="the fleet live on "
+                     "the Foxglove WebSocket protocol (positions as LocationFix, tracks and "
+                     "routes as GeoJSON; docs/station.md)")
     srv.set_defaults(func=cmd_serve)
+
+    vw = sub.add_parser("view", help="replay a finished run folder in the station's page "
+                        "(docs/station.md)")
+    vw.add_argument("run_dir", help="a run folder (fleet run --out, fleet serve --out)")
+    vw.add_argument("--web", type=_web, metavar="HOST:PORT", default=("127.0.0.1", 8080),
+                    help="where the page is served (default 127.0.0.1:8080)")
+    vw.set_defaults(func=cmd_view)
 
     val = sub.add_parser("validate", help="check scenario files without running them")
     val.add_argument("files", nargs="+", help="scenario YAML files")

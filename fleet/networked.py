@@ -281,6 +281,7 @@ class NetworkedLoop:
         self.link_vessel = np.array(top.wifi, dtype=np.int64)
         self.link_names = [vessels[i].id for i in top.wifi]
         self.link_of = {i: k for k, i in enumerate(top.wifi)}  # vessel -> its Wi-Fi link
+        self.link_router = np.array(top.routers, dtype=np.int64)  # each link's router vessel
         self.node_of = {i: node_name(vessels[i]) for i in top.boarded}
         self.vessel_of_node = {n: i for i, n in self.node_of.items()}
 

@@ -371,6 +371,9 @@ class Scenario(Strict):
     nmea2000: Nmea2000Settings | None = None
     nmea0183: Nmea0183Settings | None = None
     outputs: Outputs = Outputs()
+    coastline: str | None = Field(
+        None, description="GeoJSON of the land (Polygons, lon/lat) for the station's chart "
+        "(fleet serve --web, fleet view); relative to the scenario file")
 
     def all_vessels(self) -> list[VesselConfig]:
         """The vessels with every group expanded, each copy shifted to its grid cell."""
@@ -660,7 +663,19 @@ def load_scenario(path: str | Path) -> Scenario:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError([f"{path}:1: (file): cannot read: {exc}"]) from None
-    return parse_scenario(text, str(path))
+    sc = parse_scenario(text, str(path))
+    if sc.coastline is not None:
+        from fleet.coastline import CoastlineError, read_rings
+
+        # absolute from here on: the run folder's copy of the scenario finds it too
+        sc = sc.model_copy(update={"coastline": str((path.parent / sc.coastline).resolve())})
+        try:
+            read_rings(sc.coastline)
+        except CoastlineError as exc:
+            line = next((k + 1 for k, t in enumerate(text.splitlines())
+                         if t.startswith("coastline:")), 1)
+            raise ScenarioError([f"{path}:{line}: coastline: {exc}"]) from None
+    return sc
 
 
 def dump_scenario(sc: Scenario) -> str:

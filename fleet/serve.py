@@ -202,8 +202,11 @@ def warm_up(sc: Scenario) -> None:
 
 class Server:
     def __init__(self, sc: Scenario, out_dir: Path | None, speedup: float = 1.0,
-                 gcs: str | None = None):
-        """gcs: HOST:PORT in place of the scenario's mavlink.gcs."""
+                 gcs: str | None = None, web: tuple[str, int] | None = None,
+                 foxglove: tuple[str, int] | None = None):
+        """gcs: HOST:PORT in place of the scenario's mavlink.gcs; web: where the operator
+        station serves its page (fleet.station; None: no station); foxglove: where the fleet
+        is published on the Foxglove WebSocket protocol (fleet.foxglove_live; None: not)."""
         self.sc, self.speedup = sc, speedup
         self.sysids = mavlink_sysids(sc.all_vessels())
         if 0 in self.sysids:
@@ -232,6 +235,19 @@ class Server:
                     self.sysids[i], vehicle,
                     lambda data, conn, i=i: self.transports.send(i, data, conn),
                     vehicle.p, key, tlog))
+        except BaseException:
+            self.close()
+            raise
+        self.station = self.foxglove = None
+        try:
+            if web is not None:
+                from fleet.station import Station
+
+                self.station = Station(self, web)
+            if foxglove is not None:
+                from fleet.foxglove_live import FoxgloveLive
+
+                self.foxglove = FoxgloveLive(self, foxglove)
         except BaseException:
             self.close()
             raise
@@ -324,6 +340,10 @@ class Server:
             ep.tick(t)
         if self.n0183 is not None:
             self.n0183.poll(t)
+        if self.station is not None:
+            self.station.poll(t)
+        if self.foxglove is not None:
+            self.foxglove.poll(t)
         due = self.wall0 + (t + self.sc.dt) / self.speedup
         while True:
             left = due - time.monotonic()
@@ -342,6 +362,8 @@ class Server:
         result.metrics["mavlink"] = [
             {"vessel": vid, "sysid": ep.sysid, **dataclasses.asdict(ep.counters)}
             for vid, ep in zip(self.run.ids, self.endpoints, strict=True)]
+        if self.station is not None:
+            result.metrics["station"] = self.station.metrics()
         if result.out_dir is not None:
             (result.out_dir / "metrics.json").write_text(
                 json.dumps(result.metrics, indent=2) + "\n", encoding="utf-8")
@@ -350,6 +372,9 @@ class Server:
 
     def close(self) -> None:
         self.transports.close()
+        for extra in (getattr(self, "station", None), getattr(self, "foxglove", None)):
+            if extra is not None:
+                extra.close()
         for f in self.tlogs:
             f.close()
         if getattr(self, "run", None) is not None and self.run.marine is not None:

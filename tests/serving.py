@@ -26,6 +26,12 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def free_tcp_base(n: int, step: int = 10) -> int:
     """A base port with base + step i free for i < n (fleet serve's TCP layout: step 10; its
     NMEA 0183 servers: step 1)."""
@@ -50,8 +56,9 @@ class Served:
     """`fleet serve SCENARIO` on a free GCS port and TCP range; stop() with Ctrl-C."""
 
     def __init__(self, scenario_text: str, folder: Path, vessels: int, speedup: float = 1.0,
-                 mavlink: str = ""):
-        """mavlink: more of the scenario's mavlink section, e.g. 'signing_passphrase: x'."""
+                 mavlink: str = "", args: tuple[str, ...] = ()):
+        """mavlink: more of the scenario's mavlink section, e.g. 'signing_passphrase: x';
+        args: more of fleet serve's options."""
         self.gcs_port = free_udp_port()
         self.tcp_base = free_tcp_base(vessels)
         self.out = folder / "run"
@@ -60,7 +67,7 @@ class Served:
         path.write_text(f"{scenario_text}\nmavlink: {{tcp_base_port: {self.tcp_base}{extra}}}\n")
         self.proc = subprocess.Popen(
             [FLEET, "serve", str(path), "--out", str(self.out), "--speedup", str(speedup),
-             "--gcs", f"127.0.0.1:{self.gcs_port}"],
+             "--gcs", f"127.0.0.1:{self.gcs_port}", *args],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.banner = []
         deadline = time.monotonic() + START_TIMEOUT_S

@@ -59,6 +59,7 @@ from links.compiled import leaf
 from links.network import net_send
 from links.table import Fields
 from vessels.catalog import VesselType
+from vessels.sensors import SensorSettings
 from vessels.waterjet import Actuation
 
 # The pulley is engaged before the steering is initialised: RRinit with it slack drives nothing,
@@ -500,12 +501,14 @@ class Controller:
     def __init__(self, node: int, boats: list[BoatSpec], plans: list[VesselPlan],
                  leaders: list[tuple[int, int, bool]], start_eta: np.ndarray, origin: Origin,
                  rate_hz: float, reply_wait_s: float, mission_capacity: int = 1,
-                 failsafe_s: float = math.inf, fix_age_s: float = 0.0):
+                 failsafe_s: float = math.inf, fix_age_s: float = 0.0,
+                 field_ned_nt: tuple[float, float, float] = SensorSettings().field_ned_nt):
         """node: the controller's own node; boats: the networked ones; plans: the autopilot
         plans of every row the controller tracks (the controlled boats and their leaders,
         whose plans hold); leaders: (row, node, is an ego boat) of each tracked leader;
         start_eta: the rows' poses at t = 0, the controller's first estimate; failsafe_s:
-        the boards' failsafe timeout; fix_age_s: how old an answer's fix is (estimation)."""
+        the boards' failsafe timeout; fix_age_s: how old an answer's fix is (estimation);
+        field_ned_nt: the Earth's field where the boats are (their compasses' error)."""
         n, rows = len(boats), len(plans)
         nomotos, steered = np.zeros((3 * NOMOTO_SPEEDS, rows)), np.zeros(rows)
         surges = np.zeros_like(nomotos)
@@ -515,7 +518,8 @@ class Controller:
             surges[:, b.row] = surge_params(b.vtype)
             source[b.row] = HEADING_SOURCES.index(b.heading_source)
             switch[b.row] = b.heading_switch_mps
-        est = estimates(start_eta, nomotos, surges, steered, source, switch, fix_age_s)
+        est = estimates(start_eta, nomotos, surges, steered, source, switch, fix_age_s,
+                        field_ned_nt)
         self.eta, self.nu = est.eta, est.nu
         self.autopilot = Autopilot(plans, self.eta, self.nu, mission_capacity)
         ap = self.autopilot.params

@@ -21,7 +21,16 @@ algebra works in the estimates' scratch rows.
 
 Each answer's heading is the IMU's or the GPS course, as the row's heading source says
 (HEADING_SOURCES: the thesis compared the two in Figs. 6.33-6.34 and proposed the IMU at low
-speed and the GPS above it).
+speed and the GPS above it). The IMU's heading is expected as its board's sensor fusion
+reads it while the boat speeds up or slows down: the accelerometer takes the surge
+acceleration a for a pitch d_theta = atan(a / g), the complementary filter (Eqs. 4.16-4.17)
+passes it on with a lag, and the tilt compensation (Eqs. 4.18-4.20), levelling the field by
+that pitch, leaks the field's vertical part into its forward one. At the magnetic heading
+psi_m the heading read is atan2(sin psi_m, cos psi_m cos d_theta + tan(dip) sin d_theta);
+not its small-angle form -tan(dip) sin(psi_m) d_theta: tan(dip) d_theta reaches 0.5, and
+that form made 8.4 degrees of a 4.6 degree error. The acceleration is the fixes' GPS speeds
+differentiated and lagged as the filter lags: the boat's own, not the model's, so that it
+holds through an outage.
 """
 
 from __future__ import annotations
@@ -34,6 +43,7 @@ from numba import njit
 
 from fleet.autopilot.tuning import nomoto, surge
 from fleet.geo import geodetic_to_ned
+from links.board_config import IMU_COMPLEMENTARY_PERMILLE, IMU_PERIOD_MS
 from links.table import Fields
 
 # Which heading a fix gives (thesis chapter 4 and 7.2.2): the IMU's (the GPS course when a
@@ -60,6 +70,17 @@ SIGMA_SPEED_MPS = 0.1
 # sensor) trusted the model so much that the estimate lagged the turns by 10-20 degrees.
 COMPASS_TILT_GAIN = 0.5
 G = 9.81
+# The IMU's pitch follows the accelerometer's with the complementary filter's time constant,
+# the IMU's period times beta / (1 - beta): 0.98 s. Setting off from rest at up to 0.2 g the
+# follower's compass read 5.5 degrees off for 3 s; taken as it read, the controller's heading
+# was 6 degrees off and the follower overshot its breadcrumbs' line by 6 m (loss_study.yaml,
+# seed 11). With the compass expected so (the module's docstring), the heading's rms error
+# over the catch-ups of seeds 11-30 fell from 1.51 to 0.62 degrees, its worst from 5.8 to 2.8.
+COMPASS_LAG_S = IMU_PERIOD_MS / 1000.0 * IMU_COMPLEMENTARY_PERMILLE / (
+    1000.0 - IMU_COMPLEMENTARY_PERMILLE)
+MIN_HEADING_SLOPE = 0.2  # a compass that turns less than this with the boat tells little
+ACCELERATION_SPACING_S = 0.25  # the GPS speed differentiated over at least this: the
+# answers of one period can repeat a fix
 # Process noise densities (variance per second): what the models leave out.
 Q_POSITION = 0.05  # m^2/s
 Q_HEADING = 1e-4  # rad^2/s
@@ -81,6 +102,11 @@ class EstimateField(Fields):
     HEADING_SOURCE = "-", "which heading a fix gives: HEADING_SOURCES by index"
     SWITCH_SPEED = "m/s", "switched: the GPS course at and above this speed, the IMU below"
     FIX_AGE = "s", "how old a fix's position is when its answer arrives"
+    TAN_DIP = "-", "tan of the Earth's field's dip where the boat is (its compass's error)"
+    DECLINATION = "rad", "the Earth's field's declination where the boat is"
+    SURGE_ACC = "m/s^2", "the surge acceleration from the fixes' speeds, lagged COMPASS_LAG_S"
+    ACC_SPEED = "m/s", "the GPS speed SURGE_ACC was last differentiated from"
+    ACC_T = "s", "when SURGE_ACC last moved on (-inf: no speed yet)"
 
 
 class Estimates(NamedTuple):
@@ -97,14 +123,21 @@ class Estimates(NamedTuple):
 
 def estimates(start_eta: np.ndarray, nomoto_params: np.ndarray, surge_params: np.ndarray,
               steered: np.ndarray, heading_source: np.ndarray | None = None,
-              switch_speed_mps: np.ndarray | None = None, fix_age_s: float = 0.0) -> Estimates:
+              switch_speed_mps: np.ndarray | None = None, fix_age_s: float = 0.0,
+              field_ned_nt: tuple[float, float, float] | None = None) -> Estimates:
     """Estimates starting at the rows' poses at rest; nomoto and surge params (3 x
     NOMOTO_SPEEDS, rows) and steered (rows,) for the controlled boats' rows; each row's
-    heading source (an index of HEADING_SOURCES, default the IMU) and switching speed."""
+    heading source (an index of HEADING_SOURCES, default the IMU) and switching speed;
+    field_ned_nt: the Earth's field where the boats are (None: the IMU's heading taken as it
+    reads)."""
     eta = np.array(start_eta, dtype=np.float64)
     f = EstimateField.zeros(eta.shape[0])
     f[EstimateField.STEERED] = steered
-    f[EstimateField.LAST_FIX_T] = -np.inf
+    f[EstimateField.LAST_FIX_T] = f[EstimateField.ACC_T] = -np.inf
+    if field_ned_nt is not None:
+        north, east, down = field_ned_nt
+        f[EstimateField.TAN_DIP] = down / math.hypot(north, east)
+        f[EstimateField.DECLINATION] = math.atan2(east, north)
     f[EstimateField.FIX_AGE] = fix_age_s
     if heading_source is not None:
         f[EstimateField.HEADING_SOURCE] = heading_source
@@ -223,11 +256,37 @@ def take_fix(est, plane, t, row, lon_e7, lat_e7, speed_cms, heading_deg, imu_deg
     var_pos = SIGMA_POSITION_M * SIGMA_POSITION_M
     _update(est, row, X, x - (eta[row, 0] - dx), var_pos)
     _update(est, row, Y, y - (eta[row, 1] - dy), var_pos)
-    miss = (heading - (eta[row, 2] - dpsi) + math.pi) % (2 * math.pi) - math.pi
-    _update(est, row, PSI, miss, sigma_heading * sigma_heading)
-    _update(est, row, U, speed_cms / 100.0 - nu[row, 0], SIGMA_SPEED_MPS * SIGMA_SPEED_MPS)
+    expected, slope = eta[row, 2] - dpsi, 1.0  # the heading read, and its slope in psi
+    if not use_gps:  # as the board's fusion reads it (see the module's docstring)
+        pitch_error = math.atan(f[EstimateField.SURGE_ACC, row] / G)
+        c = math.cos(pitch_error)
+        leak = f[EstimateField.TAN_DIP, row] * math.sin(pitch_error)
+        declination = f[EstimateField.DECLINATION, row]
+        sin_m, cos_m = math.sin(expected - declination), math.cos(expected - declination)
+        forward = c * cos_m + leak
+        expected = declination + math.atan2(sin_m, forward)
+        slope = (c + leak * cos_m) / (forward * forward + sin_m * sin_m)
+    miss = (heading - expected + math.pi) % (2 * math.pi) - math.pi
+    if slope > MIN_HEADING_SLOPE:
+        _update(est, row, PSI, miss / slope, (sigma_heading / slope) ** 2)
+    speed = speed_cms / 100.0
+    _update(est, row, U, speed - nu[row, 0], SIGMA_SPEED_MPS * SIGMA_SPEED_MPS)
     eta[row, 2] = (eta[row, 2] + math.pi) % (2 * math.pi) - math.pi
     f[EstimateField.LAST_FIX_T, row] = t
+    _differentiate_speed(f, t, row, speed)
+
+
+@njit(cache=True, inline="always")
+def _differentiate_speed(f, t, row, speed):
+    """SURGE_ACC moved on by a fix's GPS speed arriving at t."""
+    since = t - f[EstimateField.ACC_T, row]
+    if since < ACCELERATION_SPACING_S:
+        return
+    if since < np.inf:
+        acc = (speed - f[EstimateField.ACC_SPEED, row]) / since
+        f[EstimateField.SURGE_ACC, row] += (acc - f[EstimateField.SURGE_ACC, row]) * (
+            1.0 - math.exp(-since / COMPASS_LAG_S))
+    f[EstimateField.ACC_SPEED, row], f[EstimateField.ACC_T, row] = speed, t
 
 
 @njit(cache=True, inline="always")

@@ -264,7 +264,7 @@ def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, to
     c = sc.links.controller
     return Controller(0, boats, plans, leaders, start.reshape(-1, 3), origin, c.rate_hz,
                       c.reply_wait_s, mission_capacity, sc.links.onboard.failsafe_timeout_s,
-                      c.fix_age_s)
+                      c.fix_age_s, sensor_settings(sc).field_ned_nt)
 
 
 class NetworkedLoop:

@@ -12,6 +12,7 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import completed, needs_firmware
 
+from fleet.estimation import EstimateField
 from fleet.run import Run, run_scenario
 from fleet.scenario import load_scenario
 
@@ -88,6 +89,36 @@ def test_the_controllers_estimate_of_the_follower_stays_with_the_truth_through_t
     assert np.sqrt(np.mean(errors ** 2)) < 4.0
     assert np.percentile(errors, 99) < 10.0
     assert np.mean(speed_errors) < 0.3
+
+
+def heading_errors_deg(run, seconds):
+    """|controller's heading of the follower - the world's|, each step after 6 s."""
+    ctl, world = run.networked.controller, run.world
+    row, vessel = 0, int(run.networked.networked[0])
+    errors = []
+    for _ in range(round(seconds / run.sc.dt)):
+        run.loop.step()
+        if world.t > 6.0:
+            errors.append(abs((ctl.eta[row, 2] - world.eta[vessel, 2] + math.pi)
+                              % (2 * math.pi) - math.pi))
+    run.networked.close()
+    return np.degrees(errors)
+
+
+def test_the_heading_estimate_knows_what_speeding_up_does_to_the_compass():
+    """Seed 11's follower sets off from rest at up to 0.2 g, turning to port: its board's
+    complementary filter takes the acceleration for a pitch, and the tilt compensation turns
+    that into a heading 5.5 degrees off for 3 s. The controller expects the compass to read
+    so from the fixes' speeds and the field's dip and declination; taken as it reads (dip
+    zero), its heading estimate was 6 degrees off and the follower overshot its line."""
+    sc = with_radio(SCENARIOS / "loss_study.yaml", 11, drop_pct=0)
+    knowing = heading_errors_deg(Run(sc, None), 20.0)
+    naive_run = Run(sc, None)
+    naive_run.networked.controller.tables.estimates.f[EstimateField.TAN_DIP] = 0.0
+    naive = heading_errors_deg(naive_run, 20.0)
+    assert naive.max() > 5.0  # the compass does err, and the naive filter follows it
+    assert knowing.max() < 3.5
+    assert np.sqrt(np.mean(knowing ** 2)) < 0.5 * np.sqrt(np.mean(naive ** 2))
 
 
 def test_link_aware_station_keeping_stays_inside_the_range_the_link_has_shown(tmp_path):

@@ -20,6 +20,7 @@ import pymunk
 import pymunk.batch as pb
 from numba import njit
 
+from fleet.grid import HALF_NEIGHBOURS, buckets, cell_key, fastest
 from links.compiled import hypot
 from vessels.catalog import VesselType
 
@@ -42,46 +43,23 @@ class Contact:
 
 
 @njit(cache=True)
-def _cell_key(cx, cy, mask):
-    return ((cx * 73856093) ^ (cy * 19349663)) & mask
-
-
-@njit(cache=True)
 def _clearance(eta, world_vel, reach, dt, horizon):
     """The smallest gap (m) between two hulls' bounding circles grown by the step's travel and
     CONTACT_MARGIN_M, capped at horizon; <= 0: two hulls may touch within the step. A
-    uniform grid of cells as wide as the widest pair of grown circles plus the horizon,
-    bucketed by a hash of the cell (a counting sort): each vessel is tested against its own
-    cell and the four that follow it, linear in the fleet whatever its formation."""
+    uniform grid (fleet.grid) of cells as wide as the widest pair of grown circles plus the
+    horizon."""
     n = eta.shape[0]
     grown = np.empty(n)
     widest = 0.0
     for i in range(n):
         grown[i] = reach[i] + hypot(world_vel[i, 0], world_vel[i, 1]) * dt
         widest = max(widest, grown[i])
-    cell = 2.0 * widest + CONTACT_MARGIN_M + horizon
-    size = 1
-    while size < 2 * n:
-        size *= 2
-    mask = size - 1
-    cx, cy = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
-    start = np.zeros(size + 1, dtype=np.int64)
-    for i in range(n):
-        cx[i], cy[i] = math.floor(eta[i, 0] / cell), math.floor(eta[i, 1] / cell)
-        start[_cell_key(cx[i], cy[i], mask) + 1] += 1
-    for k in range(size):
-        start[k + 1] += start[k]
-    fill = start[:-1].copy()
-    bucket = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        k = _cell_key(cx[i], cy[i], mask)
-        bucket[fill[k]] = i
-        fill[k] += 1
+    cx, cy, start, bucket, mask = buckets(eta, 2.0 * widest + CONTACT_MARGIN_M + horizon)
     gap = horizon
     for i in range(n):
-        for dx, dy in ((0, 0), (1, -1), (1, 0), (1, 1), (0, 1)):
+        for dx, dy in HALF_NEIGHBOURS:
             ox, oy = cx[i] + dx, cy[i] + dy
-            k = _cell_key(ox, oy, mask)
+            k = cell_key(ox, oy, mask)
             for b in range(start[k], start[k + 1]):
                 j = bucket[b]
                 if cx[j] != ox or cy[j] != oy or (dx == 0 and dy == 0 and j <= i):
@@ -91,15 +69,6 @@ def _clearance(eta, world_vel, reach, dt, horizon):
                 if gap <= 0.0:
                     return gap
     return gap
-
-
-@njit(cache=True)
-def _fastest(world_vel):
-    """The largest speed (m/s) in world_vel."""
-    top = 0.0
-    for i in range(world_vel.shape[0]):
-        top = max(top, world_vel[i, 0] * world_vel[i, 0] + world_vel[i, 1] * world_vel[i, 1])
-    return math.sqrt(top)
 
 
 @njit(cache=True)
@@ -190,7 +159,7 @@ class HullContacts:
         if self._touching:
             self._clearance_m = 0.0  # measured again once pymunk lets go
             return True
-        self._clearance_m -= 2.0 * _fastest(world_vel) * dt
+        self._clearance_m -= 2.0 * fastest(world_vel) * dt
         if self._clearance_m <= 0.0:
             self._clearance_m = _clearance(eta, world_vel, self.reach, dt, CLEARANCE_HORIZON_M)
         return self._clearance_m <= 0.0

@@ -19,6 +19,7 @@ from tqdm import tqdm
 from fleet import marine
 from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.tables import MODE_NAMES, ApEvent, ApState
+from fleet.encounters import Encounters
 from fleet.environment import build_sea
 from fleet.firmware import FirmwareError
 from fleet.geo import Origin
@@ -150,6 +151,9 @@ class Run:
         o = sc.outputs
         self.metrics = Metrics(self.ids, station_bands(self.vessels), o.station_settle_s,
                                o.station_tolerance_pct / 100.0, outage_ends(sc, self.vessels))
+        e = sc.encounters
+        self.encounters = Encounters(self.world.n, e.encounter_m, e.near_miss_m, e.collision_m,
+                                     e.swing_m)
         self.sample_every = max(1, round(sc.outputs.track_interval_s / sc.dt))
         self.link_log = None
         if self.networked is not None:
@@ -197,6 +201,13 @@ class Run:
             self.events.emit(t, "contact", self.ids[c.a], other=self.ids[c.b],
                              impact_speed_mps=c.impact_speed)
             self.metrics.contacts[[c.a, c.b]] += 1
+        w = self.world
+        for e in self.encounters.step(t, self.sc.dt, w.eta, w.world_vel):
+            self.events.emit(t, e.kind, self.ids[e.a], other=self.ids[e.b],
+                             cpa_m=round(e.cpa_m, 3), cpa_t=round(e.t, 3),
+                             x=round(e.mid_ne[0], 2), y=round(e.mid_ne[1], 2),
+                             bearing_deg=round(e.bearing_ab_deg, 1),
+                             other_bearing_deg=round(e.bearing_ba_deg, 1))
         if self.networked is not None:
             for et, kind, i, fields in self.networked.events:
                 self.events.emit(et, kind, self.ids[i], **fields)
@@ -288,6 +299,8 @@ class Run:
             "duration_s": w.t, "steps": w.steps,
             "vessels": self.metrics.summary(ap.count, ap.followers),
         }
+        for i, vid in enumerate(self.ids):
+            metrics["vessels"][vid].update(self.encounters.metrics(i))
         if self.sensed is not None:
             for k, i in enumerate(self.sensed.rows.tolist()):
                 metrics["vessels"][self.ids[i]].update(self.sensed.errors.metrics(k))

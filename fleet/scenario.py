@@ -272,6 +272,27 @@ class Group(Strict):
     vessels: list[VesselConfig] = Field(min_length=1)
 
 
+class EncounterRanges(Strict):
+    """Closest approaches between vessels reported as events (fleet.encounters), with
+    MOOS-IvP uFldCollisionDetect's ranges (its defaults) between the vessels' centres."""
+
+    encounter_m: float = Field(20.0, gt=0, description="a closest approach within this is an "
+                               "`encounter` event")
+    near_miss_m: float = Field(6.0, ge=0, description="... within this a `near_miss`")
+    collision_m: float = Field(3.0, ge=0, description="... within this a `collision`")
+    swing_m: float = Field(1.0, ge=0, description="a pair is past its closest approach when "
+                           "its range has risen this far above it (uFldCollisionDetect's "
+                           "swing range; 0 there: a follower wobbling at a steady 10 m "
+                           "reported at every wobble)")
+
+    @model_validator(mode="after")
+    def _nested(self) -> EncounterRanges:
+        if not self.collision_m <= self.near_miss_m <= self.encounter_m:
+            raise ValueError("encounters: collision_m <= near_miss_m <= encounter_m, got "
+                             f"{self.collision_m}, {self.near_miss_m}, {self.encounter_m}")
+        return self
+
+
 class Outputs(Strict):
     track_interval_s: float = Field(0.2, gt=0, description="sampling of tracks.parquet")
     plots: bool = True
@@ -371,6 +392,7 @@ class Scenario(Strict):
     nmea2000: Nmea2000Settings | None = None
     nmea0183: Nmea0183Settings | None = None
     outputs: Outputs = Outputs()
+    encounters: EncounterRanges = EncounterRanges()
     coastline: str | None = Field(
         None, description="GeoJSON of the land (Polygons, lon/lat) for the station's chart "
         "(fleet serve --web, fleet view); relative to the scenario file")

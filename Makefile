@@ -13,7 +13,7 @@ FUZZ_SECONDS ?= 20
 # Debian packages of the firmware builds (docs/firmware.md); cmake and ninja come with the machine.
 FIRMWARE_DEBS := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev \
 	libgtest-dev clang libclang-rt-14-dev cmake ninja-build
-TEST_DEBS := can-utils chromium chromium-driver
+TEST_DEBS := can-utils chromium chromium-driver gpsd-clients
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: setup demo test lint bench thesis clean firmware firmware-deps firmware-test fuzz \

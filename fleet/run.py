@@ -17,6 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 from fleet import marine
+from fleet.ais import AisLog, AisTransmitters
 from fleet.autopilot.autopilot import Autopilot, VesselPlan
 from fleet.autopilot.tables import MODE_NAMES, ApEvent, ApState
 from fleet.encounters import Encounters
@@ -25,7 +26,15 @@ from fleet.firmware import FirmwareError
 from fleet.geo import Origin
 from fleet.loop import Loop, StepOutcome
 from fleet.record import EventLog, LinkRecorder, Metrics, TrackRecorder
-from fleet.scenario import Scenario, VesselConfig, current_ned, dump_scenario, route_ned, start_ned
+from fleet.scenario import (
+    Scenario,
+    VesselConfig,
+    current_ned,
+    dump_scenario,
+    route_ned,
+    start_ned,
+    vessel_mmsis,
+)
 from fleet.world import BlowUp, World
 from vessels.catalog import CATALOG
 from vessels.waterjet import Actuation
@@ -148,6 +157,13 @@ class Run:
         self.tracks = TrackRecorder(self.ids, sc.origin_frame(),
                                     out_dir / "tracks.parquet" if out_dir else None)
         self.events = EventLog(out_dir / "events.jsonl" if out_dir else None)
+        # AIS goes to ais.nmea and whatever else fleet serve adds (none: not sent at all)
+        self.ais_sinks: list[Callable[[str], None]] = []
+        self.ais_log = AisLog(out_dir / "ais.nmea") if out_dir else None
+        if self.ais_log is not None:
+            self.ais_sinks.append(self.ais_log.write)
+        self.ais = AisTransmitters(self.ids, self.world.types, vessel_mmsis(self.vessels),
+                                   sc.origin_frame(), self._send_ais)
         o = sc.outputs
         self.metrics = Metrics(self.ids, station_bands(self.vessels), o.station_settle_s,
                                o.station_tolerance_pct / 100.0, outage_ends(sc, self.vessels))
@@ -171,6 +187,10 @@ class Run:
                          self.sensed)
         if self.marine is not None:
             self.marine.start(out_dir)
+
+    def _send_ais(self, sentence: str) -> None:
+        for send in self.ais_sinks:
+            send(sentence)
 
     def _emit(self, t: float, kind: str, i: int, **fields) -> None:
         self.events.emit(t, kind, self.ids[i], **fields)
@@ -264,6 +284,8 @@ class Run:
                     k += 1
                     self._log_step(self.loop.step())
                     self.metrics.update(w.t, w.eta, w.nu, ap)
+                    if self.ais_sinks:
+                        self.ais.step(w.t, w.eta, w.world_vel, w.nu[:, 2])
                     if self.marine is not None:
                         self.marine.step(w.t)
                     if k % self.sample_every == 0:
@@ -289,6 +311,8 @@ class Run:
             bar.close()
             self.tracks.close()
             self.events.close()
+            if self.ais_log is not None:
+                self.ais_log.close()
             if self.networked is not None:
                 self.networked.close()
                 self.link_log.close()
@@ -298,6 +322,7 @@ class Run:
             "scenario": self.sc.name, "seed": self.sc.seed, "status": status, "error": error,
             "duration_s": w.t, "steps": w.steps,
             "vessels": self.metrics.summary(ap.count, ap.followers),
+            "ais_messages": self.ais.messages,
         }
         for i, vid in enumerate(self.ids):
             metrics["vessels"][vid].update(self.encounters.metrics(i))

@@ -9,6 +9,7 @@ NED metres from the origin (x north, y east) or geodetic {lat, lon}.
 from __future__ import annotations
 
 import datetime
+import itertools
 import math
 import re
 import socket
@@ -53,6 +54,9 @@ class PointSpec(Strict):
         return self
 
 
+# A vessel without an MMSI of its own gets the lowest free one from here (265: Sweden's
+# maritime identification digits; 265 9xx xxx is not given to ships here).
+DEFAULT_MMSI_FIRST = 265_900_001
 XY = Annotated[tuple[float, float], Field(description="[x north m, y east m]")]
 Point = XY | PointSpec
 
@@ -144,6 +148,9 @@ class VesselConfig(Strict):
     sysid: int | None = Field(
         None, ge=1, le=254, description="its MAVLink system id in fleet serve (default: its "
         "position in the vessel list, from 1)")
+    mmsi: int | None = Field(
+        None, ge=200_000_000, le=799_999_999, description="its AIS identity (default: the "
+        f"lowest free one from {DEFAULT_MMSI_FIRST})")
     dynamics: Literal["3dof", "6dof"] | None = Field(
         None, description="6dof: it heaves, rolls and pitches too (default: its type's, "
         "3dof for both types)")
@@ -293,6 +300,21 @@ class EncounterRanges(Strict):
         return self
 
 
+class AisSettings(Strict):
+    """AIS from every vessel (fleet.ais): a run writes ais.nmea; fleet serve also sends each
+    sentence as a UDP datagram."""
+
+    udp: str = Field("127.0.0.1:10110", pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$",
+                     description="fleet serve: where the !AIVDM sentences go (HOST:PORT on "
+                     "loopback; NMEA over UDP's usual port)")
+
+    @field_validator("udp")
+    @classmethod
+    def _loopback(cls, v: str) -> str:
+        loopback_address(v)
+        return v
+
+
 class Outputs(Strict):
     track_interval_s: float = Field(0.2, gt=0, description="sampling of tracks.parquet")
     plots: bool = True
@@ -393,6 +415,7 @@ class Scenario(Strict):
     nmea0183: Nmea0183Settings | None = None
     outputs: Outputs = Outputs()
     encounters: EncounterRanges = EncounterRanges()
+    ais: AisSettings = AisSettings()
     coastline: str | None = Field(
         None, description="GeoJSON of the land (Polygons, lon/lat) for the station's chart "
         "(fleet serve --web, fleet view); relative to the scenario file")
@@ -471,6 +494,13 @@ def loopback_address(text: str) -> tuple[str, int]:
     if not address.startswith("127."):
         raise ValueError(f"{host!r} is {address}, not on loopback (127.x.x.x)")
     return address, int(port)
+
+
+def vessel_mmsis(vessels: list[VesselConfig]) -> list[int]:
+    """Each vessel's AIS MMSI: its own, else the lowest free one from DEFAULT_MMSI_FIRST."""
+    taken = {v.mmsi for v in vessels if v.mmsi is not None}
+    free = (k for k in itertools.count(DEFAULT_MMSI_FIRST) if k not in taken)
+    return [v.mmsi if v.mmsi is not None else next(free) for v in vessels]
 
 
 def mavlink_sysids(vessels: list[VesselConfig]) -> list[int]:
@@ -567,6 +597,14 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
         if v.id in seen:
             problems.append((loc, f"duplicate vessel id {v.id!r}"))
         seen[v.id] = i
+    mmsis: dict[int, str] = {}
+    for i, v in enumerate(vessels):
+        if v.mmsi is None:
+            continue
+        if v.mmsi in mmsis:
+            loc = ("vessels", i, "mmsi") if i < len(sc.vessels) else ("groups",)
+            problems.append((loc, f"AIS MMSI {v.mmsi} is given to {mmsis[v.mmsi]} too"))
+        mmsis[v.mmsi] = v.id
     sysids = [v.sysid for v in vessels if v.sysid is not None]
     for k in sorted({k for k in sysids if sysids.count(k) > 1}):
         problems.append((("vessels",), f"sysid {k} is given to more than one vessel"))

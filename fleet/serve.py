@@ -23,6 +23,7 @@ import socket
 import time
 from pathlib import Path
 
+from fleet.ais import AisUdp
 from fleet.autopilot.tables import ApMode
 from fleet.marine import bus_vessels
 from fleet.run import Run, RunResult, write_plots
@@ -222,6 +223,8 @@ class Server:
         except BaseException:
             self.transports.close()
             raise
+        self.ais_udp = AisUdp(loopback_address(sc.ais.udp))
+        self.run.ais_sinks.append(self.ais_udp.send)
         world, vessels, origin = self.run.world, self.run.vessels, sc.origin_frame()
         self.tlogs = []
         self.endpoints: list[Endpoint] = []
@@ -268,6 +271,7 @@ class Server:
         if self.n0183 is not None:
             for i, (host, port) in zip(self.n0183.rows, self.n0183.addresses, strict=True):
                 out.append(f"nmea0183: {self.run.ids[i]} -> tcp and udp {host}:{port}")
+        out.append(f"ais: !AIVDM -> udp {self.ais_udp.address[0]}:{self.ais_udp.address[1]}")
         return out
 
     def _steer(self, i: int, target) -> None:
@@ -372,6 +376,8 @@ class Server:
 
     def close(self) -> None:
         self.transports.close()
+        if getattr(self, "ais_udp", None) is not None:
+            self.ais_udp.close()
         for extra in (getattr(self, "station", None), getattr(self, "foxglove", None)):
             if extra is not None:
                 extra.close()

@@ -75,6 +75,8 @@ class VesselType:
     bank: float  # share of the coordinated-turn heel atan(u r / g) it leans into a turn
     vertical_damping: tuple[float, float, float]  # damping ratios of heave, roll, pitch
     dynamics: str = "3dof"  # "6dof": heave, roll and pitch too
+    ais_class: str = "A"  # its AIS transponder: "A" (SOLAS ships) or "B" (small craft)
+    ais_ship_type: int = 0  # ITU-R M.1371 ship and cargo type (0: not available)
     sources: tuple[str, ...] = field(default=())
 
     @cached_property
@@ -194,6 +196,8 @@ RESCUERUNNER = VesselType(
     wind_coefficients=(0.7, 0.8, 0.1),
     bank=0.7,
     vertical_damping=(0.3, 0.1, 0.3),
+    ais_class="B",
+    ais_ship_type=51,
     sources=(
         "the Rescuerunner's published specifications (Rescuerunner AB, Swedish Sea Rescue "
         "Society): length 3.6 m, beam 1.5 m, draft 0.3 m, about 350 kg, 140 hp, about 40 knots; "
@@ -214,6 +218,8 @@ RESCUERUNNER = VesselType(
         "0.05-0.2); a 6-DOF jet ski leans 0.7 of the coordinated-turn heel into a turn (its "
         "rider); damping ratios 0.3, 0.1, 0.3 in heave, roll and pitch; metacentric heights "
         "GM_T 0.5 m and GM_L 3.0 m (vessels.hull.HullGeometry's defaults)",
+        "ITU-R M.1371: AIS class B (a small craft's transponder), ship type 51 (search and "
+        "rescue vessel)",
     ),
 )
 
@@ -242,6 +248,7 @@ EGOBOAT = VesselType(
     wind_coefficients=(0.7, 0.8, 0.1),
     bank=0.3,
     vertical_damping=(0.3, 0.1, 0.3),
+    ais_ship_type=51,
     sources=(
         "chosen here, typical of 12 m twin water-jet rescue boats: 12 m, beam 4.2 m, "
         "draft 0.8 m, 12 t loaded, 2 x 330 kW, 35 knots, idles at 3 m/s; keel and skeg as a "
@@ -253,6 +260,7 @@ EGOBOAT = VesselType(
         "chosen here: windage 9 m^2 frontal, 28 m^2 lateral, wind coefficients 0.7, 0.8, 0.1; "
         "it leans 0.3 of the coordinated-turn heel into a turn (a deep-V hull); damping ratios "
         "0.3, 0.1, 0.3 in heave, roll and pitch; GM_T 1.2 m, GM_L 15 m",
+        "ITU-R M.1371: AIS class A, ship type 51 (search and rescue vessel)",
     ),
 )
 

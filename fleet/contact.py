@@ -20,7 +20,7 @@ import pymunk
 import pymunk.batch as pb
 from numba import njit
 
-from fleet.grid import HALF_NEIGHBOURS, buckets, cell_key, fastest
+from fleet.grid import fastest, near_pairs
 from links.compiled import hypot
 from vessels.catalog import VesselType
 
@@ -45,29 +45,22 @@ class Contact:
 @njit(cache=True)
 def _clearance(eta, world_vel, reach, dt, horizon):
     """The smallest gap (m) between two hulls' bounding circles grown by the step's travel and
-    CONTACT_MARGIN_M, capped at horizon; <= 0: two hulls may touch within the step. A
-    uniform grid (fleet.grid) of cells as wide as the widest pair of grown circles plus the
-    horizon."""
+    CONTACT_MARGIN_M, capped at horizon; <= 0: two hulls may touch within the step. The
+    pairs tested are those within the widest pair of grown circles plus the horizon
+    (fleet.grid)."""
     n = eta.shape[0]
     grown = np.empty(n)
     widest = 0.0
     for i in range(n):
         grown[i] = reach[i] + hypot(world_vel[i, 0], world_vel[i, 1]) * dt
         widest = max(widest, grown[i])
-    cx, cy, start, bucket, mask = buckets(eta, 2.0 * widest + CONTACT_MARGIN_M + horizon)
-    gap = horizon
-    for i in range(n):
-        for dx, dy in HALF_NEIGHBOURS:
-            ox, oy = cx[i] + dx, cy[i] + dy
-            k = cell_key(ox, oy, mask)
-            for b in range(start[k], start[k + 1]):
-                j = bucket[b]
-                if cx[j] != ox or cy[j] != oy or (dx == 0 and dy == 0 and j <= i):
-                    continue
-                gap = min(gap, hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1])
-                          - grown[i] - grown[j] - CONTACT_MARGIN_M)
-                if gap <= 0.0:
-                    return gap
+    gap = horizon  # a pair farther apart than that has a gap wider than the horizon
+    for key in near_pairs(eta, 2.0 * widest + CONTACT_MARGIN_M + horizon):
+        i, j = key // n, key % n
+        gap = min(gap, hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1])
+                  - grown[i] - grown[j] - CONTACT_MARGIN_M)
+        if gap <= 0.0:
+            return gap
     return gap
 
 

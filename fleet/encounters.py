@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from fleet.grid import HALF_NEIGHBOURS, buckets, cell_key, fastest
+from fleet.grid import fastest, near_pairs
 from links.compiled import hypot
 from links.table import Fields
 
@@ -98,30 +98,6 @@ def _report(r, i, j, row, eta, near_miss, collision):
 
 
 @njit(cache=True)
-def _near_pairs(eta, watch):
-    """Keys (i * n + j, i < j, sorted) of the pairs within watch (m) of each other."""
-    n = eta.shape[0]
-    cx, cy, start, bucket, mask = buckets(eta, watch)
-    keys = np.empty(16, dtype=np.int64)
-    count = 0
-    for i in range(n):
-        for dx, dy in HALF_NEIGHBOURS:
-            ox, oy = cx[i] + dx, cy[i] + dy
-            k = cell_key(ox, oy, mask)
-            for b in range(start[k], start[k + 1]):
-                j = bucket[b]
-                if cx[j] != ox or cy[j] != oy or (dx == 0 and dy == 0 and j <= i):
-                    continue
-                if hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1]) > watch:
-                    continue
-                if count == keys.size:
-                    keys = np.concatenate((keys, np.empty(keys.size, dtype=np.int64)))
-                keys[count] = min(i, j) * n + max(i, j)
-                count += 1
-    return np.sort(keys[:count])
-
-
-@njit(cache=True)
 def _track(t, dt, eta, vel, candidates, keys_before, pairs_before, ranges, closest):
     """One step of every candidate pair within watch: (keys, pairs, reports). ranges:
     (encounter, near miss, collision, swing, watch), m; closest: each vessel's least range
@@ -180,7 +156,7 @@ def _step(t, dt, eta, vel, candidates, skin_left, keys, pairs, ranges, closest):
     candidates searched for again once the skin is used up, then tracked."""
     skin_left -= 2.0 * fastest(vel) * dt
     if skin_left < 0.0:
-        candidates, skin_left = _near_pairs(eta, ranges[4] + SKIN_M), SKIN_M
+        candidates, skin_left = near_pairs(eta, ranges[4] + SKIN_M), SKIN_M
     keys, pairs, reports = _track(t, dt, eta, vel, candidates, keys, pairs, ranges, closest)
     return candidates, skin_left, keys, pairs, reports
 

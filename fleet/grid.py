@@ -1,5 +1,5 @@
-"""A uniform grid of square cells over the vessels' positions, compiled: who is near whom in
-time linear in the fleet, whatever its formation (hull contacts, encounters).
+"""Who is near whom, compiled, in time linear in the fleet whatever its formation (hull
+contacts, encounters): a uniform grid of square cells as wide as the distance asked about.
 
 The cells are bucketed by a hash of their indices (a counting sort into a table twice the
 fleet's size), so that the grid needs no bounds. A pair of vessels in neighbouring cells is
@@ -17,12 +17,12 @@ HALF_NEIGHBOURS = ((0, 0), (1, -1), (1, 0), (1, 1), (0, 1))
 
 
 @njit(cache=True, inline="always")
-def cell_key(cx, cy, mask):
+def _cell_key(cx, cy, mask):
     return ((cx * 73856093) ^ (cy * 19349663)) & mask
 
 
 @njit(cache=True)
-def buckets(eta, cell):
+def _buckets(eta, cell):
     """(cx, cy, start, bucket, mask): each vessel's cell indices, and the vessels of hash key
     k as bucket[start[k]:start[k + 1]] (cells of side cell, metres)."""
     n = eta.shape[0]
@@ -34,16 +34,41 @@ def buckets(eta, cell):
     start = np.zeros(size + 1, dtype=np.int64)
     for i in range(n):
         cx[i], cy[i] = math.floor(eta[i, 0] / cell), math.floor(eta[i, 1] / cell)
-        start[cell_key(cx[i], cy[i], mask) + 1] += 1
+        start[_cell_key(cx[i], cy[i], mask) + 1] += 1
     for k in range(size):
         start[k + 1] += start[k]
     fill = start[:-1].copy()
     bucket = np.empty(n, dtype=np.int64)
     for i in range(n):
-        k = cell_key(cx[i], cy[i], mask)
+        k = _cell_key(cx[i], cy[i], mask)
         bucket[fill[k]] = i
         fill[k] += 1
     return cx, cy, start, bucket, mask
+
+
+@njit(cache=True)
+def near_pairs(eta, within):
+    """Keys i * n + j (i < j, sorted) of the pairs of vessels within `within` (m) of each
+    other."""
+    n = eta.shape[0]
+    cx, cy, start, bucket, mask = _buckets(eta, within)
+    keys = np.empty(16, dtype=np.int64)
+    count = 0
+    for i in range(n):
+        for dx, dy in HALF_NEIGHBOURS:
+            ox, oy = cx[i] + dx, cy[i] + dy
+            k = _cell_key(ox, oy, mask)
+            for b in range(start[k], start[k + 1]):
+                j = bucket[b]
+                if cx[j] != ox or cy[j] != oy or (dx == 0 and dy == 0 and j <= i):
+                    continue
+                if math.hypot(eta[j, 0] - eta[i, 0], eta[j, 1] - eta[i, 1]) > within:
+                    continue
+                if count == keys.size:
+                    keys = np.concatenate((keys, np.empty(keys.size, dtype=np.int64)))
+                keys[count] = min(i, j) * n + max(i, j)
+                count += 1
+    return np.sort(keys[:count])
 
 
 @njit(cache=True)

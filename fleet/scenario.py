@@ -18,7 +18,15 @@ from typing import Annotated, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from fleet.autopilot.settings import AutopilotSettings, FollowSettings
 from fleet.geo import Origin
@@ -58,6 +66,16 @@ class PointSpec(Strict):
 # maritime identification digits; 265 9xx xxx is not given to ships here).
 DEFAULT_MMSI_FIRST = 265_900_001
 XY = Annotated[tuple[float, float], Field(description="[x north m, y east m]")]
+
+
+def _on_loopback(v: str) -> str:
+    loopback_address(v)
+    return v
+
+
+# HOST:PORT with a host on loopback (127.x.x.x, or a name such as localhost that resolves to it)
+LoopbackHostPort = Annotated[str, Field(pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$"),
+                             AfterValidator(_on_loopback)]
 Point = XY | PointSpec
 
 
@@ -304,15 +322,8 @@ class AisSettings(Strict):
     """AIS from every vessel (fleet.ais): a run writes ais.nmea; fleet serve also sends each
     sentence as a UDP datagram."""
 
-    udp: str = Field("127.0.0.1:10110", pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$",
-                     description="fleet serve: where the !AIVDM sentences go (HOST:PORT on "
-                     "loopback; NMEA over UDP's usual port)")
-
-    @field_validator("udp")
-    @classmethod
-    def _loopback(cls, v: str) -> str:
-        loopback_address(v)
-        return v
+    udp: LoopbackHostPort = Field("127.0.0.1:10110", description="fleet serve: where the "
+                                  "!AIVDM sentences go (NMEA over UDP's usual port)")
 
 
 class Outputs(Strict):
@@ -330,15 +341,8 @@ class Outputs(Strict):
 class MavlinkSettings(Strict):
     """fleet serve's MAVLink endpoints (docs/mavlink.md)."""
 
-    gcs: str = Field("127.0.0.1:14550", pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$",
-                     description="where every vessel sends its stream: HOST:PORT, a host on "
-                     "loopback (127.x.x.x, or a name such as localhost that resolves to it)")
-
-    @field_validator("gcs")
-    @classmethod
-    def _loopback_host_and_port(cls, v: str) -> str:
-        loopback_address(v)
-        return v
+    gcs: LoopbackHostPort = Field("127.0.0.1:14550",
+                                  description="where every vessel sends its stream")
 
     tcp_base_port: int = Field(
         5760, ge=0, le=65000, description="vessel i also serves TCP on base + 10 i; 0: none")
@@ -360,40 +364,26 @@ class Nmea2000Settings(Strict):
         None, min_length=1, description="its channel (default: fleet for virtual, python-can's "
         "group for udp_multicast, can0 for socketcan)")
     log: bool = Field(False, description="write every frame on the bus to can.log (candump -L)")
-    gateway: str | None = Field(
-        None, pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$", description="HOST:PORT on loopback: every "
-        "frame also as Yacht Devices RAW lines over UDP, as a YDWG-02 Wi-Fi gateway sends them "
-        "(what Signal K's ydwg02-udp-canboatjs provider reads)")
+    gateway: LoopbackHostPort | None = Field(
+        None, description="every frame also as Yacht Devices RAW lines over UDP, as a "
+        "YDWG-02 Wi-Fi gateway sends them (what Signal K's ydwg02-udp-canboatjs provider reads)")
     first_address: int = Field(
         10, ge=0, le=251, description="the address vessel k prefers: first_address + k "
         "(the claim procedure moves it where another node holds it)")
-
-    @field_validator("gateway")
-    @classmethod
-    def _gateway_on_loopback(cls, v: str | None) -> str | None:
-        if v is not None:
-            loopback_address(v)
-        return v
 
 
 class Nmea0183Settings(Strict):
     """NMEA 0183 over IP (docs/marine.md): own-ship sentences out, RMB in."""
 
-    address: str = Field(
-        "127.0.0.1:10110", pattern=r"^[A-Za-z0-9.-]+:\d{1,5}$", description="HOST:PORT on "
-        "loopback: a TCP server there and UDP datagrams to it; vessel k on PORT + k")
+    address: LoopbackHostPort = Field(
+        "127.0.0.1:10110", description="a TCP server there and UDP datagrams to it; vessel k "
+        "on PORT + k")
     vessel: str | None = Field(
         None, description="only this vessel, on PORT (default: every vessel)")
     steer: bool = Field(
         False, description="an RMB from a TCP client (a chart plotter's autopilot output) "
         "sends that vessel to its destination in GUIDED (fleet serve)")
     interval_s: float = Field(1.0, gt=0, description="how often the sentences go out")
-
-    @field_validator("address")
-    @classmethod
-    def _on_loopback(cls, v: str) -> str:
-        loopback_address(v)
-        return v
 
 
 class Scenario(Strict):

@@ -13,7 +13,8 @@ from conftest import completed, scenario
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fleet.encounters import _near_pairs, cpa_tcpa
+from fleet.encounters import cpa_tcpa
+from fleet.grid import near_pairs
 from fleet.run import Run
 
 # Three pairs meeting head-on, 100 m apart: 4 m abeam (a near miss), 12 m (an encounter) and
@@ -102,7 +103,7 @@ def test_the_grid_finds_exactly_the_pairs_all_pairs_find(points, watch):
     n = len(points)
     brute = sorted(i * n + j for i, j in itertools.combinations(range(n), 2)
                    if math.hypot(*(eta[i, :2] - eta[j, :2])) <= watch)
-    assert _near_pairs(eta, watch).tolist() == brute
+    assert near_pairs(eta, watch).tolist() == brute
 
 
 SPEED = st.floats(-20, 20, allow_nan=False)

@@ -47,16 +47,16 @@ def main() -> None:
     ap.add_argument("--vessels", default="100,1000,10000")
     ap.add_argument("--steps", type=int, default=500)
     a = ap.parse_args()
-    Encounters(10, 20.0, 6.0, 3.0, 1.0).step(0.0, DT, *fleet(10))  # the kernels loaded
+    Encounters(10, 20.0, 6.0, 3.0, 1.0, DT).step(0.0, *fleet(10))  # the kernels loaded
     for n in (int(v) for v in a.vessels.split(",")):
         eta, vel = fleet(n)
-        enc = Encounters(n, 20.0, 6.0, 3.0, 1.0)
-        enc.step(0.0, DT, eta, vel)  # compiled before the clock starts
+        enc = Encounters(n, 20.0, 6.0, 3.0, 1.0, DT)
+        enc.step(0.0, eta, vel)  # compiled before the clock starts
         watched = 0
         t0 = time.perf_counter()
         for k in range(1, a.steps + 1):
             eta[:, :2] += vel * DT
-            enc.step(k * DT, DT, eta, vel)
+            enc.step(k * DT, eta, vel)
             watched += enc.keys.size
         step_s = (time.perf_counter() - t0) / a.steps
         line = {"vessels": n, "step_us": round(step_s * 1e6, 1),

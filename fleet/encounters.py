@@ -1,7 +1,7 @@
 """Encounters between vessels, as MOOS-IvP's uFldCollisionDetect reports them.
 
 Every pair of vessels within the watch range (1.5 x the encounter range, as its CPAMonitor
-ignores pairs beyond) is followed from step to step: its range, whether it is closing, and
+ignores pairs beyond) is followed from look to look: its range, whether it is closing, and
 the least range of the current approach. When a closing pair turns to opening (the range has
 risen more than the swing range above that least range: the hysteresis that keeps a follower
 wobbling at a steady distance from reporting at every wobble), its closest point of approach
@@ -10,13 +10,14 @@ range, a `near_miss` at or under the near-miss range, otherwise an `encounter`. 
 counts as an encounter of both vessels, as uFldCollisionDetect counts them.
 
 Ranges are between the vessels' reference points (their centres), as MOOS-IvP's node reports
-give them; hull contact is fleet.contact's. The least range of each step is the relative
-motion's closest point within the step (`cpa_tcpa`, the vessels taken at constant velocity
-over it), not only the sampled ranges. The pairs that could come within the watch range are
-found on a uniform grid (fleet.grid), linear in the fleet, out to SKIN_M beyond it, and the
-search runs again only once the fleet's top speed could have closed that margin (a Verlet
-list): a step looks at those candidates alone. Tracked pairs live in arrays sorted by pair
-key (i * n + j).
+give them; hull contact is fleet.contact's. The pairs are looked at every interval_s (0.1 s by
+default: uFldCollisionDetect sees node reports at their rate), and the least range between
+two looks is the relative motion's closest point (`cpa_tcpa`, the vessels taken at their
+velocities of the look), not only the ranges looked at. The pairs that could come within
+the watch range are found on a uniform grid (fleet.grid), linear in the fleet, out to SKIN_M
+beyond it, and the search runs again only once the fleet's top speed could have closed that
+margin (a Verlet list): a look takes those candidates alone. Tracked pairs live in arrays
+sorted by pair key (i * n + j).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ SKIN_M = 20.0  # candidates are searched for this far beyond the watch range
 
 
 class Pair(Fields):
-    """A tracked pair, a column per pair (the columns sorted by pair key, i * n + j)."""
+    """A tracked pair, a row per pair (the rows sorted by pair key, i * n + j)."""
 
     RANGE = "m", "the range at the last step"
     CLOSING = "0/1", "the range is falling (past the swing range)"
@@ -50,7 +51,7 @@ class Pair(Fields):
 
 
 class Report(Fields):
-    """A closest approach reported, a column per event."""
+    """A closest approach reported, a row per event."""
 
     A = "-", "the first vessel (the lower index)"
     B = "-", "the second vessel"
@@ -99,14 +100,15 @@ def _report(r, i, j, row, eta, near_miss, collision):
 
 @njit(cache=True)
 def _track(t, dt, eta, vel, candidates, keys_before, pairs_before, ranges, closest):
-    """One step of every candidate pair within watch: (keys, pairs, reports). ranges:
+    """One look, dt after the last, at every candidate pair within watch: (keys, pairs,
+    reports). ranges:
     (encounter, near miss, collision, swing, watch), m; closest: each vessel's least range
     so far, lowered in place."""
     n = eta.shape[0]
     encounter, near_miss, collision, swing = ranges[0], ranges[1], ranges[2], ranges[3]
     keys = np.empty(candidates.size, dtype=np.int64)
-    pairs = np.empty((PAIR_FIELDS, candidates.size))
-    reports = np.empty((REPORT_FIELDS, candidates.size))
+    pairs = np.empty((candidates.size, PAIR_FIELDS))
+    reports = np.empty((candidates.size, REPORT_FIELDS))
     count = tracked = 0
     for key in candidates:
         i, j = key // n, key % n
@@ -118,7 +120,7 @@ def _track(t, dt, eta, vel, candidates, keys_before, pairs_before, ranges, close
         keys[p] = key
         tracked += 1
         mid_n, mid_e = 0.5 * (eta[i, 0] + eta[j, 0]), 0.5 * (eta[i, 1] + eta[j, 1])
-        row = pairs[:, p]
+        row = pairs[p]
         q = np.searchsorted(keys_before, key)
         if q == keys_before.size or keys_before[q] != key:  # new: watched from now
             row[Pair.RANGE] = row[Pair.LEAST] = row[Pair.MOST] = now
@@ -126,9 +128,9 @@ def _track(t, dt, eta, vel, candidates, keys_before, pairs_before, ranges, close
             row[Pair.MID_N], row[Pair.MID_E] = mid_n, mid_e
             closest[i], closest[j] = min(closest[i], now), min(closest[j], now)
             continue
-        row[:] = pairs_before[:, q]
+        row[:] = pairs_before[q]
         vn, ve = vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1]
-        # the least range within the step: back along the relative motion from now
+        # the least range since the last look: back along the relative motion from now
         least, back = cpa_tcpa(dn, de, -vn, -ve)
         if back > dt:
             least, back = row[Pair.RANGE], dt
@@ -143,16 +145,16 @@ def _track(t, dt, eta, vel, candidates, keys_before, pairs_before, ranges, close
             if row[Pair.CLOSING] == 1.0 and now - row[Pair.LEAST] > swing:  # past its closest
                 row[Pair.CLOSING], row[Pair.MOST] = 0.0, now
                 if row[Pair.LEAST] <= encounter:
-                    _report(reports[:, count], i, j, row, eta, near_miss, collision)
+                    _report(reports[count], i, j, row, eta, near_miss, collision)
                     count += 1
             row[Pair.MOST] = max(row[Pair.MOST], now)
         row[Pair.RANGE] = now
-    return keys[:tracked], pairs[:, :tracked], reports[:, :count]
+    return keys[:tracked], pairs[:tracked], reports[:count]
 
 
 @njit(cache=True)
 def _step(t, dt, eta, vel, candidates, skin_left, keys, pairs, ranges, closest):
-    """(candidates, skin_left, keys, pairs, reports) after the step that ended at t: the
+    """(candidates, skin_left, keys, pairs, reports) at t, dt after the last look: the
     candidates searched for again once the skin is used up, then tracked."""
     skin_left -= 2.0 * fastest(vel) * dt
     if skin_left < 0.0:
@@ -177,28 +179,31 @@ class Encounters:
     """Every pair's approaches in a world of n vessels, stepped with it."""
 
     def __init__(self, n: int, encounter_m: float, near_miss_m: float, collision_m: float,
-                 swing_m: float):
+                 swing_m: float, interval_s: float):
+        self.interval_s = interval_s
+        self.last_t = self.next_t = 0.0
         self.ranges = np.array([encounter_m, near_miss_m, collision_m, swing_m,
                                 WATCH_FACTOR * encounter_m])
         self.keys = np.zeros(0, dtype=np.int64)
         self.candidates = np.zeros(0, dtype=np.int64)
         self.skin_left_m = 0.0  # how much nearer any two vessels may have come since the search
-        self.pairs = np.zeros((len(Pair), 0))
+        self.pairs = np.zeros((0, len(Pair)))
         self.closest = np.full(n, np.inf)  # m, each vessel's least range to any within watch
         self.counts = np.zeros((len(EVENT_KINDS), n), dtype=np.int64)
 
-    def step(self, t: float, dt: float, eta: np.ndarray, world_vel: np.ndarray
-             ) -> list[Encounter]:
-        """The closest approaches that ended in the step that ended at t."""
-        if self.closest.size < 2:
+    def step(self, t: float, eta: np.ndarray, world_vel: np.ndarray) -> list[Encounter]:
+        """After the world's step to t: the closest approaches that have ended, every
+        interval_s (between looks, each pair's closest point is its relative motion's)."""
+        if t < self.next_t or self.closest.size < 2:
             return []
+        dt, self.last_t, self.next_t = t - self.last_t, t, t + self.interval_s - 1e-9
         self.candidates, self.skin_left_m, self.keys, self.pairs, reports = _step(
             t, dt, eta, world_vel, self.candidates, self.skin_left_m, self.keys, self.pairs,
             self.ranges, self.closest)
-        if not reports.shape[1]:
+        if not reports.shape[0]:
             return []
         out = []
-        for row in reports.T.tolist():
+        for row in reports.tolist():
             a, b, kind = int(row[Report.A]), int(row[Report.B]), int(row[Report.KIND])
             self.counts[kind, [a, b]] += 1
             out.append(Encounter(a, b, EVENT_KINDS[kind], row[Report.CPA], row[Report.T],

@@ -169,7 +169,7 @@ class Run:
                                o.station_tolerance_pct / 100.0, outage_ends(sc, self.vessels))
         e = sc.encounters
         self.encounters = Encounters(self.world.n, e.encounter_m, e.near_miss_m, e.collision_m,
-                                     e.swing_m)
+                                     e.swing_m, e.interval_s)
         self.sample_every = max(1, round(sc.outputs.track_interval_s / sc.dt))
         self.link_log = None
         if self.networked is not None:
@@ -222,7 +222,7 @@ class Run:
                              impact_speed_mps=c.impact_speed)
             self.metrics.contacts[[c.a, c.b]] += 1
         w = self.world
-        for e in self.encounters.step(t, self.sc.dt, w.eta, w.world_vel):
+        for e in self.encounters.step(t, w.eta, w.world_vel):
             self.events.emit(t, e.kind, self.ids[e.a], other=self.ids[e.b],
                              cpa_m=round(e.cpa_m, 3), cpa_t=round(e.t, 3),
                              x=round(e.mid_ne[0], 2), y=round(e.mid_ne[1], 2),

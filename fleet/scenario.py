@@ -309,6 +309,8 @@ class EncounterRanges(Strict):
                            "its range has risen this far above it (uFldCollisionDetect's "
                            "swing range; 0 there: a follower wobbling at a steady 10 m "
                            "reported at every wobble)")
+    interval_s: float = Field(0.1, gt=0, le=1.0, description="the pairs are looked at this "
+                              "often (between looks: the relative motion's closest point)")
 
     @model_validator(mode="after")
     def _nested(self) -> EncounterRanges:

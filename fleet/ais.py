@@ -30,6 +30,7 @@ from vessels.catalog import VesselType
 KNOT = 0.514444  # m/s
 CHANGING_COURSE_DEG_S = 1.0
 STATIC_INTERVAL_S = 360.0
+SHORTEST_INTERVAL_S = 2.0  # class A above 23 knots, or above 14 changing course
 FIRST_SPREAD_S = 2.0
 NO_COURSE_BELOW_KN = 0.2  # a vessel slower than this reports its course as not available
 SHIPNAME_CHARS = 20
@@ -66,8 +67,12 @@ class AisTransmitters:
         self.next_static = spread + 0.5 * FIRST_SPREAD_S
         self.messages = 0
         self._message_id = 0
+        self._next_look = 0.0  # no report can be due before this
+
 
     def step(self, t: float, eta: np.ndarray, world_vel: np.ndarray, r: np.ndarray) -> None:
+        if t < self._next_look:
+            return
         sog_kn = np.hypot(world_vel[:, 0], world_vel[:, 1]) / KNOT
         turning = np.abs(np.degrees(r)) > CHANGING_COURSE_DEG_S
         interval = np.where(self.class_b, class_b_interval_s(sog_kn),
@@ -83,6 +88,10 @@ class AisTransmitters:
         for i in np.flatnonzero(t >= self.next_static).tolist():
             self._static(i)
             self.next_static[i] = t + STATIC_INTERVAL_S
+        # the quickest rate of all is one report each SHORTEST_INTERVAL_S
+        self._next_look = min(float(np.maximum(self.first_position, self.last_position
+                                               + SHORTEST_INTERVAL_S).min()),
+                              float(self.next_static.min()))
 
     def _emit(self, data: dict, multi: bool = False) -> None:
         seq = None
@@ -140,19 +149,18 @@ class AisLog:
 
 class AisUdp:
     """fleet serve: each sentence a UDP datagram to address (NMEA over UDP, CR LF ended); a
-    datagram the system refuses is counted and dropped."""
+    datagram the system refuses (its buffer full) is dropped, as a radio would drop it."""
 
     def __init__(self, address: tuple[str, int]):
         self.address = address
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._socket.setblocking(False)
-        self.dropped = 0
 
     def send(self, sentence: str) -> None:
         try:
             self._socket.sendto(sentence.encode("ascii") + b"\r\n", self.address)
         except OSError:
-            self.dropped += 1
+            pass
 
     def close(self) -> None:
         self._socket.close()

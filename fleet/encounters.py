@@ -41,7 +41,7 @@ SKIN_M = 20.0  # candidates are searched for this far beyond the watch range
 class Pair(Fields):
     """A tracked pair, a row per pair (the rows sorted by pair key, i * n + j)."""
 
-    RANGE = "m", "the range at the last step"
+    RANGE = "m", "the range at the last look"
     CLOSING = "0/1", "the range is falling (past the swing range)"
     LEAST = "m", "the least range of the current approach"
     MOST = "m", "the greatest range since the pair last closed"
@@ -71,7 +71,8 @@ PAIR_FIELDS, REPORT_FIELDS = len(Pair), len(Report)
 def cpa_tcpa(dn, de, vn, ve):
     """(CPA, TCPA) of a pair at relative position (dn, de) (m) and relative velocity
     (vn, ve) (m/s), both of the second from the first: the least range ahead at constant
-    velocities and when (0 if they are already opening or not moving apart at all)."""
+    velocities and when (0 if they are already opening or not moving relative to each
+    other)."""
     closing_rate = dn * vn + de * ve
     speed2 = vn * vn + ve * ve
     if closing_rate >= 0.0 or speed2 == 0.0:
@@ -101,9 +102,8 @@ def _report(r, i, j, row, eta, near_miss, collision):
 @njit(cache=True)
 def _track(t, dt, eta, vel, candidates, keys_before, pairs_before, ranges, closest):
     """One look, dt after the last, at every candidate pair within watch: (keys, pairs,
-    reports). ranges:
-    (encounter, near miss, collision, swing, watch), m; closest: each vessel's least range
-    so far, lowered in place."""
+    reports). ranges: (encounter, near miss, collision, swing, watch), m; closest: each
+    vessel's least range so far, lowered in place."""
     n = eta.shape[0]
     encounter, near_miss, collision, swing = ranges[0], ranges[1], ranges[2], ranges[3]
     keys = np.empty(candidates.size, dtype=np.int64)

@@ -121,11 +121,13 @@ test: lint firmware-test fuzz test-deps $(SIGNALK)
 thesis: $(RUNTIME)
 	$(BIN)/fleet thesis
 
-# docs/tables.md from the tables' declarations (a test checks it is current).
+# The generated docs: docs/tables.md from the tables' declarations, the step in
+# docs/architecture.md from the pipeline, the manoeuvre and COLREGs tables (tests check them).
 docs: $(STAMP)
-	$(BIN)/python -m fleet.tables_doc > docs/tables.md
-	$(BIN)/python -m fleet.manoeuvre docs/vessels.md
-	$(BIN)/python -m fleet.imazu docs/traffic.md
+	$(BIN)/python -m fleet.outputs.tables_doc > docs/tables.md
+	$(BIN)/python -m fleet.outputs.pipeline_doc docs/architecture.md
+	$(BIN)/python -m fleet.apps.manoeuvre docs/vessels.md
+	$(BIN)/python -m fleet.apps.imazu docs/traffic.md
 
 # The traffic's nets from their committed node, edge and type files (lon/lat; UTM metres in the
 # net). netconvert comes with eclipse-sumo, needed only here: runs read the committed .net.xml.

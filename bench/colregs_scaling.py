@@ -53,14 +53,12 @@ def avoidance_starts(run) -> Callable[[], int]:
     """How many times a helm of the run has begun to give way, so far (its avoidance events
     counted as the run logs them)."""
     starts = 0
-    log = run._log_avoidance
 
-    def count(events):
+    def count(t, kind, vessel, fields):
         nonlocal starts
-        starts += sum(e.state == "start" for e in events)
-        log(events)
+        starts += kind == "avoidance" and fields["state"] == "start"
 
-    run._log_avoidance = count
+    run.events.watch(count)
     return lambda: starts
 
 
@@ -75,8 +73,8 @@ def timed(run, seconds: float) -> tuple[dict, float]:
 
 
 def measure(ships: int, ours: int, seconds: float, side_m: float) -> dict:
-    from fleet.run import Run
-    from fleet.scenario import Scenario
+    from fleet.apps.run import Run
+    from fleet.config.scenario import Scenario
 
     start = time.perf_counter()
     Run(Scenario.model_validate(scenario(3, 2, 0.2, 500.0)), None).execute(0.2)

@@ -1,4 +1,4 @@
-"""Encounter detection's cost against the fleet's size (fleet.encounters).
+"""Encounter detection's cost against the fleet's size (fleet.traffic.encounters).
 
     python bench/encounter_scaling.py [--vessels 100,1000,10000] [--steps 500]
 
@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from fleet.encounters import Encounters
+from fleet.traffic.encounters import Encounters
 
 DT = 0.02
 SPACING_M = 100.0

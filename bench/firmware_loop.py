@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from fleet.firmware import FirmwareProcess, imu_line
+from fleet.networked.firmware import FirmwareProcess, imu_line
 from vessels.calibration import calibrate
 from vessels.imu import Imu, ImuSettings, at_rest, imu_read
 from vessels.sensors import FIX_OK, SensorSettings, fix_sentences

@@ -26,8 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from serve_scaling import WARMUP_S, cpu_s, scenario
 from serving import Served, free_tcp_base
 
-from fleet.run import Run
-from fleet.scenario import parse_scenario
+from fleet.apps.run import Run
+from fleet.config.scenario import parse_scenario
 
 
 def marine(n: int, gateway_port: int, port: int) -> str:

@@ -39,8 +39,8 @@ def scenario_text(pairs: int, steps: int) -> str:
 
 
 def measure(pairs: int, steps: int) -> dict:
-    from fleet.run import Run
-    from fleet.scenario import parse_scenario
+    from fleet.apps.run import Run
+    from fleet.config.scenario import parse_scenario
 
     start = time.perf_counter()
     Run(parse_scenario(scenario_text(1, 10)), None).execute(0.2)  # load the kernels

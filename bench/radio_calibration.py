@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from links.radio import LinkParams, RadioLinks, link_generators
+from links.radio import RANGE_BIN_M, LinkParams, RadioLinks, link_generators, range_bin_label
 
 SPEED = 5.35
 REPLY_BYTES = 60  # Longitude/Latitude/Speed/HeadingAngle/HeadingAngleIMU
@@ -60,10 +60,9 @@ def run(laps: int, seed: int, command_bytes: int = 36, params: LinkParams | None
         ok = cmd.delivered & ans.delivered
         rtt[ok, j] = (cmd.latency_s + ans.latency_s)[ok] * 1000
     loss_lap = lost.mean(axis=1) * 100
-    bins = np.arange(0, 150, 10)
-    which = np.digitize(dist, bins) - 1
-    by_range = {f"{bins[b]}-{bins[b] + 10}": round(float(lost[:, which == b].mean() * 100), 2)
-                for b in range(len(bins)) if (which == b).any()}
+    which = (dist // RANGE_BIN_M).astype(int)
+    by_range = {range_bin_label(b): round(float(lost[:, which == b].mean() * 100), 2)
+                for b in range(which.max() + 1) if (which == b).any()}
     runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], lost.ravel(), [0]]))))[::2]
     return {
         "laps": laps, "packets_per_lap": per_lap,

@@ -63,8 +63,9 @@ def scenario(ours: int, seconds: float, scale: float, seed: int = 1) -> dict:
 
 
 def measure(ours: int, seconds: float, scale: float) -> dict:
-    from fleet.run import Run
-    from fleet.scenario import Scenario
+    from fleet.apps.run import Run
+    from fleet.config.scenario import Scenario
+    from fleet.loop import Callback
 
     start = time.perf_counter()
     Run(Scenario.model_validate({**scenario(2, 0.2, 1.0), "traffic": None}), None).execute(0.2)
@@ -75,13 +76,7 @@ def measure(ours: int, seconds: float, scale: float) -> dict:
     warmup = time.perf_counter() - start
     run.ais_sinks.append(lambda sentence: None)  # encoded, as for ais.nmea, and dropped
     under_way = []
-    advance = run._advance_traffic
-
-    def counted(traffic):
-        advance(traffic)
-        under_way.append(len(traffic.slot_of))
-
-    run._advance_traffic = counted
+    run.loop.add_after("traffic", Callback(lambda t: under_way.append(len(run.traffic.slot_of))))
     avoiding = avoidance_starts(run)
     m, wall = timed(run, sc.duration)
     per = m["vessels"].values()

@@ -54,8 +54,8 @@ def scenario_text(n: int, steps: int, sea: bool = False) -> str:
 
 
 def measure(n: int, steps: int, sea: bool) -> dict:
-    from fleet.run import Run
-    from fleet.scenario import parse_scenario
+    from fleet.apps.run import Run
+    from fleet.config.scenario import parse_scenario
 
     # Load (or compile) the compiled kernels once, outside the timing: a one-off per process.
     start = time.perf_counter()

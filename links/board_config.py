@@ -7,6 +7,14 @@ MAX_DATAGRAM = 24  # bytes: UDP_TX_PACKET_MAX_SIZE of the Arduino WiFi and Ether
 MAX_REPLY = 64  # bytes: the longest answer, a Rescuerunner's data line, is 46
 RR_UDP_PORT = 2390  # the Rescuerunner's Wi-Fi shield
 EB_UDP_PORT = 2391  # the ego boat's Ethernet shield
+# The boats' network, 192.168.0.x: the controller host .10, the ego boat .100, the
+# Rescuerunner .101; a simulated fleet's board k at 192.168.(k // 100).(101 + k % 100).
+NET_OCTET_A = 192
+NET_OCTET_B = 168
+CONTROLLER_HOST = 10
+EB_HOST = 100
+RR_HOST = 101
+BOARDS_PER_SUBNET = 100
 STEERING_LIMIT_DEG = 30  # the handlebar's mechanical stop
 CRANK_MS = 4000  # RR_start(): the starter runs for four seconds
 FAILSAFE_MS = 1500  # no setNav for this long in automatic: idle, centre

@@ -42,7 +42,7 @@ RSSI_PER_DB = 1.9  # SiK-style RSSI byte, QGC's inverse: dBm = rssi / 1.9 - 127
 
 
 class BoatLink(Protocol):
-    """The controller's handle on one boat (fleet.controller)."""
+    """The controller's handle on one boat (fleet.networked.controller)."""
 
     def command(self, op: Op) -> Outcome: ...
     def steer(self, kind: str, sticks: tuple[float, float] = (0.0, 0.0)) -> None: ...
@@ -132,7 +132,7 @@ class Bridge(NavigatedVehicle):
         if mode == Mode.MANUAL:
             ops = [op for op, flag in ((Op.RR_RELAY_MAN, "A"), (Op.RR_AUT2MAN, "S"))
                    if flag in status or not status]
-        else:  # the pulley before the initialisation (fleet.controller.AUTO_STARTUP: why)
+        else:  # the pulley before the initialisation (fleet.networked.controller.AUTO_STARTUP: why)
             ops = [op for op, flag in ((Op.RR_MAN2AUT, "S"), (Op.RR_INIT, "I"),
                                        (Op.RR_RELAY_AUT, "A")) if flag not in status]
         return AllOf([self.link.command(op) for op in ops])

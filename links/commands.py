@@ -1,6 +1,6 @@
 """What a controller host is asked to do for a boat, with no MAVLink in it: the result of a
 command, and what the host sends a boat each control period. links.mavlink and links.bridge
-speak in these; fleet.controller (the batch path) needs them without loading pymavlink.
+speak in these; fleet.networked.controller (the batch path) needs them without loading pymavlink.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Distances between geodetic points on a plane tangent at the first: what links needs for
 harbour-sized geometry (fences, rally points, mission conditions). links is the bottom layer
-and cannot use fleet.geo, the world's own origin and frame."""
+and cannot use fleet.sim.geo, the world's own origin and frame."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ from one connection (a UDP peer, a TCP client), `tick(t)` emits what is due, and
 goes out through `send(bytes, conn)`: answers to the connection the request came on, the rest
 to all of the vessel's connections. What the vehicle is and does comes from a `Vehicle`
 (links.vehicle: modes, and missions run by links.mission, fences by links.fence;
-fleet.vehicles: a vessel on the world's autopilot; links.bridge: a Rescuerunner driven over
+fleet.apps.vehicles: a vessel on the world's autopilot; links.bridge: a Rescuerunner driven over
 the Arduino link).
 """
 

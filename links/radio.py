@@ -54,34 +54,44 @@ class LinkParams(BaseModel):
     """One link's radio; defaults are the calibration of notes/link-model.md."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-    model: Literal["wifi", "disc", "fixed"] = "wifi"
+    model: Literal["wifi", "disc", "fixed"] = Field(
+        "wifi", description="wifi: two-ray over sea water, fading and 802.11 retries; disc: every "
+        "datagram within range_m; fixed: drop_pct and latency_ms")
     # wifi
     frequency_hz: float = Field(2.437e9, gt=0, description="channel 6")
-    tx_power_dbm: float = 16.0
-    tx_gain_dbi: float = 2.0
-    rx_gain_dbi: float = 0.0
-    antenna_height_a_m: float = Field(1.0, gt=0)
-    antenna_height_b_m: float = Field(1.0, gt=0)
+    tx_power_dbm: float = Field(16.0, description="wifi: transmit power")
+    tx_gain_dbi: float = Field(2.0, description="wifi: transmit antenna gain")
+    rx_gain_dbi: float = Field(0.0, description="wifi: receive antenna gain")
+    antenna_height_a_m: float = Field(
+        1.0, gt=0, description="wifi: one end's antenna above the sea")
+    antenna_height_b_m: float = Field(1.0, gt=0, description="wifi: the other end's")
     wave_height_sigma_m: float = Field(0.0, ge=0, description="surface roughness, std dev")
     excess_loss_db: float = Field(
         21.8, description="antenna efficiency, hull and rider blockage, interference")
-    noise_figure_db: float = 7.0
-    bandwidth_hz: float = Field(20e6, gt=0)
-    shadowing_sigma_db: float = Field(1.0, ge=0)
-    shadowing_tau_s: float = Field(2.0, gt=0)
-    rician_k_db: float = 15.0
-    blockage_fraction: float = Field(0.04, ge=0, lt=1)
-    blockage_mean_s: float = Field(1.5, gt=0)
-    blockage_loss_db: float = Field(3.0, ge=0)
-    per_model: Literal["erp_ofdm_6mbps", "dsss_1mbps"] = "erp_ofdm_6mbps"
+    noise_figure_db: float = Field(7.0, description="wifi: the receiver's noise figure")
+    bandwidth_hz: float = Field(
+        20e6, gt=0, description="wifi: the channel's width (its thermal noise)")
+    shadowing_sigma_db: float = Field(1.0, ge=0, description="wifi: slow fading, 1 sigma")
+    shadowing_tau_s: float = Field(2.0, gt=0, description="wifi: its correlation time")
+    rician_k_db: float = Field(15.0, description="wifi: fast fading's Rician K factor")
+    blockage_fraction: float = Field(
+        0.04, ge=0, lt=1, description="wifi: share of the time the line of sight is blocked (a "
+        "wave, the rider)")
+    blockage_mean_s: float = Field(1.5, gt=0, description="wifi: a blockage's mean length")
+    blockage_loss_db: float = Field(3.0, ge=0, description="wifi: extra loss while blocked")
+    per_model: Literal["erp_ofdm_6mbps", "dsss_1mbps"] = Field(
+        "erp_ofdm_6mbps", description="wifi: packet errors of 802.11g ERP-OFDM at 6 Mb/s or "
+        "802.11b DSSS at 1 Mb/s")
     attempts: int = Field(7, ge=1, le=16, description="unicast attempts in all (ns-3: 7)")
     host_delay_ms: float = Field(2.365, ge=0, description="one-way host time, fixed part")
     host_jitter_mean_ms: float = Field(0.35, ge=0, description="one-way, Gamma(k=2) mean")
     # disc
-    range_m: float = Field(100.0, gt=0)
+    range_m: float = Field(
+        100.0, gt=0, description="disc: every datagram within this range is delivered")
     # disc and fixed
-    drop_pct: float = Field(0.0, ge=0, le=100)
-    latency_ms: float = Field(5.0, ge=0)
+    drop_pct: float = Field(
+        0.0, ge=0, le=100, description="disc and fixed: this share of the datagrams is lost")
+    latency_ms: float = Field(5.0, ge=0, description="disc and fixed: one-way latency")
     # any model
     outages_s: list[tuple[float, float]] = Field(
         [], description="[start, end] windows of simulated time in which nothing gets through")
@@ -168,6 +178,17 @@ def frame_time_us(size_bytes):
 
 def coherence_time_s(speed_mps, frequency_hz=2.437e9):
     return _elementwise(coherence_s, speed_mps, frequency_hz)
+
+
+# Loss against range is counted in bins of RANGE_BIN_M (metrics' loss_pct_by_range, the links
+# plot, the calibration bench), RANGE_BINS of them to start with (a longer range adds bins).
+RANGE_BIN_M = 10
+RANGE_BINS = 32
+
+
+def range_bin_label(b: int) -> str:
+    """Bin b's name in loss_pct_by_range: its range in metres, "40-50"."""
+    return f"{b * RANGE_BIN_M}-{(b + 1) * RANGE_BIN_M}"
 
 
 # Draws: a datagram takes a normal (shadowing) and three uniforms (blockage, host jitter x2),

@@ -1,7 +1,7 @@
 """What a MAVLink vehicle does with modes, a mission, a go-to point, a speed, parameters and a
 lost GCS, whatever steers it: the part that links.bridge.Bridge (a Rescuerunner behind the
-Arduino link) and fleet.vehicles.DirectVehicle (a vessel on the world's autopilot) share.
-The autopilot itself is behind a Navigator (fleet.vehicles.RowNavigator implements it).
+Arduino link) and fleet.apps.vehicles.DirectVehicle (a vessel on the world's autopilot) share.
+The autopilot itself is behind a Navigator (fleet.apps.vehicles.RowNavigator implements it).
 
 Holding still, for a water jet: its idle thrust drives it at about 2 m/s, so it cannot stop
 with its engine running. HOLD (and GUIDED before it has a point) circles where the mode was
@@ -74,7 +74,7 @@ class NavigatedVehicle:
         self.simple_heading = 0.0  # rad: SIMPLE's "forward", the heading when it came
         self.path: list[tuple[float, float]] = []  # SMART_RTL's way back, oldest first
         self.path_t = -math.inf
-        # Told of what a run's events.jsonl records (kind, fields): fleet.serve sets it.
+        # Told of what a run's events.jsonl records (kind, fields): fleet.apps.serve sets it.
         self.on_event: Callable[..., None] = lambda kind, **fields: None
 
     def _enter(self, mode: Mode) -> Outcome:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from conftest import ROOT, digest
 
-from fleet.scenario import dump_scenario, load_scenario
+from fleet.config.scenario import dump_scenario, load_scenario
 
 OUTPUTS = ("tracks.parquet", "events.jsonl", "metrics.json", "links.parquet", "can.log")
 SWITCHES = ("NUMBA_DISABLE_JIT", "NUMBA_BOUNDSCHECK", "FLEET_NUMBA_NRT")
@@ -26,7 +26,7 @@ def without_plots(shipped: str, folder: Path) -> Path:
 def run_in_process(scenario: Path, out: Path, duration: float, **env: str) -> None:
     """`fleet run` of scenario into out, with exactly the switches given in env."""
     environ = {k: v for k, v in os.environ.items() if k not in SWITCHES} | env
-    done = subprocess.run([sys.executable, "-m", "fleet.cli", "run", str(scenario), "--out",
+    done = subprocess.run([sys.executable, "-m", "fleet", "run", str(scenario), "--out",
                            str(out), "--duration", str(duration), "--quiet"],
                           cwd=ROOT, env=environ, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-2000:]

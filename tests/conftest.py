@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from fleet.firmware import AVR_IMAGES, SIMAVR_BRIDGE, SITL
-from fleet.run import Run, run_scenario
-from fleet.scenario import Scenario, parse_scenario
+from fleet.apps.run import Run, run_scenario
+from fleet.config.scenario import Scenario, parse_scenario
+from fleet.networked.firmware import AVR_IMAGES, SIMAVR_BRIDGE, SITL
 
 ROOT = Path(__file__).resolve().parent.parent
 

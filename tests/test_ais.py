@@ -15,9 +15,9 @@ import pytest
 from conftest import completed, scenario
 from serving import Served
 
-from fleet.ais import class_a_interval_s, class_b_interval_s
-from fleet.geo import Origin
-from fleet.run import run_scenario
+from fleet.apps.run import run_scenario
+from fleet.sim.geo import Origin
+from fleet.traffic.ais import class_a_interval_s, class_b_interval_s
 
 KNOT = 0.514444
 # An ego boat at 8 knots that turns through 90 degrees at 200 m, a Rescuerunner at 19 knots
@@ -107,7 +107,7 @@ def test_an_mmsi_given_twice_is_a_scenario_error(tmp_path):
     text = FLEET.replace("{id: rr2, type: rescuerunner,",
                          "{id: rr2, type: rescuerunner, mmsi: 265123456,")
     bad.write_text(text)
-    out = subprocess.run([sys.executable, "-m", "fleet.cli", "validate", str(bad)],
+    out = subprocess.run([sys.executable, "-m", "fleet", "validate", str(bad)],
                          capture_output=True, text=True, timeout=60)
     line = 1 + next(k for k, s in enumerate(text.splitlines()) if "rr2" in s)
     assert out.returncode == 2 and "Traceback" not in out.stderr

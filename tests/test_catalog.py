@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fleet.world import actuation
+from fleet.sim.world import actuation
 from vessels.catalog import CATALOG, KNOT, RESCUERUNNER
 from vessels.hull import hull_table, nu_dot
 from vessels.waterjet import Actuation, Propulsion, propulsion_step

@@ -11,7 +11,7 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import ROOT, scenario
 
-from fleet.run import Run
+from fleet.apps.run import Run
 
 TRACK_COLUMNS = {"t", "vessel", "x", "y", "psi", "u", "v", "r", "lat", "lon", "throttle",
                  "steering", "active_waypoint"}
@@ -20,7 +20,7 @@ METRICS = {"waypoints_total", "waypoints_reached", "waypoints_missed", "max_cros
 
 
 def fleet(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "fleet.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "fleet", *args], capture_output=True,
                           text=True, timeout=timeout, cwd=ROOT)
 
 
@@ -196,7 +196,7 @@ def test_serve_sends_to_a_gcs_named_localhost_from_the_udp_ports_asked_for(tmp_p
         sock.bind(("127.0.0.1", gcs))
         sock.settimeout(0.5)
         proc = subprocess.Popen(
-            [sys.executable, "-m", "fleet.cli", "serve", "scenarios/serve.yaml", "--gcs",
+            [sys.executable, "-m", "fleet", "serve", "scenarios/serve.yaml", "--gcs",
              f"localhost:{gcs}", "--no-tcp", "--udp-base-port", str(udp_base), "--duration",
              "3", "--out", str(tmp_path / "run")], cwd=ROOT, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True)
@@ -223,7 +223,7 @@ def test_the_first_run_says_it_is_compiling_and_later_runs_do_not(tmp_path):
     import os
 
     empty_cache = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")}
-    proc = subprocess.Popen([sys.executable, "-m", "fleet.cli", "run", "scenarios/convoy.yaml",
+    proc = subprocess.Popen([sys.executable, "-m", "fleet", "run", "scenarios/convoy.yaml",
                              "--out", str(tmp_path / "first"), "--quiet"], cwd=ROOT,
                             env=empty_cache, stderr=subprocess.PIPE, text=True)
     try:

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from conftest import completed, scenario, twice
 
-from fleet.imazu import CASES, DOC_BEGIN, DOC_END, MEETING_S, case_scenario, markdown
-from fleet.run import Run
-from fleet.tables_doc import splice
+from fleet.apps.imazu import CASES, DOC_BEGIN, DOC_END, MEETING_S, case_scenario, markdown
+from fleet.apps.run import Run
+from fleet.outputs.tables_doc import splice
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "traffic.md"
 NEAR_MISS_M = 6.0
@@ -24,7 +24,7 @@ NEAR_MISS_M = 6.0
 @pytest.fixture(scope="module")
 def imazu(tmp_path_factory):
     out = tmp_path_factory.mktemp("colregs")
-    done = subprocess.run([sys.executable, "-m", "fleet.cli", "colregs", "--out", str(out)],
+    done = subprocess.run([sys.executable, "-m", "fleet", "colregs", "--out", str(out)],
                           capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr
     assert "colregs.md" in done.stdout
@@ -73,7 +73,7 @@ def test_docs_show_the_table_the_command_makes(imazu):
     doc = DOCS.read_text()
     assert DOC_BEGIN in doc and DOC_END in doc
     assert splice(doc, markdown(results, "rescuerunner"), DOC_BEGIN, DOC_END) == doc, \
-        "docs/traffic.md is stale: python -m fleet.imazu docs/traffic.md (make docs)"
+        "docs/traffic.md is stale: python -m fleet.apps.imazu docs/traffic.md (make docs)"
 
 
 def _tracks(folder: Path) -> dict[str, np.ndarray]:
@@ -239,7 +239,7 @@ def test_the_helm_sees_only_what_ais_reported(tmp_path):
     text = _crossing("[[300, 0]]", target_route="[[0, 200], [-150, 0]]", avoid=True)
     run = Run(scenario(text), tmp_path)
     seen = []
-    [(helm, _)] = run.helms
+    [(helm, _)] = run.loop.stage("helm").helms
     step = helm.step
 
     def spy(t, eta, world_vel, external, picture):  # the helm decides once a second
@@ -285,7 +285,7 @@ def test_bad_avoidance_settings_are_scenario_errors(tmp_path):
             "     autopilot: {avoidance: {enabled: true, speed_shares: [1.5]}}}\n")
     bad = tmp_path / "bad.yaml"
     bad.write_text(text)
-    out = subprocess.run([sys.executable, "-m", "fleet.cli", "validate", str(bad)],
+    out = subprocess.run([sys.executable, "-m", "fleet", "validate", str(bad)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert f"{bad}:6:" in out.stderr, out.stderr
@@ -296,14 +296,14 @@ def test_a_late_s_past_early_s_is_a_scenario_error(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: bad\nduration: 10\nvessels:\n  - {id: eb, type: egoboat}\n"
                    "colregs:\n  early_s: 10\n  late_s: 20\n")
-    out = subprocess.run([sys.executable, "-m", "fleet.cli", "validate", str(bad)],
+    out = subprocess.run([sys.executable, "-m", "fleet", "validate", str(bad)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "late_s (20.0) must be less than early_s" in out.stderr
     assert f"{bad}:6:" in out.stderr, out.stderr
 
 
 def test_the_situations_follow_the_sectors_of_rules_13_to_15():
-    from fleet.colregs import Situation, classify
+    from fleet.traffic.helm import Situation, classify
 
     own = np.zeros(2)
 

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from conftest import ROOT, needs_firmware
 
-from fleet.environment import build_sea
-from fleet.firmware import FirmwareProcess
-from fleet.scenario import Environment, Waves, Wind
-from fleet.world import World
+from fleet.config.scenario import Environment, Waves, Wind
+from fleet.networked.firmware import FirmwareProcess
+from fleet.sim.environment import build_sea
+from fleet.sim.world import World
 from vessels.calibration import calibrate, mag_fit_thesis, true_constants
 from vessels.catalog import CATALOG
 from vessels.compass import Calibration, CompassState, compass_tables, compass_update

@@ -3,8 +3,8 @@
 from compiled_runs import assert_same_outputs, run_in_process
 from conftest import ROOT, completed, digest, twice
 
-from fleet.run import run_scenario
-from fleet.scenario import load_scenario
+from fleet.apps.run import run_scenario
+from fleet.config.scenario import load_scenario
 from links.compiled import PARALLEL_MIN_VESSELS
 
 

@@ -13,9 +13,10 @@ from conftest import completed, scenario
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from fleet.encounters import cpa_tcpa
-from fleet.grid import near_pairs
-from fleet.run import Run
+from fleet.apps.run import Run
+from fleet.loop import Callback
+from fleet.sim.grid import near_pairs
+from fleet.traffic.encounters import cpa_tcpa
 
 # Three pairs meeting head-on, 100 m apart: 4 m abeam (a near miss), 12 m (an encounter) and
 # 40 m (nothing); then a follower 10 m behind its leader, wobbling at a steady distance.
@@ -48,14 +49,12 @@ def test_head_on_passes_are_reported_at_their_closest_points_as_every_pair_shows
     w = run.world
     pairs = list(itertools.combinations(range(w.n), 2))
     least = {p: math.inf for p in pairs}  # every pair, every step: the reference
-    metrics_update = run.metrics.update
 
-    def update(*args):
-        metrics_update(*args)
+    def look(t):
         for i, j in pairs:
             least[i, j] = min(least[i, j], math.hypot(*(w.eta[i, :2] - w.eta[j, :2])))
 
-    run.metrics.update = update
+    run.loop.add_after("plant", Callback(look))
     m = completed(run.execute(run.sc.duration)).metrics["vessels"]
     events = [e for e in map(json.loads, (tmp_path / "events.jsonl").read_text().splitlines())
               if e["type"] in ("encounter", "near_miss", "collision")]
@@ -85,7 +84,7 @@ def test_bad_ranges_are_a_scenario_error(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(PASSING + "encounters: {encounter_m: 20, near_miss_m: 2, collision_m: 3}\n")
     line = len(PASSING.splitlines()) + 1
-    out = subprocess.run([sys.executable, "-m", "fleet.cli", "validate", str(bad)],
+    out = subprocess.run([sys.executable, "-m", "fleet", "validate", str(bad)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert f"{bad}:{line}: encounters:" in out.stderr

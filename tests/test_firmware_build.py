@@ -7,7 +7,7 @@ import subprocess
 import pytest
 from conftest import needs_firmware
 
-from fleet.firmware import AVR_IMAGES
+from fleet.networked.firmware import AVR_IMAGES
 
 FLASH_BUDGET_BYTES = 64 * 1024
 SRAM_BUDGET_BYTES = 4 * 1024

@@ -13,7 +13,7 @@ import pytest
 from conftest import ROOT, needs_firmware
 from handlebar import Handlebar
 
-from fleet.firmware import FirmwareProcess
+from fleet.networked.firmware import FirmwareProcess
 from links.arduino import MAX_DATAGRAM
 from vessels.imu import ImuSettings, at_rest
 from vessels.onboard import EgoBoatBoard, RescuerunnerBoard

@@ -9,9 +9,9 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import needs_firmware, scenario, twice
 
-from fleet.cli import main
-from fleet.firmware import SITL
-from fleet.run import run_scenario
+from fleet.apps.cli import main
+from fleet.apps.run import run_scenario
+from fleet.networked.firmware import SITL
 
 FOLLOW = """
 name: firmware-follow

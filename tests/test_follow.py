@@ -5,7 +5,7 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import scenario
 
-from fleet.run import run_scenario
+from fleet.apps.run import run_scenario
 
 pytestmark = pytest.mark.boundscheck  # also run with NUMBA_BOUNDSCHECK=1
 

@@ -1,11 +1,11 @@
-"""The geodetic edges of the NED frame (fleet.geo) against WGS84's own radii."""
+"""The geodetic edges of the NED frame (fleet.sim.geo) against WGS84's own radii."""
 
 import math
 
 import numpy as np
 import pytest
 
-from fleet.geo import WGS84_A, WGS84_E2, Origin
+from fleet.sim.geo import WGS84_A, WGS84_E2, Origin
 
 
 @pytest.mark.parametrize("lat0", [0.0, 57.7, -33.9, 80.0])
@@ -35,7 +35,7 @@ def test_round_trip_differs_only_by_the_drop_of_the_tangent_plane():
 
 def _converged_latitude(x, y, z):
     """The geodetic latitude of an Earth-centred point by fixed-point iteration to the last
-    bit (the reference for the closed form fleet.geo uses)."""
+    bit (the reference for the closed form fleet.sim.geo uses)."""
     p = math.hypot(x, y)
     lat = math.atan2(z, p * (1 - WGS84_E2))
     for _ in range(20):

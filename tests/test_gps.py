@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import needs_firmware
 
-from fleet.firmware import FirmwareBoard
+from fleet.networked.firmware import FirmwareBoard
 from vessels.imu import Imu, at_rest
 from vessels.onboard import BoardInt, RescuerunnerBoard
 from vessels.sensors import (

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from fleet.manoeuvre import DOC_BEGIN, DOC_END, markdown
-from fleet.tables_doc import splice
+from fleet.apps.manoeuvre import DOC_BEGIN, DOC_END, markdown
+from fleet.outputs.tables_doc import splice
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "vessels.md"
 
@@ -16,7 +16,7 @@ DOCS = Path(__file__).resolve().parent.parent / "docs" / "vessels.md"
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
     out = tmp_path_factory.mktemp("manoeuvre")
-    done = subprocess.run([sys.executable, "-m", "fleet.cli", "manoeuvre", "--out", str(out)],
+    done = subprocess.run([sys.executable, "-m", "fleet", "manoeuvre", "--out", str(out)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "manoeuvres.json" in done.stdout
@@ -37,7 +37,7 @@ def test_docs_show_the_tables_the_command_makes(results):
     doc = DOCS.read_text()
     assert DOC_BEGIN in doc and DOC_END in doc
     assert splice(doc, markdown(res), DOC_BEGIN, DOC_END) == doc, \
-        "docs/vessels.md is stale: python -m fleet.manoeuvre docs/vessels.md (make docs)"
+        "docs/vessels.md is stale: python -m fleet.apps.manoeuvre docs/vessels.md (make docs)"
 
 
 def test_turns_are_the_same_both_ways_and_consistent(results):
@@ -77,17 +77,17 @@ def test_acceleration_and_coast_down_are_ordered(results):
 
 
 def test_one_type_and_a_bad_type(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "fleet.cli", "manoeuvre", "--vessel",
+    done = subprocess.run([sys.executable, "-m", "fleet", "manoeuvre", "--vessel",
                            "rescuerunner", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert [r["vessel"] for r in json.loads((tmp_path / "manoeuvres.json").read_text())] == \
         ["rescuerunner"]
-    bad = subprocess.run([sys.executable, "-m", "fleet.cli", "manoeuvre", "--vessel", "yacht"],
+    bad = subprocess.run([sys.executable, "-m", "fleet", "manoeuvre", "--vessel", "yacht"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "invalid choice: 'yacht'" in bad.stderr
     a_file = tmp_path / "manoeuvres.json"  # a file where the folder should go
-    bad = subprocess.run([sys.executable, "-m", "fleet.cli", "manoeuvre", "--vessel",
+    bad = subprocess.run([sys.executable, "-m", "fleet", "manoeuvre", "--vessel",
                           "rescuerunner", "--out", str(a_file)],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2, bad.stderr

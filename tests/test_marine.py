@@ -21,8 +21,9 @@ from hypothesis import strategies as st
 from nmea2000 import NMEA2000Decoder
 from pynmeagps import NMEAReader
 
-from fleet.run import Run
-from fleet.scenario import parse_scenario
+from fleet.apps.run import Run
+from fleet.config.scenario import parse_scenario
+from fleet.loop import Callback
 from links import nmea2000 as n2k
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,7 +49,7 @@ def test_every_frame_a_run_logs_decodes_and_says_what_the_instruments_measure(tm
     out = tmp_path / "run"
     scenario = tmp_path / "convoy.yaml"
     scenario.write_text(convoy(""))
-    subprocess.run([sys.executable, "-m", "fleet.cli", "run", str(scenario), "--out", str(out),
+    subprocess.run([sys.executable, "-m", "fleet", "run", str(scenario), "--out", str(out),
                     "--quiet", "--can-log"], cwd=ROOT, check=True, timeout=600)
     frames = list(can.LogReader(str(out / "can.log")))
     messages = decoded(out / "can.log")
@@ -110,7 +111,7 @@ def test_the_same_seed_logs_the_same_bus(tmp_path):
     scenario = tmp_path / "convoy.yaml"
     scenario.write_text(convoy("nmea2000: {log: true}", duration=10))
     for k in "ab":
-        subprocess.run([sys.executable, "-m", "fleet.cli", "run", str(scenario), "--out",
+        subprocess.run([sys.executable, "-m", "fleet", "run", str(scenario), "--out",
                         str(tmp_path / k), "--quiet"], cwd=ROOT, check=True, timeout=600)
     assert (tmp_path / "a" / "can.log").read_bytes() == (tmp_path / "b" / "can.log").read_bytes()
 
@@ -160,7 +161,8 @@ def test_a_clash_an_iso_request_and_bad_frames_on_a_shared_bus(tmp_path):
         other.listen()
 
     run = Run(sc, tmp_path)
-    result = run.execute(sc.duration, between_steps=between)
+    run.loop.add_after("marine", Callback(between))
+    result = run.execute(sc.duration)
     other.listen()
     other.bus.shutdown()
     m = result.metrics["nmea2000"]
@@ -306,7 +308,7 @@ def test_a_process_on_the_udp_multicast_bus_hears_the_fleet(tmp_path):
     scenario = tmp_path / "convoy.yaml"
     scenario.write_text(convoy("", duration=8))
     with can.Bus(interface="udp_multicast", channel=group) as bus:
-        proc = subprocess.Popen([sys.executable, "-m", "fleet.cli", "run", str(scenario),
+        proc = subprocess.Popen([sys.executable, "-m", "fleet", "run", str(scenario),
                                  "--out", str(tmp_path / "run"), "--quiet", "--can-interface",
                                  "udp_multicast", "--can-channel", group], cwd=ROOT)
         try:
@@ -342,7 +344,7 @@ def test_a_marine_option_that_cannot_be_is_a_clear_error_and_no_folder(tmp_path,
     taken.listen()
     argv = [a.replace("PORT_IN_USE", str(taken.getsockname()[1])) for a in argv]
     out = tmp_path / "out"
-    done = subprocess.run([sys.executable, "-m", "fleet.cli", argv[0],
+    done = subprocess.run([sys.executable, "-m", "fleet", argv[0],
                            str(ROOT / "scenarios" / "convoy.yaml"), *argv[1:], "--duration", "1",
                            "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
                           timeout=300)
@@ -353,7 +355,7 @@ def test_a_marine_option_that_cannot_be_is_a_clear_error_and_no_folder(tmp_path,
 
 
 def test_a_scenario_s_marine_sections_are_checked(tmp_path):
-    from fleet.scenario import ScenarioError
+    from fleet.config.scenario import ScenarioError
 
     with pytest.raises(ScenarioError) as err:
         parse_scenario(convoy("nmea2000: {interface: can9, first_address: 300}\n"

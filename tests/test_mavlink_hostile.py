@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from serving import mavutil
 
-from fleet.scenario import parse_scenario
-from fleet.serve import Server
+from fleet.apps.serve import Server
+from fleet.config.scenario import parse_scenario
 
 M = mavutil.mavlink
 SCENARIO = """

@@ -16,7 +16,7 @@ from links.mission import MAX_JUMPS, MAX_ROUTE, Item, MissionRun
 
 class Helm:
     """Where the vessel is steered; a route's waypoints are passed one a step, as the
-    navigator reports them (fleet.vehicles.RowNavigator.take_reached)."""
+    navigator reports them (fleet.apps.vehicles.RowNavigator.take_reached)."""
 
     def __init__(self):
         self.home = (57.0, 11.0)

@@ -10,8 +10,8 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import ROOT, scenario
 
-from fleet.run import run_scenario
-from fleet.scenario import load_scenario
+from fleet.apps.run import run_scenario
+from fleet.config.scenario import load_scenario
 from links.network import MAX_PAYLOAD, Node, SimNetwork, UdpNetwork
 from links.radio import LinkParams, RadioLinks, link_generators
 
@@ -186,9 +186,10 @@ def test_a_datagram_too_long_for_the_queue_arrives_cut_and_counted_on_its_link()
 
 def test_a_networked_batch_run_loads_no_mavlink():
     """fleet run of a networked scenario needs neither pymavlink nor MAVSDK."""
-    code = ("import sys; from fleet.run import run_scenario; from fleet.scenario import "
-            "load_scenario; r = run_scenario(load_scenario('scenarios/loss_study.yaml'), None, "
-            "duration=2.0); assert r.status == 'completed', r.error; "
+    code = ("import sys; from fleet.apps.run import run_scenario; "
+            "from fleet.config.scenario import load_scenario; "
+            "r = run_scenario(load_scenario('scenarios/loss_study.yaml'), None, duration=2.0); "
+            "assert r.status == 'completed', r.error; "
             "print(sorted(m for m in sys.modules if 'mav' in m))")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                           text=True, timeout=300)
@@ -229,7 +230,7 @@ def test_udp_network_carries_the_protocol_over_real_sockets():
 
 
 def test_two_point_sweep_on_a_local_cluster(tmp_path):
-    from fleet.sweep import parse_set, run_sweep
+    from fleet.apps.sweep import parse_set, run_sweep
 
     path = tmp_path / "s.yaml"
     path.write_text(FOLLOW.format(seed=3, loss=0, outages=[]).replace("duration: 120",
@@ -285,7 +286,7 @@ def test_manual_mode_leaves_the_boat_to_its_rider(tmp_path):
 
 def test_link_records_stream_to_parquet_in_row_groups(tmp_path, monkeypatch):
     """A long networked run writes its link log as it goes, keeping nothing in memory."""
-    from fleet.record import LinkRecorder
+    from fleet.outputs.record import LinkRecorder
 
     monkeypatch.setattr(LinkRecorder, "CHUNK", 4)
     rec = LinkRecorder(tmp_path / "links.parquet", ["rr"])

@@ -10,7 +10,9 @@ from conftest import ROOT, completed, scenario
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from fleet.plots import (
+from fleet.apps.run import run_scenario
+from fleet.config.scenario import load_scenario, route_ned
+from fleet.outputs.plots import (
     MARKS,
     _events,
     _tracks,
@@ -19,8 +21,6 @@ from fleet.plots import (
     mark_events,
     speed_limits,
 )
-from fleet.run import run_scenario
-from fleet.scenario import load_scenario, route_ned
 
 HEAD_ON = """
 name: head-on

@@ -7,8 +7,8 @@ import pytest
 from compiled_runs import assert_same_outputs, run_in_process, without_plots
 from conftest import ROOT, completed
 
-from fleet.run import run_scenario
-from fleet.scenario import Nmea2000Settings, dump_scenario, load_scenario
+from fleet.apps.run import run_scenario
+from fleet.config.scenario import Nmea2000Settings, dump_scenario, load_scenario
 
 pytestmark = pytest.mark.reference
 

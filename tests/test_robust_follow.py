@@ -12,9 +12,9 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import completed, needs_firmware
 
-from fleet.estimation import EstimateField
-from fleet.run import Run, run_scenario
-from fleet.scenario import load_scenario
+from fleet.apps.run import Run, run_scenario
+from fleet.config.scenario import load_scenario
+from fleet.networked.estimation import EstimateField
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -77,14 +77,14 @@ def test_the_controllers_estimate_of_the_follower_stays_with_the_truth_through_t
     2.2 m/s in speed."""
     run = Run(with_radio(SCENARIOS / "loss_study.yaml", 12, drop_pct=50), None)
     ctl, world = run.networked.controller, run.world
-    row, vessel = 0, int(run.networked.networked[0])
+    row, vessel = 0, int(run.networked.steered[0])
     errors, speed_errors = [], []
     for k in range(round(120.0 / run.sc.dt)):
         run.loop.step()
         if k % 25 == 0 and world.t > 10.0:
             errors.append(math.hypot(*(world.eta[vessel, :2] - ctl.eta[row, :2])))
             speed_errors.append(abs(world.nu[vessel, 0] - ctl.nu[row, 0]))
-    run.networked.close()
+    run.loop.close()
     errors = np.array(errors)
     assert np.sqrt(np.mean(errors ** 2)) < 4.0
     assert np.percentile(errors, 99) < 10.0
@@ -94,14 +94,14 @@ def test_the_controllers_estimate_of_the_follower_stays_with_the_truth_through_t
 def heading_errors_deg(run, seconds):
     """|controller's heading of the follower - the world's|, each step after 6 s."""
     ctl, world = run.networked.controller, run.world
-    row, vessel = 0, int(run.networked.networked[0])
+    row, vessel = 0, int(run.networked.steered[0])
     errors = []
     for _ in range(round(seconds / run.sc.dt)):
         run.loop.step()
         if world.t > 6.0:
             errors.append(abs((ctl.eta[row, 2] - world.eta[vessel, 2] + math.pi)
                               % (2 * math.pi) - math.pi))
-    run.networked.close()
+    run.loop.close()
     return np.degrees(errors)
 
 

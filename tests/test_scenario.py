@@ -9,7 +9,7 @@ from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fleet.scenario import ScenarioError, load_scenario, mavlink_sysids, parse_scenario
+from fleet.config.scenario import ScenarioError, load_scenario, mavlink_sysids, parse_scenario
 
 BAD = """\
 name: bad
@@ -113,7 +113,7 @@ vessels:
     type: rescuerunner
     route: {waypoints: [{lat: 57.001, lon: 11.0}, {x: 5, y: 6}, [7, 8]]}
 """)
-    from fleet.scenario import route_ned
+    from fleet.config.scenario import route_ned
 
     r = route_ned(sc.vessels[0], sc.origin_frame())
     assert r[0, 0] == pytest.approx(111.4, abs=0.5) and abs(r[0, 1]) < 1e-6
@@ -145,7 +145,7 @@ groups:
         start: {lat: 57.0005, lon: 11.0}
         route: {waypoints: [{lat: 57.001, lon: 11.0}, [100, 0]]}
 """)
-    from fleet.scenario import route_ned, start_ned
+    from fleet.config.scenario import route_ned, start_ned
 
     origin = sc.origin_frame()
     vessels = sc.all_vessels()
@@ -174,7 +174,7 @@ vessels:
 def test_every_shipped_scenario_validates():
     files = sorted((ROOT / "scenarios").rglob("*.yaml"))
     assert len(files) >= 14
-    out = subprocess.run([sys.executable, "-m", "fleet.cli", "validate", *map(str, files)],
+    out = subprocess.run([sys.executable, "-m", "fleet", "validate", *map(str, files)],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.count(": ok") == len(files)
@@ -183,7 +183,7 @@ def test_every_shipped_scenario_validates():
 def test_validate_exits_2_without_a_traceback(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(BAD)
-    out = subprocess.run([sys.executable, "-m", "fleet.cli", "validate", str(bad)],
+    out = subprocess.run([sys.executable, "-m", "fleet", "validate", str(bad)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2
     assert "Traceback" not in out.stderr
@@ -238,3 +238,53 @@ links: {router: nowhere, per_link: {ghost: {model: fixed}}}
     assert any("vessels[1].controller: controller modes apply to networked" in p for p in found)
     assert any("links.router: no vessel with id 'nowhere'" in p for p in found)
     assert any("links.per_link.ghost: no vessel with id 'ghost'" in p for p in found)
+
+
+def test_docs_scenarios_md_reference_is_the_rendering_of_the_schema():
+    from fleet.outputs.schema_doc import BEGIN, END, render
+
+    doc = (ROOT / "docs" / "scenarios.md").read_text()
+    assert doc.split(BEGIN, 1)[1].split(END, 1)[0] == "\n" + render(), \
+        "docs/scenarios.md is stale: python -m fleet.outputs.schema_doc docs/scenarios.md"
+
+
+def test_the_docs_annotated_example_is_a_valid_scenario():
+    doc = (ROOT / "docs" / "scenarios.md").read_text()
+    example = doc.split("## At a glance", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
+    sc = parse_scenario(example, "docs/scenarios.md")
+    assert sc.schema_version == 1 and len(sc.all_vessels()) == 2 + 2 * 250
+
+
+def test_every_field_of_the_schema_says_what_it_is():
+    from fleet.outputs.schema_doc import scenario_schema
+
+    schema = scenario_schema()
+    sections = {**schema["$defs"], "Scenario": schema}
+    bare = [f"{name}.{field}" for name, model in sections.items()
+            for field, prop in model.get("properties", {}).items() if not prop.get("description")]
+    assert not bare, f"fields without a description: {bare}"
+
+
+def test_fleet_schema_checks_the_shipped_scenarios_as_an_editor_would(tmp_path):
+    import json
+
+    import jsonschema
+
+    out = tmp_path / "scenario.schema.json"
+    done = subprocess.run([sys.executable, "-m", "fleet", "schema", "--out", str(out)],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    schema = json.loads(out.read_text())
+    checker = jsonschema.Draft202012Validator(schema, format_checker=jsonschema.FormatChecker())
+    for path in sorted((ROOT / "scenarios").rglob("*.yaml")):
+        doc = yaml.safe_load(path.read_text())
+        assert not list(checker.iter_errors(doc)), path
+    bad = yaml.safe_load(BAD)
+    errors = {tuple(e.absolute_path) for e in checker.iter_errors(bad)}
+    assert ("vessels", 1, "autopilot", "r_a_m") in errors  # out of range
+    assert ("vessels", 1, "autopilot") in errors  # colour: not a field
+
+
+def test_a_later_schema_version_is_refused_with_its_line():
+    [p] = problems("name: v\nduration: 5\nschema_version: 2\n")
+    assert p.startswith("bad.yaml:3: schema_version: ")

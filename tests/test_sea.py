@@ -8,10 +8,10 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import completed, scenario
 
-from fleet.environment import GUST_BAND_HZ, build_sea, npd
-from fleet.run import Run, run_scenario
-from fleet.scenario import Environment, ScenarioError, parse_scenario
-from fleet.world import BlowUp, World, actuation
+from fleet.apps.run import Run, run_scenario
+from fleet.config.scenario import Environment, ScenarioError, parse_scenario
+from fleet.sim.environment import GUST_BAND_HZ, build_sea, npd
+from fleet.sim.world import BlowUp, World, actuation
 from vessels.catalog import CATALOG, RESCUERUNNER
 from vessels.hull import G, Vertical
 from vessels.waterjet import Actuation

@@ -7,8 +7,8 @@ import json
 import pytest
 from conftest import ROOT, digest, scenario
 
-from fleet.cli import main
-from fleet.run import run_scenario
+from fleet.apps.cli import main
+from fleet.apps.run import run_scenario
 
 NETWORKED = """
 name: sensed-follow

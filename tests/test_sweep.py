@@ -28,7 +28,7 @@ def short(folder, duration=3):
 
 
 def sweep(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "fleet.cli", "sweep", *args, "--quiet"],
+    return subprocess.run([sys.executable, "-m", "fleet", "sweep", *args, "--quiet"],
                           capture_output=True, text=True, timeout=timeout, cwd=ROOT)
 
 
@@ -81,7 +81,7 @@ def test_ctrl_c_mid_sweep_keeps_every_finished_run_and_shows_only_fleets_words(t
     out = tmp_path / "out"
     results = out / "results.parquet"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "fleet.cli", "sweep", str(short(tmp_path, duration=20)),
+        [sys.executable, "-m", "fleet", "sweep", str(short(tmp_path, duration=20)),
          "--repeats", "40", "--out", str(out), "--quiet"], cwd=ROOT,
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:

@@ -6,11 +6,11 @@ import sys
 
 from conftest import ROOT
 
-from fleet.thesis import COLUMNS
+from fleet.apps.thesis import COLUMNS
 
 
 def test_fleet_thesis_reproduces_the_directions(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "fleet.cli", "thesis", "--out", str(tmp_path),
+    res = subprocess.run([sys.executable, "-m", "fleet", "thesis", "--out", str(tmp_path),
                           "--quiet"], capture_output=True, text=True, timeout=900, cwd=ROOT)
     assert res.returncode == 0, res.stderr
     with (tmp_path / "table.csv").open() as f:

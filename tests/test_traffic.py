@@ -15,10 +15,11 @@ import pytest
 from conftest import ROOT, completed, digest
 from pyais import decode
 
-from fleet.geo import Origin
-from fleet.run import Run, run_scenario
-from fleet.scenario import TRAFFIC_MMSI_FIRST, load_scenario
-from fleet.traffic import TrafficError
+from fleet.apps.run import Run, run_scenario
+from fleet.config.scenario import load_scenario
+from fleet.config.traffic import TRAFFIC_MMSI_FIRST
+from fleet.sim.geo import Origin
+from fleet.traffic.ships import TrafficError
 
 NET = ROOT / "scenarios" / "nets" / "gothenburg.net.xml"
 ORIGIN = Origin(57.6742, 11.8385)
@@ -233,7 +234,7 @@ def test_one_sumo_a_process(tmp_path):
 def test_the_same_seed_gives_the_same_traffic_bit_for_bit(tmp_path):
     path = write(tmp_path, FEEDERS.replace("duration: 120", "duration: 30"))
     for name in ("a", "b"):
-        out = subprocess.run([sys.executable, "-m", "fleet.cli", "run", str(path), "--out",
+        out = subprocess.run([sys.executable, "-m", "fleet", "run", str(path), "--out",
                               str(tmp_path / name), "--quiet"], capture_output=True,
                              text=True, timeout=300)
         assert out.returncode == 0, out.stderr
@@ -302,7 +303,7 @@ def test_bad_traffic_is_a_located_error_before_the_run(tmp_path, case):
     line = next(k + 1 for k, t in enumerate(text.splitlines()) if on_line in t)
     for command in (["validate", str(path)], ["run", str(path), "--out",
                                                 str(tmp_path / "out")]):
-        out = subprocess.run([sys.executable, "-m", "fleet.cli", *command],
+        out = subprocess.run([sys.executable, "-m", "fleet", *command],
                              capture_output=True, text=True, timeout=120)
         assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
         assert f"{path}:{line}: {where}: " in out.stderr and says in out.stderr, out.stderr
@@ -376,7 +377,7 @@ def test_a_sweep_of_the_traffic_runs_it_in_its_workers_with_its_net_beside_the_s
     (tmp_path / "nets" / "approach.net.xml").write_bytes(NET.read_bytes())
     path = write(tmp_path, FEEDERS.replace(str(NET), "nets/approach.net.xml")
                  .replace("duration: 120", "duration: 5"))
-    out = subprocess.run([sys.executable, "-m", "fleet.cli", "sweep", str(path), "--set",
+    out = subprocess.run([sys.executable, "-m", "fleet", "sweep", str(path), "--set",
                           "traffic.flows.0.per_hour=10,80", "--out", str(tmp_path / "sweep"),
                           "--workers", "2"], capture_output=True, text=True, timeout=600,
                          cwd=ROOT / "docs")
@@ -394,7 +395,7 @@ def test_a_route_file_sumo_refuses_is_a_clean_error_and_leaves_no_folder(tmp_pat
     path = write(tmp_path, one_boat(tmp_path, "- {id: rr, type: rescuerunner}"))
     (tmp_path / "one.rou.xml").write_text(ONE_BOAT_ROUTES.replace('depart="0"',
                                                                   'depart="soon"'))
-    out = subprocess.run([sys.executable, "-m", "fleet.cli", command, str(path), "--out",
+    out = subprocess.run([sys.executable, "-m", "fleet", command, str(path), "--out",
                           str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
     assert f"fleet {command}: SUMO would not start" in out.stderr, out.stderr

@@ -14,7 +14,7 @@ from fleet.autopilot.tuning import (
     nomoto_params,
     nomoto_speeds,
 )
-from fleet.world import World, actuation
+from fleet.sim.world import World, actuation
 from vessels.catalog import CATALOG, RESCUERUNNER
 from vessels.waterjet import Actuation
 

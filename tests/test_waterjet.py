@@ -3,16 +3,15 @@
 import numpy as np
 import pytest
 
-from fleet.world import actuation
+from fleet.sim.world import actuation
 from vessels.catalog import CATALOG
+from vessels.momentum import jet_speed_for, jet_thrust
 from vessels.waterjet import (
     Actuation,
     JetParam,
     Propulsion,
     engine_throttle_pct,
     jet_forces,
-    jet_speed_for,
-    jet_thrust,
     pot_byte_to_throttle_pct,
     throttle_pct_to_pot_byte,
 )

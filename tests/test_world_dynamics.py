@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from fleet.world import World, actuation
+from fleet.sim.world import World, actuation
 from vessels.catalog import CATALOG
 from vessels.hull import Hull, hull_table, nu_dot
 from vessels.waterjet import Actuation, JetParam, JetState, jet_forces

@@ -40,7 +40,7 @@ from vessels.hull import (
     steady_thrust,
     vertical_column,
 )
-from vessels.waterjet import jet_speed_for, jet_thrust, throttle_for_speed
+from vessels.momentum import jet_speed_for, jet_thrust, throttle_for_speed
 
 KNOT = 0.514444  # m/s
 HP = 745.7  # W

@@ -146,7 +146,7 @@ class BoardTables(NamedTuple):
 # failsafe firing or clearing, IMU samples dropped (value: the reason, one of
 # vessels.compass.DROP_REASONS), the GPS without a fix, corrupt GPS sentences dropped.
 FAILSAFE_ACTIVE, FAILSAFE_CLEARED, IMU_DROPPED, GPS_NO_FIX, NMEA_DROPPED = range(5)
-SENTENCES_PER_FIX = 3  # RMC, GGA and VTG (fleet.firmware feeds the firmware the same)
+SENTENCES_PER_FIX = 3  # RMC, GGA and VTG (fleet.networked.firmware feeds the firmware the same)
 
 
 # -- compiled ---------------------------------------------------------------------------------

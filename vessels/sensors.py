@@ -13,7 +13,7 @@ board's GPS is a column of one `Sensors` table, read by compiled code (`sense`),
 board's normals drawn from its own generator a block ahead into a ring (three a fix: north,
 east, speed), so a board's noise depends on its own fixes only. The Python model of the
 boards (vessels.onboard) takes each fix as its firmware parses one; the firmware in the loop
-(fleet.firmware) is sent the same fix as NMEA sentences (`fix_sentences`).
+(fleet.networked.firmware) is sent the same fix as NMEA sentences (`fix_sentences`).
 `BoardSensors` is one board's GPS and IMU stick together (what a firmware process is fed).
 """
 
@@ -65,7 +65,7 @@ class SensorSettings:
     gps_satellites: int = 10
     imu: ImuSettings = field(default_factory=ImuSettings)
     # the Earth's field (nT, north, east, down): WMM 2015 at Langedrag on 2015-06-01, the
-    # scenarios' default origin and date (fleet.networked.sensor_settings sets a run's)
+    # scenarios' default origin and date (fleet.networked.exchange.sensor_settings sets a run's)
     field_ned_nt: tuple[float, float, float] = (16148.4, 883.4, 47997.6)
 
 

@@ -12,7 +12,6 @@ Parameters and states of N vessels live in field-major tables, table[FIELD, vess
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -24,10 +23,9 @@ from links.board_config import (
     POT_E4_OHM_PER_PCT,
 )
 from links.table import Fields
+from vessels.catalog import VesselType
 from vessels.hull import steady_thrust
-
-if TYPE_CHECKING:  # the catalog sizes its jets with this module's momentum theory
-    from vessels.catalog import VesselType
+from vessels.momentum import jet_speed_for, jet_thrust
 
 
 class Actuation(Fields):
@@ -100,28 +98,6 @@ def engine_throttle_pct(throttle_pct):
     throttle: appendix B's mapping truncates 100 % to byte 142, which is 99.15 % of its ohms,
     and the engine is calibrated to the throttle's travel as the potentiometer gives it."""
     return (throttle_pct_to_pot_byte(throttle_pct) - POT_BYTE_IDLE) * _PCT_PER_POT_BYTE
-
-
-@njit(cache=True)
-def jet_thrust(rho_area, jet_speed, u):
-    """Momentum thrust of a water jet, T = rho A_n V_j (V_j - u): the flow rho A_n V_j leaves
-    the nozzle at V_j and entered at the hull's speed through the water u. At rest it is the
-    bollard pull; with the pump slower than the hull it is the intake's drag."""
-    return rho_area * jet_speed * (jet_speed - u)
-
-
-@njit(cache=True)
-def jet_speed_for(rho_area, thrust, u):
-    """The jet speed V_j > u whose thrust at hull speed u is `thrust` (jet_thrust's root)."""
-    return 0.5 * (u + math.sqrt(u * u + 4.0 * thrust / rho_area))
-
-
-@njit(cache=True)
-def throttle_for_speed(x_u, x_uu, rho_area, jet_idle, jet_span, u):
-    """The engine throttle % whose steady thrust holds surge speed u against the surge damping
-    X_u, X_uu (outside 0..100 when u is beyond idle or top speed)."""
-    return 100.0 * (jet_speed_for(rho_area, steady_thrust(x_u, x_uu, u), u) - jet_idle) \
-        / jet_span
 
 
 @njit(cache=True)

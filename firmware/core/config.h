@@ -13,6 +13,16 @@ const int MAX_DATAGRAM = 24;           // UDP_TX_PACKET_MAX_SIZE of the Arduino 
 const int MAX_REPLY = 64;              // longest answer: RR_getData's
 const uint16_t RR_UDP_PORT = 2390;     // the Rescuerunner's Wi-Fi shield listens here
 const uint16_t EB_UDP_PORT = 2391;     // the ego boat's Ethernet shield listens here
+// The boats' network (thesis 6.2: the router "Follow Me" on the ego boat): 192.168.0.x, the
+// controller host (the ego boat's laptop) at .10, the ego boat's Ethernet shield at .100, the
+// Rescuerunner's Wi-Fi shield at .101. A simulated fleet numbers board k from .101 on, a
+// hundred boards to a subnet: 192.168.(k / 100).(101 + k % 100).
+const uint8_t NET_OCTET_A = 192;
+const uint8_t NET_OCTET_B = 168;
+const uint8_t CONTROLLER_HOST = 10;
+const uint8_t EB_HOST = 100;
+const uint8_t RR_HOST = 101;
+const int BOARDS_PER_SUBNET = 100;
 const int STEERING_LIMIT_DEG = 30;     // the handlebar's mechanical stop
 const uint32_t CRANK_MS = 4000;        // RR_start(): the starter runs for four seconds
 const uint32_t FAILSAFE_MS = 1500;     // no setNav for this long in automatic: idle, centre

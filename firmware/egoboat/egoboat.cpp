@@ -23,7 +23,7 @@ static fleet::EgoBoat board(hardware);
 
 void setup() {
 #if defined(FLEET_TRANSPORT_ETHERNETUDP)
-  Ethernet.begin(mac, IPAddress(192, 168, 0, 100));
+  Ethernet.begin(mac, IPAddress(fleet::NET_OCTET_A, fleet::NET_OCTET_B, 0, fleet::EB_HOST));
   udp.begin(fleet::EB_UDP_PORT);
 #else
   Serial.begin(115200);

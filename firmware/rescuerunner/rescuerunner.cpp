@@ -22,7 +22,7 @@ static fleet::Rescuerunner board(hardware);
 
 void setup() {
 #if defined(FLEET_TRANSPORT_WIFIUDP)
-  WiFi.config(IPAddress(192, 168, 0, 101));
+  WiFi.config(IPAddress(fleet::NET_OCTET_A, fleet::NET_OCTET_B, 0, fleet::RR_HOST));
   WiFi.begin(FLEET_WIFI_SSID, FLEET_WIFI_PASS);
   udp.begin(fleet::RR_UDP_PORT);
 #else

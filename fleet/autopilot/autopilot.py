@@ -28,7 +28,8 @@ from fleet.autopilot.tuning import heading_gains, speed_gains
 from fleet.autopilot.waypoints import NO_SWITCH, append, switch
 from links.compiled import hypot
 from vessels.catalog import VesselType
-from vessels.waterjet import Actuation, throttle_for_speed
+from vessels.momentum import throttle_for_speed
+from vessels.waterjet import Actuation
 
 BREADCRUMB_CAPACITY = 256
 TURN_RAMP_START = math.radians(15.0)  # heading error where the turn throttle starts to apply
@@ -148,9 +149,15 @@ class Autopilot:
             elif plan.course is not None:
                 si[ApInt.MODE, i] = ApMode.COURSE
         self.events = np.zeros((3, 4 * n + 4), dtype=np.int64)  # room for every kind at once
-        # What autopilot_step and control_step take first (the arrays are never replaced).
+        # What control_step takes first (the arrays are never replaced).
         self.tables = ApTables(self.params, self.state, self.ints, self.points, self.leg_speed,
                                self.events)
+
+    def step(self, t: float, eta: np.ndarray, nu: np.ndarray, dt: float, command: np.ndarray,
+             external: np.ndarray) -> tuple[int, int]:
+        """autopilot_step on these tables: the breadcrumbs' events and all the step's."""
+        return autopilot_step(self.params, self.state, self.ints, self.points, self.leg_speed,
+                              self.events, t, eta, nu, dt, command, external)
 
     @property
     def mode(self) -> np.ndarray:
@@ -257,7 +264,7 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
         psi_los = los_angle(tx - x, ty - y)
         s[ApState.LOS_ACC, i] = unwrap(s[ApState.LOS_ACC, i], s[ApState.LOS_PREV, i], psi_los)
         s[ApState.LOS_PREV, i] = psi_los
-        avoid = s[ApState.AVOID_COURSE, i]  # the COLREGs helm's offset (fleet/colregs.py)
+        avoid = s[ApState.AVOID_COURSE, i]  # the COLREGs helm's offset (fleet/traffic/helm.py)
         # Steering the course: a boat that slides sideways (beta = atan2(v, u)) points its
         # bow beta off the line it runs on (the thesis's future work, 7.3)
         steered = psi

@@ -1,6 +1,6 @@
 """Giving one vessel's autopilot a new task while it runs (a GCS's mode change, a mission, a
 go-to point, a new leader): the row's queue is cleared and its mode set. Used by the MAVLink
-vehicles (fleet.vehicles) on the world's autopilot and on the controller's."""
+vehicles (fleet.apps.vehicles) on the world's autopilot and on the controller's."""
 
 from __future__ import annotations
 

@@ -14,11 +14,11 @@ class LoopTuning(BaseModel):
     omega_b: float = Field(gt=0, description="closed-loop bandwidth, rad/s (Eq. 3.29)")
     zeta: float = Field(0.8, gt=0, le=1.0, description="relative damping ratio")
     reference_omega: float = Field(gt=0, description="reference model natural frequency, rad/s")
-    reference_zeta: float = Field(1.0, gt=0, le=2.0)
+    reference_zeta: float = Field(1.0, gt=0, le=2.0, description="reference model damping ratio")
 
 
 class AvoidanceSettings(BaseModel):
-    """COLREGs-aware collision avoidance (fleet/colregs.py): every interval_s the helm tries
+    """COLREGs-aware collision avoidance (fleet/traffic/helm.py): every interval_s the helm tries
     course offsets and speed shares against the AIS targets, each dead-reckoned from its last
     report, and takes the cheapest: no closer than safety_m, starboard in a head-on (rule 14)
     or as the give-way vessel of a crossing (15, 16), astern of the stand-on vessel, clear of
@@ -114,9 +114,9 @@ class AutopilotSettings(BaseModel):
         "from sliding sideways)")
     state: Literal["true", "estimated"] = Field(
         "true", description="the ideal loop on the true state, or on what the vessel's own "
-        "sensors tell it (fleet/sensed.py: GPS position and speed, compass heading, gyro yaw "
-        "rate, sideslip from GPS course against heading); a networked vessel steers on its "
-        "board's answers either way")
+        "sensors tell it (fleet/sensors/sensed.py: GPS position and speed, compass heading, "
+        "gyro yaw rate, sideslip from GPS course against heading); a networked vessel steers "
+        "on its board's answers either way")
     max_handlebar_deg: float | None = Field(
         None, gt=0, description="steering saturation; default the vessel's mechanical stop")
     @field_validator("state", mode="before")
@@ -124,8 +124,12 @@ class AutopilotSettings(BaseModel):
     def _yaml_true(cls, v):
         return "true" if v is True else v  # `state: true` in YAML is a boolean
 
-    heading: LoopTuning = LoopTuning(omega_b=0.8, zeta=0.8, reference_omega=2.0)
-    speed: LoopTuning = LoopTuning(omega_b=0.4, zeta=1.0, reference_omega=0.5)
+    heading: LoopTuning = Field(
+        LoopTuning(omega_b=0.8, zeta=0.8, reference_omega=2.0), description="the heading loop's "
+        "pole placement and reference model (Eqs. 3.26-3.32)")
+    speed: LoopTuning = Field(
+        LoopTuning(omega_b=0.4, zeta=1.0, reference_omega=0.5), description="the speed loop's, "
+        "the same for surge")
     displacement_speed_mps: float = Field(
         3.0, gt=0, description="operating point of the displacement gain set")
     planing_speed_mps: float | None = Field(

@@ -85,7 +85,7 @@ class ApState(Fields):
     DROP_Y = "m", "follow-me: the leader's east at the last breadcrumb"
     DROP_T = "s", "follow-me: time of the last breadcrumb"
     AVOID_COURSE = "rad", "COLREGs avoidance: the offset added to the guidance's course "\
-        "(fleet/colregs.py; positive to starboard)"
+        "(fleet/traffic/helm.py; positive to starboard)"
     AVOID_SPEED_CUT = "-", "COLREGs avoidance: the share of the desired speed taken off "\
         "(0: none, 1: stop)"
 

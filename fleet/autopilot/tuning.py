@@ -22,11 +22,12 @@ from functools import cache
 import numpy as np
 from numba import njit
 
-from fleet.world import World, actuation
+from fleet.sim.world import World, actuation
 from links.compiled import threads_kept
 from vessels.catalog import VesselType
 from vessels.hull import steady_thrust
-from vessels.waterjet import Actuation, jet_speed_for
+from vessels.momentum import jet_speed_for
+from vessels.waterjet import Actuation
 
 IDENTIFY_DT = 0.02  # s, the world's step in the identification runs
 SETTLE_S = 20.0  # straight run before the step

@@ -1,0 +1,779 @@
+"""Scenario files: the YAML schema (pydantic) and a loader whose errors name file, line, field.
+
+A scenario is the whole input of a run: name, seed, duration, dt, geodetic origin,
+environment, vessels (type, start pose, route or follow target, autopilot settings, control
+loop), groups of vessels repeated on a grid (large fleets), and outputs. Positions are local
+NED metres from the origin (x north, y east) or geodetic {lat, lon}.
+"""
+
+from __future__ import annotations
+
+import datetime
+import itertools
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+import yaml
+from pydantic import (
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from fleet.autopilot.settings import AutopilotSettings, FollowSettings
+from fleet.config.sumo_net import check
+from fleet.config.traffic import (
+    TRAFFIC_MMSI_BLOCK,
+    AisSettings,
+    ColregsScoring,
+    EncounterRanges,
+    Traffic,
+)
+from fleet.schema import LoopbackHostPort, Strict, loopback_address
+from fleet.sim.geo import Origin
+from links.board_config import FAILSAFE_MS
+from links.radio import LinkParams
+from vessels.catalog import CATALOG
+
+
+class Geodetic(Strict):
+    lat: float = Field(ge=-90, le=90, description="degrees, WGS84")
+    lon: float = Field(ge=-180, le=180, description="degrees, WGS84")
+
+
+class PointSpec(Strict):
+    """A position as a mapping: {x, y} in local NED metres or {lat, lon} in degrees."""
+
+    x: float | None = Field(None, description="metres north of the origin")
+    y: float | None = Field(None, description="metres east of the origin")
+    lat: float | None = Field(None, ge=-90, le=90, description="degrees north, WGS84")
+    lon: float | None = Field(None, ge=-180, le=180, description="degrees east, WGS84")
+
+    @model_validator(mode="after")
+    def _one_pair(self) -> PointSpec:
+        local = self.x is not None and self.y is not None
+        geo = self.lat is not None and self.lon is not None
+        given = sum(v is not None for v in (self.x, self.y, self.lat, self.lon))
+        if not ((local or geo) and given == 2):
+            raise ValueError("a position is {x: .., y: ..} or {lat: .., lon: ..}")
+        return self
+
+
+# A vessel without an MMSI of its own gets the lowest free one from here (265: Sweden's
+# maritime identification digits; 265 9xx xxx is not given to ships here).
+DEFAULT_MMSI_FIRST = 265_900_001
+XY = Annotated[tuple[float, float], Field(description="[x north m, y east m]")]
+
+
+Point = XY | PointSpec
+
+
+class Start(Strict):
+    x: float | None = Field(None, description="metres north of the origin (default 0)")
+    y: float | None = Field(None, description="metres east of the origin (default 0)")
+    lat: float | None = Field(
+        None, ge=-90, le=90, description="degrees north, WGS84 (with lon, in place of x and y)")
+    lon: float | None = Field(None, ge=-180, le=180, description="degrees east, WGS84")
+    heading_deg: float = Field(0.0, description="degrees clockwise from north")
+    speed_mps: float = Field(
+        0.0, ge=0, description="surge speed at t = 0 (the engines that run hold it)")
+    engine_running: bool | None = Field(
+        None, description="default: running, except on a networked Rescuerunner, whose "
+        "controller starts it with RRstart")
+
+    @model_validator(mode="after")
+    def _one_form(self) -> Start:
+        if (self.lat is None) != (self.lon is None):
+            raise ValueError("give lat and lon together (or x and y)")
+        if self.lat is None:
+            self.x, self.y = self.x or 0.0, self.y or 0.0
+        elif self.x is not None or self.y is not None:
+            raise ValueError("a start is {x: .., y: ..} or {lat: .., lon: ..}, not both")
+        return self
+
+
+class Route(Strict):
+    waypoints: list[Point] = Field(
+        min_length=1, description="in order: [x, y] pairs (m), {x, y} or {lat, lon} (thesis 3.1.1)")
+
+
+class Current(Strict):
+    speed_mps: float = Field(0.0, ge=0, le=5, description="speed of a constant current")
+    direction_deg: float = Field(0.0, description="direction the water flows toward, from north")
+
+
+class Wind(Strict):
+    speed_mps: float = Field(0.0, ge=0, le=60, description="mean wind speed at 10 m")
+    direction_deg: float = Field(0.0, description="where the wind comes from, from north (as "
+                                 "weather reports and ArduPilot's SIM_WIND_DIR give it)")
+    gusts: Literal["npd", "none"] = Field(
+        "npd", description="npd: gusts along the mean wind from the NPD (Froya) spectrum of "
+        "ISO 19901-1; none: a steady wind")
+    components: int = Field(64, ge=1, le=1000, description="sinusoids the gusts are summed of")
+
+
+class Waves(Strict):
+    significant_height_m: float = Field(0.0, ge=0, le=20, description="H_s; 0: calm water")
+    peak_period_s: float = Field(6.0, ge=1, le=30, description="T_p of the spectrum")
+    direction_deg: float = Field(0.0, description="where the waves come from, from north")
+    spectrum: Literal["jonswap", "pierson_moskowitz"] = Field(
+        "jonswap", description="the spectrum's shape")
+    gamma: float = Field(3.3, ge=1, le=10, description="JONSWAP peak enhancement")
+    spreading_s: float | None = Field(
+        10.0, ge=0.5, le=100, description="cos-2s directional spreading exponent (larger is "
+        "narrower); null: long-crested")
+    components: int = Field(32, ge=1, le=500, description="wave components (one direction "
+                            "each)")
+
+    @model_validator(mode="after")
+    def _can_stand(self) -> Waves:
+        wavelength = 9.81 * self.peak_period_s**2 / (2 * math.pi)
+        if self.significant_height_m > wavelength / 7:
+            raise ValueError(
+                f"waves of {self.significant_height_m:g} m at a {self.peak_period_s:g} s peak "
+                f"period would break: H_s must stay below 1/7 of the peak wavelength "
+                f"({wavelength:.1f} m)")
+        return self
+
+
+class Environment(Strict):
+    current: Current = Field(Current(), description="a constant current")
+    wind: Wind = Field(Wind(), description="the mean wind and its gusts")
+    waves: Waves = Field(Waves(), description="irregular waves, long- or short-crested")
+
+
+class VesselConfig(Strict):
+    id: str = Field(
+        pattern=r"^[A-Za-z0-9_.-]+$", max_length=64, description="unique; names the vessel in "
+        "every output")
+    type: str = Field(
+        description="a type of the catalog (docs/vessels.md): egoboat or rescuerunner")
+    start: Start = Field(Start(), description="pose and speed at t = 0")
+    route: Route | None = Field(None, description="a predefined route (thesis 3.1.1)")
+    follow: FollowSettings | None = Field(
+        None, description="Follow me behind another vessel instead of a route (thesis 3.1.2)")
+    autopilot: AutopilotSettings = Field(
+        AutopilotSettings(), description="the thesis's guidance and control")
+    control_loop: Literal["ideal", "networked"] = Field(
+        "ideal", description="ideal: the autopilot reads the true state every physics step; "
+        "networked: the controller on the router's boat polls the boards and sends setNav "
+        "over the simulated link (links:)")
+    controller: ControllerMode | None = Field(
+        None, description="networked only: what the controller does with this vessel; default "
+        "its route or follow target (auto)")
+    sysid: int | None = Field(
+        None, ge=1, le=254, description="its MAVLink system id in fleet serve (default: its "
+        "position in the vessel list, from 1)")
+    mmsi: int | None = Field(
+        None, ge=200_000_000, le=799_999_999, description="its AIS identity (default: the "
+        f"lowest free one from {DEFAULT_MMSI_FIRST})")
+    dynamics: Literal["3dof", "6dof"] | None = Field(
+        None, description="6dof: it heaves, rolls and pitches too (default: its type's, "
+        "3dof for both types)")
+    contact_group: str | None = Field(
+        None, pattern=r"^[A-Za-z0-9_.-]+$", description="hulls of the same contact group "
+        "pass through each other (a benchmark's targets that must hold their courses, as "
+        "fleet colregs's do); every other pair touches")
+    nmea2000: bool | None = Field(
+        None, description="a node on the NMEA 2000 bus (default: every vessel when the "
+        "scenario has an nmea2000 section, none otherwise)")
+
+    @field_validator("type")
+    @classmethod
+    def _known_type(cls, v: str) -> str:
+        if v not in CATALOG:
+            known = ", ".join(sorted(CATALOG))
+            raise ValueError(f"unknown vessel type {v!r}; known types: {known}")
+        return v
+
+
+class ControllerMode(Strict):
+    """The thesis GUI's modes (appendix C, 5.4) for one networked vessel."""
+
+    mode: Literal["auto", "semi_manual", "manual"] = Field(
+        "auto", description="auto: the vessel's route or Follow me; semi_manual: hold "
+        "heading_deg at speed_mps; manual: the rider (relays and steering to manual)")
+    heading_deg: float = Field(0.0, description="semi_manual: the heading held, degrees from north")
+    speed_mps: float = Field(3.0, ge=0, description="semi_manual: the speed held")
+    heading_source: Literal["imu", "gps", "switched"] = Field(
+        "imu", description="the heading the controller steers on: the board's IMU "
+        "(tilt-compensated compass), the GPS course, or switched: the IMU below "
+        "heading_switch_mps and the GPS course above (thesis 7.2.2)")
+    heading_switch_mps: float = Field(
+        2.0, gt=0, description="switched: the GPS course above this speed, the IMU below")
+
+
+class ControllerSettings(Strict):
+    rate_hz: float = Field(3.0, gt=0, le=50, description="polls and setNav per second")
+    reply_wait_s: float = Field(
+        0.05, ge=0, description="after polling, wait this long for the answers, then steer")
+    fix_age_s: float = Field(
+        0.2, ge=0, le=5, description="how old an answer's GPS fix is when it arrives (the "
+        "receiver's lag and half its fix interval); the estimates take it back that far")
+
+
+class ImuFaultSpec(Strict):
+    """A fault of one boat's IMU stick, for a while (the boards count and drop what it
+    gives and log `imu_dropped`)."""
+
+    vessel: str = Field(
+        description="the boat whose stick fails (a networked vessel or a leader the controller "
+        "polls)")
+    kind: Literal["stuck_gyro", "unread", "saturated"] = Field(
+        description="stuck_gyro: its registers repeat; unread: off the I2C bus; saturated: at "
+        "full scale")
+    at_s: float = Field(ge=0, description="from this run time")
+    duration_s: float = Field(math.inf, gt=0, description="for this long (default: to the end)")
+
+
+class ImuConfig(Strict):
+    """The Rescuerunners' IMU sticks (vessels/imu.py): the chips' errors, 1 sigma per axis,
+    drawn per boat from the run's seed, and how the boards are calibrated."""
+
+    acc_offset_g: float = Field(
+        0.02, ge=0, le=1, description="accelerometer offset, 1 sigma per axis")
+    acc_scale_error: float = Field(
+        0.02, ge=0, le=0.5, description="accelerometer scale error, a share")
+    acc_noise_g: float = Field(0.01, ge=0, le=1, description="accelerometer noise, 1 sigma")
+    gyro_offset_dps: float = Field(1.0, ge=0, le=100, description="gyro offset, 1 sigma per axis")
+    gyro_noise_dps: float = Field(0.38, gt=0, le=50, description="a live gyro always shows "
+                                  "noise: one whose registers repeat for 1 s is taken as stuck")
+    gyro_bias_walk_dps: float = Field(0.01, ge=0, le=10, description="per sqrt(s)")
+    mag_hard_iron_counts: float = Field(
+        40.0, ge=0, le=1000, description="the boat's hard iron in magnetometer counts (1300 per "
+        "gauss)")
+    mag_soft_iron: float = Field(
+        0.05, ge=0, le=0.5, description="the boat's soft iron, a share of the field")
+    mag_noise_counts: float = Field(2.0, ge=0, le=100, description="magnetometer noise, 1 sigma")
+    calibration: str = Field(
+        "procedure", description="procedure: each boat's stick is calibrated as the thesis "
+        "did it before the run (vessels/calibration.py, ellipsoid fit); thesis: the same with "
+        "the thesis's min/max magnetometer fit; none: uncalibrated; or a calibration.json that "
+        "`fleet calibrate` wrote (relative to the scenario file)")
+    faults: list[ImuFaultSpec] = Field([], description="faults of the sticks, on request")
+
+
+class GpsEventSpec(Strict):
+    """What one boat's GPS receiver does for a while: loses its fix (dropout), jumps by
+    offset_m north and east (glitch), or sends corrupt sentences (corrupt)."""
+
+    vessel: str = Field(description="the boat whose receiver it is")
+    kind: Literal["dropout", "glitch", "corrupt"] = Field(
+        description="dropout: no fix; glitch: the position jumps by offset_m; corrupt: bad "
+        "checksums and cut lines")
+    at_s: float = Field(ge=0, description="from this run time")
+    duration_s: float = Field(math.inf, gt=0, description="for this long (default: to the end)")
+    offset_m: tuple[float, float] = Field((0.0, 0.0), description="glitch: [north, east] metres")
+
+
+class OnboardSettings(Strict):
+    failsafe_timeout_s: float = Field(
+        FAILSAFE_MS / 1000.0, gt=0, description="automatic mode without setNav this long: "
+        "idle and centre (1.5 s: four commands in a row lost at 3 Hz)")
+    gps_rate_hz: float = Field(5.0, gt=0, le=50, description="the GPS shield's fixes a second")
+    gps_sigma_m: float = Field(1.5, ge=0, description="horizontal error, 1 sigma per axis")
+    gps_speed_sigma_mps: float = Field(0.05, ge=0, description="speed over ground error, 1 sigma")
+    gps_correlation_s: float = Field(
+        60.0, ge=0, le=3600, description="how long the horizontal error takes to wander off "
+        "(first-order Gauss-Markov); 0: white")
+    gps_lag_s: float = Field(0.1, ge=0, le=2, description="how late a fix reports the position")
+    gps_hdop: float = Field(0.9, gt=0, le=99.9, description="what its GGA reports")
+    gps_satellites: int = Field(10, ge=0, le=99, description="what its GGA reports")
+    gps_events: list[GpsEventSpec] = Field([], description="what the receivers do, on request")
+    imu: ImuConfig = Field(ImuConfig(), description="the Rescuerunners' IMU sticks")
+    firmware: Literal["python", "sitl", "simavr"] = Field(
+        "python", description="what runs the boards: the Python model (vessels/onboard.py), "
+        "the real firmware as host processes, or its AVR image under simavr (make firmware)")
+
+
+class Links(Strict):
+    """The thesis's network: a router (and the controller host) on one vessel, Wi-Fi to the
+    networked boats, Ethernet on the router's boat."""
+
+    router: str | None = Field(
+        None, description="vessel carrying the router for networked vessels that follow no "
+        "ego boat; a Rescuerunner's router is otherwise the ego boat it follows; default the "
+        "first egoboat")
+    radio: LinkParams = Field(LinkParams(), description="every Wi-Fi link's radio (links/radio.py)")
+    per_link: dict[str, LinkParams] = Field(
+        {}, description="a vessel id's own Wi-Fi link parameters, replacing `radio`")
+    controller: ControllerSettings = Field(
+        ControllerSettings(), description="the controller host on the router's boat")
+    onboard: OnboardSettings = Field(
+        OnboardSettings(), description="the boats' Arduinos and their sensors")
+
+
+class Group(Strict):
+    """`count` copies of a set of vessels, placed on a grid; ids become PREFIX0007-ID."""
+
+    count: int = Field(ge=1, le=100_000, description="how many copies")
+    id_prefix: str = Field(
+        "g", pattern=r"^[A-Za-z0-9_.-]*$", description="a copy's ids are PREFIX0007-ID")
+    spacing_m: float = Field(300.0, gt=0, description="grid spacing between copies")
+    columns: int = Field(
+        32, ge=1, description="copies in a row of the grid (east), then the next row (north)")
+    vessels: list[VesselConfig] = Field(
+        min_length=1, description="the vessels copied; follow leaders among them are renamed with "
+        "them")
+
+
+class Outputs(Strict):
+    track_interval_s: float = Field(0.2, gt=0, description="sampling of tracks.parquet")
+    plots: bool = Field(True, description="draw plots/ when the run ends")
+    plot_vessels_max: int = Field(12, ge=0, description="speed plots for at most this many")
+    station_settle_s: float = Field(
+        60.0, ge=0, description="a follower's station is judged after this long "
+        "(mean_follow_distance_settled_m, station_held)")
+    station_tolerance_pct: float = Field(
+        20.0, gt=0, description="station_held: the settled mean follow distance within this of "
+        "the set distance; station_recovery_s: back within this after an outage")
+
+
+class MavlinkSettings(Strict):
+    """fleet serve's MAVLink endpoints (docs/mavlink.md)."""
+
+    gcs: LoopbackHostPort = Field("127.0.0.1:14550",
+                                  description="where every vessel sends its stream")
+
+    tcp_base_port: int = Field(
+        5760, ge=0, le=65000, description="vessel i also serves TCP on base + 10 i; 0: none")
+    udp_base_port: int = Field(
+        0, ge=0, le=65000, description="vessel i's UDP socket on base + i; 0: a port the "
+        "system picks")
+    signing_passphrase: str | None = Field(
+        None, min_length=1, description="MAVLink 2 signing key = SHA-256 of this passphrase "
+        "(as MAVProxy's `signing key`); unsigned and wrongly signed commands are dropped")
+
+
+class Nmea2000Settings(Strict):
+    """The vessels' NMEA 2000 bus (docs/marine.md)."""
+
+    interface: Literal["virtual", "udp_multicast", "socketcan"] = Field(
+        "virtual", description="python-can's interface: virtual (in this process), "
+        "udp_multicast (between processes on this machine), socketcan (a real CAN port)")
+    channel: str | None = Field(
+        None, min_length=1, description="its channel (default: fleet for virtual, python-can's "
+        "group for udp_multicast, can0 for socketcan)")
+    log: bool = Field(False, description="write every frame on the bus to can.log (candump -L)")
+    gateway: LoopbackHostPort | None = Field(
+        None, description="every frame also as Yacht Devices RAW lines over UDP, as a "
+        "YDWG-02 Wi-Fi gateway sends them (what Signal K's ydwg02-udp-canboatjs provider reads)")
+    first_address: int = Field(
+        10, ge=0, le=251, description="the address vessel k prefers: first_address + k "
+        "(the claim procedure moves it where another node holds it)")
+
+
+class Nmea0183Settings(Strict):
+    """NMEA 0183 over IP (docs/marine.md): own-ship sentences out, RMB in."""
+
+    address: LoopbackHostPort = Field(
+        "127.0.0.1:10110", description="a TCP server there and UDP datagrams to it; vessel k "
+        "on PORT + k")
+    vessel: str | None = Field(
+        None, description="only this vessel, on PORT (default: every vessel)")
+    steer: bool = Field(
+        False, description="an RMB from a TCP client (a chart plotter's autopilot output) "
+        "sends that vessel to its destination in GUIDED (fleet serve)")
+    interval_s: float = Field(1.0, gt=0, description="how often the sentences go out")
+
+
+SCHEMA_VERSION = 1  # today's; a file that leaves it out is of this version
+
+
+class Scenario(Strict):
+    schema_version: Literal[1] = Field(
+        SCHEMA_VERSION, description="the version of the schema the file is written for")
+    name: str = Field(
+        pattern=r"^[A-Za-z0-9_.-]+$", max_length=80, description="names the run and its folder")
+    description: str = Field("", description="free text")
+    seed: int = Field(
+        0, ge=0, description="the run's seed: every random stream (sensors, radio, sea, traffic) "
+        "is spawned from it")
+    duration: float = Field(gt=0, le=7 * 24 * 3600, description="seconds")
+    dt: float = Field(0.02, gt=0, le=0.1, description="physics step, seconds")
+    origin: Geodetic = Field(
+        Geodetic(lat=57.6742, lon=11.8385), description="the local NED frame's origin (default: "
+        "Långedrag, where the thesis tested)")
+    date: datetime.date = Field(
+        datetime.date(2015, 6, 1), description="the day of the run: the Earth's magnetic field "
+        "at the origin is the World Magnetic Model's for it")
+    environment: Environment = Field(
+        Environment(), description="the sea: current, wind and waves (calm by default)")
+    vessels: list[VesselConfig] = Field([], description="the fleet")
+    groups: list[Group] = Field(
+        [], description="large fleets: copies of a set of vessels on a grid")
+    links: Links = Field(
+        Links(), description="the network of the networked vessels (docs/links.md)")
+    mavlink: MavlinkSettings = Field(
+        MavlinkSettings(), description="fleet serve's MAVLink endpoints (docs/mavlink.md)")
+    nmea2000: Nmea2000Settings | None = Field(
+        None, description="every vessel a node on an NMEA 2000 bus (docs/marine.md); none by "
+        "default")
+    nmea0183: Nmea0183Settings | None = Field(
+        None, description="fleet serve: NMEA 0183 over IP (docs/marine.md); none by default")
+    outputs: Outputs = Field(Outputs(), description="what the run folder holds")
+    encounters: EncounterRanges = Field(
+        EncounterRanges(), description="closest approaches reported as events (docs/traffic.md)")
+    colregs: ColregsScoring = Field(
+        ColregsScoring(), description="how encounters are judged against the rules of the road "
+        "(docs/traffic.md)")
+    ais: AisSettings = Field(
+        AisSettings(), description="every vessel's AIS transponder (docs/traffic.md)")
+    traffic: Traffic | None = Field(
+        None, description="SUMO's ships (docs/traffic.md); none by default")
+    coastline: str | None = Field(
+        None, description="GeoJSON of the land (Polygons, lon/lat) for the station's chart "
+        "(fleet serve --web, fleet view); relative to the scenario file")
+
+    def all_vessels(self) -> list[VesselConfig]:
+        """The vessels with every group expanded, each copy shifted to its grid cell."""
+        out = list(self.vessels)
+        origin = self.origin_frame()
+        for g in self.groups:
+            ids = {v.id for v in g.vessels}
+            for k in range(g.count):
+                dx = (k // g.columns) * g.spacing_m
+                dy = (k % g.columns) * g.spacing_m
+                prefix = f"{g.id_prefix}{k:04d}-"
+                for v in g.vessels:
+                    out.append(_shifted(v, prefix, ids, dx, dy, origin))
+        return out
+
+    def origin_frame(self) -> Origin:
+        return Origin(self.origin.lat, self.origin.lon)
+
+
+def _moved(p: Start | PointSpec, dx: float, dy: float, origin: Origin) -> dict:
+    """The fields of position p moved dx m north and dy m east, in the form it was given."""
+    if p.lat is None:
+        return {"x": p.x + dx, "y": p.y + dy}
+    x, y = origin.to_ned(p.lat, p.lon)
+    lat, lon = origin.to_geodetic(np.array([x + dx]), np.array([y + dy]))
+    return {"lat": float(lat[0]), "lon": float(lon[0])}
+
+
+def _shifted(v: VesselConfig, prefix: str, group_ids: set[str], dx: float, dy: float,
+             origin: Origin) -> VesselConfig:
+    start = v.start.model_copy(update=_moved(v.start, dx, dy, origin))
+    update: dict = {"id": prefix + v.id, "start": start}
+    if v.route is not None:
+        shifted = [(p[0] + dx, p[1] + dy) if isinstance(p, tuple)
+                   else PointSpec(**_moved(p, dx, dy, origin)) for p in v.route.waypoints]
+        update["route"] = Route(waypoints=shifted)
+    if v.follow is not None and v.follow.leader in group_ids:
+        update["follow"] = v.follow.model_copy(update={"leader": prefix + v.follow.leader})
+    return v.model_copy(update=update)
+
+
+# -- resolving positions ----------------------------------------------------------------------
+def point_ned(p: XY | PointSpec, origin: Origin) -> tuple[float, float]:
+    if isinstance(p, tuple):
+        return p
+    if p.x is not None:
+        return (p.x, p.y)
+    return origin.to_ned(p.lat, p.lon)
+
+
+def start_ned(s: Start, origin: Origin) -> tuple[float, float]:
+    if s.lat is not None and s.lon is not None:
+        return origin.to_ned(s.lat, s.lon)
+    return (s.x, s.y)
+
+
+def route_ned(v: VesselConfig, origin: Origin) -> np.ndarray | None:
+    if v.route is None:
+        return None
+    return np.array([point_ned(p, origin) for p in v.route.waypoints], dtype=np.float64)
+
+
+def vessel_mmsis(vessels: list[VesselConfig]) -> list[int]:
+    """Each vessel's AIS MMSI: its own, else the lowest free one from DEFAULT_MMSI_FIRST."""
+    taken = {v.mmsi for v in vessels if v.mmsi is not None}
+    free = (k for k in itertools.count(DEFAULT_MMSI_FIRST) if k not in taken)
+    return [v.mmsi if v.mmsi is not None else next(free) for v in vessels]
+
+
+def mavlink_sysids(vessels: list[VesselConfig]) -> list[int]:
+    """Each vessel's MAVLink sysid: its own, else the lowest free one from 1 (0: none left)."""
+    taken = {v.sysid for v in vessels if v.sysid is not None}
+    free = (k for k in range(1, 255) if k not in taken)
+    return [v.sysid if v.sysid is not None else next(free, 0) for v in vessels]
+
+
+def current_ned(env: Environment) -> tuple[float, float]:
+    d = math.radians(env.current.direction_deg)
+    return (env.current.speed_mps * math.cos(d), env.current.speed_mps * math.sin(d))
+
+
+# -- loading with located errors --------------------------------------------------------------
+class ScenarioError(Exception):
+    """One or more problems, each as 'FILE:LINE: field: what is wrong'."""
+
+    def __init__(self, problems: list[str]):
+        super().__init__("\n".join(problems))
+        self.problems = problems
+
+
+def _field_path(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _line_of(node: yaml.Node | None, loc: tuple) -> int:
+    """1-based line of the deepest YAML node the location reaches."""
+    line = node.start_mark.line + 1 if node is not None else 1
+    for part in loc:
+        if isinstance(node, yaml.MappingNode):
+            match = next((v for k, v in node.value if k.value == part), None)
+            if match is None:
+                key = next((k for k, _ in node.value if k.value == part), None)
+                if key is None:
+                    continue  # a pydantic union tag or a missing key: stay on this node
+                match = key
+            node = match
+        elif isinstance(node, yaml.SequenceNode) and isinstance(part, int):
+            if part >= len(node.value):
+                break
+            node = node.value[part]
+        else:
+            continue
+        line = node.start_mark.line + 1
+    return line
+
+
+_UNION_TAG = re.compile(r"^(tuple|list|dict|function-|PointSpec|json-or-python)")
+
+
+def _message(err: dict) -> str:
+    if err["type"] == "extra_forbidden":
+        return "unknown field"
+    if err["type"] == "missing":
+        return "required field is missing"
+    if err["type"] == "string_pattern_mismatch":
+        return "use letters, digits, '_', '.' and '-' only"
+    return err["msg"].removeprefix("Value error, ")
+
+
+_BRANCH_MISMATCH = {"model_type", "dict_type", "tuple_type", "model_attributes_type"}
+
+
+def _union_resolved(errors: list[dict]) -> list[tuple[tuple, str]]:
+    """Located messages, one per problem: a value that may take one of several forms (a
+    waypoint: [x, y], {x, y} or {lat, lon}) fails every form; report the form it came closest
+    to (the deepest error), or say which forms are allowed when it fits none of them."""
+    located = [(tuple(p for p in e["loc"] if not (isinstance(p, str) and _UNION_TAG.match(p))),
+                e) for e in errors]
+    out = []
+    for loc, err in located:
+        if err["type"] in _BRANCH_MISMATCH:
+            if any(other[:len(loc)] == loc and e2["type"] not in _BRANCH_MISMATCH
+                   for other, e2 in located):
+                continue
+            if len(loc) >= 2 and loc[-2] == "waypoints":
+                out.append((loc, "a waypoint is [x, y], {x: .., y: ..} or {lat: .., lon: ..}"))
+                continue
+        out.append((loc, _message(err)))
+    return out
+
+
+def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
+    problems: list[tuple[tuple, str]] = []
+    vessels = sc.all_vessels()
+    seen: dict[str, int] = {}
+    for i, v in enumerate(vessels):
+        loc = ("vessels", i, "id") if i < len(sc.vessels) else ("groups",)
+        if v.id in seen:
+            problems.append((loc, f"duplicate vessel id {v.id!r}"))
+        seen[v.id] = i
+    mmsis: dict[int, str] = {}
+    for i, v in enumerate(vessels):
+        if v.mmsi is None:
+            continue
+        if v.mmsi in mmsis:
+            loc = ("vessels", i, "mmsi") if i < len(sc.vessels) else ("groups",)
+            problems.append((loc, f"AIS MMSI {v.mmsi} is given to {mmsis[v.mmsi]} too"))
+        mmsis[v.mmsi] = v.id
+    if sc.traffic is not None:
+        first = sc.traffic.mmsi_first
+        for i, (v, mmsi) in enumerate(zip(vessels, vessel_mmsis(vessels), strict=True)):
+            if first <= mmsi < first + TRAFFIC_MMSI_BLOCK:
+                loc = ("vessels", i, "mmsi") if i < len(sc.vessels) and v.mmsi is not None \
+                    else ("traffic", "mmsi_first")
+                problems.append((loc, f"AIS MMSI {mmsi} of {v.id} is in the traffic ships' "
+                                 f"block {first}-{first + TRAFFIC_MMSI_BLOCK - 1}"))
+    if sc.colregs.safe_cpa_m < sc.encounters.near_miss_m:
+        problems.append((("colregs", "safe_cpa_m"), f"colregs.safe_cpa_m ({sc.colregs.safe_cpa_m})"
+                         f" is inside encounters.near_miss_m ({sc.encounters.near_miss_m})"))
+    sysids = [v.sysid for v in vessels if v.sysid is not None]
+    for k in sorted({k for k in sysids if sysids.count(k) > 1}):
+        problems.append((("vessels",), f"sysid {k} is given to more than one vessel"))
+    if not vessels:
+        problems.append((("vessels",), "a scenario needs at least one vessel"))
+    by_id = {v.id: v for v in vessels}
+    top_ids = {v.id for v in sc.vessels}
+    templates = [(("vessels", i), v, top_ids) for i, v in enumerate(sc.vessels)]
+    templates += [(("groups", gi, "vessels", vi), v, top_ids | {w.id for w in g.vessels})
+                  for gi, g in enumerate(sc.groups) for vi, v in enumerate(g.vessels)]
+    for loc, v, known in templates:
+        if v.route is not None and v.follow is not None:
+            problems.append(((*loc, "follow"), "give a route or a follow target, not both"))
+        if v.follow is not None:
+            if v.follow.leader == v.id:
+                problems.append(((*loc, "follow", "leader"), "a vessel cannot follow itself"))
+            elif v.follow.leader not in known:
+                problems.append(((*loc, "follow", "leader"),
+                                 f"no vessel with id {v.follow.leader!r}"))
+    networked = [(i, v) for i, v in enumerate(vessels) if v.control_loop == "networked"]
+    router = sc.links.router or next((v.id for v in vessels if v.type == "egoboat"), None)
+    if networked and router is None:
+        problems.append((("links", "router"), "networked vessels need a router: name the "
+                         "vessel that carries it, or add an egoboat"))
+    elif sc.links.router is not None and sc.links.router not in by_id:
+        problems.append((("links", "router"), f"no vessel with id {sc.links.router!r}"))
+    for i, v in networked:
+        loc = ("vessels", i) if i < len(sc.vessels) else ("groups",)
+        if v.type != "rescuerunner":
+            problems.append(((*loc, "control_loop"), "only a rescuerunner has the Arduino "
+                             "a networked loop talks to"))
+    for loc, v, _ in templates:
+        if v.controller is not None and v.control_loop != "networked":
+            problems.append(((*loc, "controller"), "controller modes apply to networked "
+                             "vessels only (control_loop: networked)"))
+        for field in ("link_aware", "pursuit_distance_m"):
+            if (v.follow is not None and getattr(v.follow, field) is not None
+                    and v.control_loop != "networked"):
+                problems.append(((*loc, "follow", field), f"follow.{field} applies to "
+                                 "networked followers only (control_loop: networked)"))
+    for name in sc.links.per_link:
+        if name not in by_id:
+            problems.append((("links", "per_link", name), f"no vessel with id {name!r}"))
+    n0183 = sc.nmea0183
+    if n0183 is not None:
+        port = loopback_address(n0183.address)[1]
+        if n0183.vessel is not None and n0183.vessel not in by_id:
+            problems.append((("nmea0183", "vessel"), f"no vessel with id {n0183.vessel!r}"))
+        elif n0183.vessel is None and port + len(vessels) - 1 > 65535:
+            problems.append((("nmea0183", "address"), f"{len(vessels)} vessels from port "
+                             f"{port} go past 65535: name one vessel, or a lower port"))
+    for v in vessels:  # a follow chain must end at a vessel that follows no one
+        chain, cur = [v.id], v
+        while cur.follow is not None and cur.follow.leader in by_id:
+            cur = by_id[cur.follow.leader]
+            if cur.id in chain:
+                problems.append((("vessels",), f"follow cycle: {' -> '.join([*chain, cur.id])}"))
+                return problems
+            chain.append(cur.id)
+    return problems
+
+
+def parse_scenario(text: str, filename: str = "<scenario>") -> Scenario:
+    """Validate YAML text; raises ScenarioError with every problem located."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        line = mark.line + 1 if mark is not None else 1
+        raise ScenarioError([f"{filename}:{line}: yaml: {exc.problem}"]) from None
+    except yaml.reader.ReaderError as exc:  # a character YAML does not allow
+        line = text.count("\n", 0, exc.position) + 1
+        raise ScenarioError([f"{filename}:{line}: yaml: {exc.reason} "
+                             f"(character #x{exc.character:04x})"]) from None
+    if not isinstance(data, dict):
+        raise ScenarioError([f"{filename}:1: (top level): expected a mapping of scenario fields"])
+    try:
+        sc = Scenario.model_validate(data)
+    except ValidationError as exc:
+        problems = []
+        for loc, msg in _union_resolved(exc.errors()):
+            problems.append(f"{filename}:{_line_of(root, loc)}: {_field_path(loc)}: {msg}")
+        raise ScenarioError(list(dict.fromkeys(problems))) from None
+    cross = _cross_checks(sc)
+    if cross:
+        raise ScenarioError([f"{filename}:{_line_of(root, loc)}: {_field_path(loc)}: {msg}"
+                             for loc, msg in cross])
+    return sc
+
+
+def with_sections(sc: Scenario, where: str, **sections: dict) -> Scenario:
+    """sc with its named sections' fields updated (each a dict of fields, on top of the
+    section as it is), validated as a scenario file's would be; ScenarioError naming `where`
+    (the command line's options) for anything wrong."""
+    update = {}
+    try:
+        for name, fields in sections.items():
+            current = getattr(sc, name)
+            model = Scenario.model_fields[name].annotation.__args__[0]
+            base = current.model_dump() if current is not None else {}
+            update[name] = model.model_validate({**base, **fields})
+    except ValidationError as exc:
+        raise ScenarioError([f"{where}: {_field_path(e['loc'])}: {e['msg']}"
+                             for e in exc.errors()]) from None
+    sc = sc.model_copy(update=update)
+    cross = _cross_checks(sc)
+    if cross:
+        raise ScenarioError([f"{where}: {_field_path(loc)}: {msg}" for loc, msg in cross])
+    return sc
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError([f"{path}:1: (file): cannot read: {exc}"]) from None
+    sc = parse_scenario(text, str(path))
+    if sc.coastline is not None:
+        from fleet.sim.coastline import CoastlineError, read_rings
+
+        # absolute from here on: the run folder's copy of the scenario finds it too
+        sc = sc.model_copy(update={"coastline": str((path.parent / sc.coastline).resolve())})
+        try:
+            read_rings(sc.coastline)
+        except CoastlineError as exc:
+            line = next((k + 1 for k, t in enumerate(text.splitlines())
+                         if t.startswith("coastline:")), 1)
+            raise ScenarioError([f"{path}:{line}: coastline: {exc}"]) from None
+    if sc.traffic is not None:
+        sc = _traffic_checked(sc, path, text)
+    return sc
+
+
+def files_resolved(doc: dict, sc: Scenario) -> dict:
+    """doc, the YAML mapping of a scenario file, with the files that sc, its load, found
+    (coastline, the traffic's net and routes) named as sc names them: absolute."""
+    if sc.coastline is not None:
+        doc["coastline"] = sc.coastline
+    if sc.traffic is not None:
+        for k in ("net", "routes"):
+            if getattr(sc.traffic, k) is not None:
+                doc["traffic"][k] = getattr(sc.traffic, k)
+    return doc
+
+
+def _traffic_checked(sc: Scenario, path: Path, text: str) -> Scenario:
+    """sc with its traffic's files absolute (the run folder's copy of the scenario finds them
+    too), once the net, the flows on it and the route file are found sound."""
+
+    t = sc.traffic
+    files = {k: str((path.parent / getattr(t, k)).resolve())
+             for k in ("net", "routes") if getattr(t, k) is not None}
+    sc = sc.model_copy(update={"traffic": t.model_copy(update=files)})
+    problems = check(sc.traffic)
+    if problems:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        raise ScenarioError([f"{path}:{_line_of(root, loc)}: {_field_path(loc)}: {msg}"
+                             for loc, msg in problems])
+    return sc
+
+
+def dump_scenario(sc: Scenario) -> str:
+    """The resolved scenario (every default filled in) as YAML; loading it gives the same run."""
+    data = sc.model_dump(mode="json")
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)

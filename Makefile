@@ -122,10 +122,12 @@ thesis: $(RUNTIME)
 	$(BIN)/fleet thesis
 
 # The generated docs: docs/tables.md from the tables' declarations, the step in
-# docs/architecture.md from the pipeline, the manoeuvre and COLREGs tables (tests check them).
+# docs/architecture.md from the pipeline, docs/scenarios.md's reference from the schema, the
+# manoeuvre and COLREGs tables (tests check them).
 docs: $(STAMP)
 	$(BIN)/python -m fleet.outputs.tables_doc > docs/tables.md
 	$(BIN)/python -m fleet.outputs.pipeline_doc docs/architecture.md
+	$(BIN)/python -m fleet.outputs.schema_doc docs/scenarios.md
 	$(BIN)/python -m fleet.apps.manoeuvre docs/vessels.md
 	$(BIN)/python -m fleet.apps.imazu docs/traffic.md
 

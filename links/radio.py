@@ -261,6 +261,71 @@ WIFI, DISC, FIXED = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
+def _wifi(radio, k, t, d, v, size, attempts, n0, u0, u_block):
+    """The Wi-Fi model's fate of one datagram on link k (see transmit_one): shadowing,
+    blockage, two-ray path loss, then 802.11 attempts on fast fading until one gets through;
+    (delivered, latency s, attempts used, RSSI dBm, SNR dB of the first attempt)."""
+    n_ring, u_ring = radio.normals.shape[1], radio.uniforms.shape[1]
+    delivered = False
+    gap = t - radio.s[LinkState.LAST_T, k]  # inf for a link's first datagram
+    # Slow shadowing, AR(1) in dB with correlation time shadow_tau.
+    a = math.exp(-gap / radio.p[LinkParam.SHADOW_TAU, k])
+    shadow = a * radio.s[LinkState.SHADOW_DB, k] + math.sqrt(1 - a * a) \
+        * radio.p[LinkParam.SHADOW_SIGMA, k] * radio.normals[k, n0]
+    radio.s[LinkState.SHADOW_DB, k] = shadow
+    # Blockage: a two-state Markov chain in continuous time (Gilbert-Elliott).
+    pi = radio.p[LinkParam.BLOCK_PI, k]
+    rate = (1.0 / radio.p[LinkParam.BLOCK_MEAN, k]) / max(1.0 - pi, 1e-12)
+    decay = math.exp(-rate * gap)
+    p_bad = pi + (1 - pi) * decay if radio.s[LinkState.BLOCKED, k] else pi * (1 - decay)
+    blocked = u_block < p_bad
+    radio.s[LinkState.BLOCKED, k] = blocked
+    freq = radio.p[LinkParam.FREQ, k]
+    path_loss = two_ray_db(d, radio.p[LinkParam.H_A, k], radio.p[LinkParam.H_B, k], freq,
+                           radio.p[LinkParam.WAVE, k])
+    mean_rx = radio.p[LinkParam.BUDGET, k] - path_loss + shadow \
+        - blocked * radio.p[LinkParam.BLOCK_LOSS, k]
+    # Fast fading: the scattered part is complex Gaussian, AR(1) with the coherence time.
+    coherence = coherence_s(v, freq)
+    frame = frame_us(size)
+    los, scatter = radio.p[LinkParam.LOS_AMP, k], radio.p[LinkParam.SCATTER_AMP, k]
+    noise = radio.p[LinkParam.NOISE_DBM, k]
+    snr50, width = radio.p[LinkParam.SNR50, k], radio.p[LinkParam.PER_WIDTH, k]
+    g = complex(radio.s[LinkState.FADING_RE, k], radio.s[LinkState.FADING_IM, k])
+    rho = math.exp(-gap / coherence)
+    dcf_us = 0.0
+    used = 0
+    for n in range(attempts):
+        na = n0 + BASE_NORMALS + NORMALS_PER_ATTEMPT * n
+        ua = u0 + BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * n
+        w = complex(radio.normals[k, na % n_ring],
+                    radio.normals[k, (na + 1) % n_ring]) / math.sqrt(2.0)
+        g = rho * g + math.sqrt(1 - rho * rho) * w
+        amplitude = abs(los + scatter * g)
+        power = amplitude * amplitude
+        snr = mean_rx + 10 * math.log10(max(power, 1e-12)) - noise
+        if n == 0:
+            snr0 = snr
+        per = per_of_attempt(snr, snr50, width, size)
+        cw = min(CW_MAX, (CW_MIN + 1) * 2 ** n - 1)
+        backoff = math.floor(radio.uniforms[k, (ua + 1) % u_ring] * (cw + 1)) * SLOT_US
+        dcf_us += DIFS_US + backoff + frame + SIFS_US + ACK_US
+        used += 1
+        if radio.uniforms[k, ua % u_ring] >= per:
+            delivered = True
+            break
+        rho = math.exp(-(DIFS_US + frame + SIFS_US + ACK_US) * 1e-6 / coherence)
+    radio.s[LinkState.FADING_RE, k], radio.s[LinkState.FADING_IM, k] = g.real, g.imag
+    # Host time: fixed part plus Gamma(k=2) jitter, as the sum of two exponentials.
+    jitter_ms = -0.5 * radio.p[LinkParam.JITTER_MS, k] * (
+        math.log1p(-radio.uniforms[k, (u0 + 1) % u_ring])
+        + math.log1p(-radio.uniforms[k, (u0 + 2) % u_ring]))
+    latency = (radio.p[LinkParam.HOST_MS, k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
+    rssi = snr0 + noise
+    return delivered, latency, used, rssi, snr0
+
+
+@njit(cache=True, inline="always")
 def transmit_one(radio, k, t, d, v, payload_bytes):
     """Decide the fate of one UDP datagram sent at t on link k, d m apart at relative speed v:
     (delivered, one-way latency s, attempts, RSSI dBm, SNR dB). radio: RadioLinks.tables.
@@ -286,61 +351,8 @@ def transmit_one(radio, k, t, d, v, payload_bytes):
     elif kind == FIXED:
         delivered = u_block >= radio.p[LinkParam.DROP, k]
     else:
-        gap = t - radio.s[LinkState.LAST_T, k]  # inf for a link's first datagram
-        # Slow shadowing, AR(1) in dB with correlation time shadow_tau.
-        a = math.exp(-gap / radio.p[LinkParam.SHADOW_TAU, k])
-        shadow = a * radio.s[LinkState.SHADOW_DB, k] + math.sqrt(1 - a * a) \
-            * radio.p[LinkParam.SHADOW_SIGMA, k] * radio.normals[k, n0]
-        radio.s[LinkState.SHADOW_DB, k] = shadow
-        # Blockage: a two-state Markov chain in continuous time (Gilbert-Elliott).
-        pi = radio.p[LinkParam.BLOCK_PI, k]
-        rate = (1.0 / radio.p[LinkParam.BLOCK_MEAN, k]) / max(1.0 - pi, 1e-12)
-        decay = math.exp(-rate * gap)
-        p_bad = pi + (1 - pi) * decay if radio.s[LinkState.BLOCKED, k] else pi * (1 - decay)
-        blocked = u_block < p_bad
-        radio.s[LinkState.BLOCKED, k] = blocked
-        freq = radio.p[LinkParam.FREQ, k]
-        path_loss = two_ray_db(d, radio.p[LinkParam.H_A, k], radio.p[LinkParam.H_B, k], freq,
-                               radio.p[LinkParam.WAVE, k])
-        mean_rx = radio.p[LinkParam.BUDGET, k] - path_loss + shadow \
-            - blocked * radio.p[LinkParam.BLOCK_LOSS, k]
-        # Fast fading: the scattered part is complex Gaussian, AR(1) with the coherence time.
-        coherence = coherence_s(v, freq)
-        frame = frame_us(size)
-        los, scatter = radio.p[LinkParam.LOS_AMP, k], radio.p[LinkParam.SCATTER_AMP, k]
-        noise = radio.p[LinkParam.NOISE_DBM, k]
-        snr50, width = radio.p[LinkParam.SNR50, k], radio.p[LinkParam.PER_WIDTH, k]
-        g = complex(radio.s[LinkState.FADING_RE, k], radio.s[LinkState.FADING_IM, k])
-        rho = math.exp(-gap / coherence)
-        dcf_us = 0.0
-        used = 0
-        for n in range(attempts):
-            na = n0 + BASE_NORMALS + NORMALS_PER_ATTEMPT * n
-            ua = u0 + BASE_UNIFORMS + UNIFORMS_PER_ATTEMPT * n
-            w = complex(radio.normals[k, na % n_ring],
-                        radio.normals[k, (na + 1) % n_ring]) / math.sqrt(2.0)
-            g = rho * g + math.sqrt(1 - rho * rho) * w
-            amplitude = abs(los + scatter * g)
-            power = amplitude * amplitude
-            snr = mean_rx + 10 * math.log10(max(power, 1e-12)) - noise
-            if n == 0:
-                snr0 = snr
-            per = per_of_attempt(snr, snr50, width, size)
-            cw = min(CW_MAX, (CW_MIN + 1) * 2 ** n - 1)
-            backoff = math.floor(radio.uniforms[k, (ua + 1) % u_ring] * (cw + 1)) * SLOT_US
-            dcf_us += DIFS_US + backoff + frame + SIFS_US + ACK_US
-            used += 1
-            if radio.uniforms[k, ua % u_ring] >= per:
-                delivered = True
-                break
-            rho = math.exp(-(DIFS_US + frame + SIFS_US + ACK_US) * 1e-6 / coherence)
-        radio.s[LinkState.FADING_RE, k], radio.s[LinkState.FADING_IM, k] = g.real, g.imag
-        # Host time: fixed part plus Gamma(k=2) jitter, as the sum of two exponentials.
-        jitter_ms = -0.5 * radio.p[LinkParam.JITTER_MS, k] * (
-            math.log1p(-radio.uniforms[k, (u0 + 1) % u_ring])
-            + math.log1p(-radio.uniforms[k, (u0 + 2) % u_ring]))
-        latency = (radio.p[LinkParam.HOST_MS, k] + jitter_ms) / 1000.0 + dcf_us * 1e-6
-        rssi = snr0 + noise
+        delivered, latency, used, rssi, snr0 = _wifi(radio, k, t, d, v, size, attempts, n0, u0,
+                                                     u_block)
     # The draws this datagram took: its own, and those of the attempts the Wi-Fi model made.
     tried = used if kind == WIFI else 0
     taken_n = BASE_NORMALS + NORMALS_PER_ATTEMPT * tried

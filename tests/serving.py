@@ -101,6 +101,24 @@ class Served:
         return json.loads((self.out / "metrics.json").read_text())
 
 
+def bridged(name: str, drop_pct: float) -> str:
+    """A scenario of an ego boat and a networked Rescuerunner 30 m astern of it, whose link
+    loses drop_pct % of the datagrams (3 ms each way)."""
+    return f"""
+name: {name}
+duration: 3600
+vessels:
+  - id: eb
+    type: egoboat
+  - id: rr
+    type: rescuerunner
+    control_loop: networked
+    start: {{x: -30}}
+links:
+  per_link: {{rr: {{model: fixed, drop_pct: {drop_pct:g}, latency_ms: 3}}}}
+"""
+
+
 def until(check, timeout_s: float, every_s: float = 0.2):
     """check() polled until it gives something true (returned) or timeout_s has passed."""
     deadline = time.monotonic() + timeout_s

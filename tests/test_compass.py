@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, needs_firmware
 
-from fleet.config.scenario import Environment, Waves, Wind
+from fleet.config.sea import Environment, Waves, Wind
 from fleet.networked.firmware import FirmwareProcess
 from fleet.sim.environment import build_sea
 from fleet.sim.world import World

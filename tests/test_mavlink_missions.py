@@ -10,7 +10,7 @@ import math
 import socket
 import time
 
-from serving import mavutil, wait_for
+from serving import bridged, mavutil, wait_for
 
 from links.mavlink import Mode
 
@@ -244,19 +244,7 @@ def test_jumps_that_never_reach_a_waypoint_end_the_mission_and_item_0_is_home(se
     assert s.proc.poll() is None  # no hang, no crash: the server goes on
 
 
-BRIDGED_OUT_OF_RANGE = """
-name: out-of-range
-duration: 3600
-vessels:
-  - id: eb
-    type: egoboat
-  - id: rr
-    type: rescuerunner
-    control_loop: networked
-    start: {x: -30}
-links:
-  per_link: {rr: {model: fixed, drop_pct: 100, latency_ms: 3}}
-"""
+BRIDGED_OUT_OF_RANGE = bridged("out-of-range", drop_pct=100)
 
 
 def test_the_heartbeat_shows_the_mode_in_effect_and_acks_go_back_on_their_link(served):

@@ -5,7 +5,7 @@ GCS failsafe, the .tlog."""
 import time
 
 import pytest
-from serving import RawGcs, mavutil, wait_for
+from serving import RawGcs, bridged, mavutil, wait_for
 
 from links import commands
 from links.mavlink import PARAMS, Mode, passphrase_key
@@ -21,19 +21,7 @@ vessels:
     route: {waypoints: [[2000, 0], [4000, 0], [6000, 0]]}
     autopilot: {r_a_m: 15, v_max_mps: 4, v_min_mps: 3}
 """
-BRIDGED = """
-name: bridged
-duration: 3600
-vessels:
-  - id: eb
-    type: egoboat
-  - id: rr
-    type: rescuerunner
-    control_loop: networked
-    start: {x: -30}
-links:
-  per_link: {rr: {model: fixed, drop_pct: 35, latency_ms: 3}}
-"""
+BRIDGED = bridged("bridged", drop_pct=35)
 
 
 def params_of(conn, sysid, timeout_s=10.0):
@@ -187,8 +175,7 @@ def test_gcs_failsafe_holds_when_the_ground_station_goes_quiet(served):
     assert wait_for(gcs, "HEARTBEAT", 5, 1, lambda m: m.custom_mode == Mode.HOLD) is not None
 
 
-CLEAR_LINK = BRIDGED.replace("  per_link: {rr: {model: fixed, drop_pct: 35, latency_ms: 3}}",
-                             "  radio: {model: fixed, drop_pct: 0, latency_ms: 3}")
+CLEAR_LINK = bridged("clear-link", drop_pct=0)
 
 
 def test_guided_go_to_and_remote_driving_over_the_bridge(served):

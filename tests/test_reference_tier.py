@@ -8,7 +8,8 @@ from compiled_runs import assert_same_outputs, run_in_process, without_plots
 from conftest import ROOT, completed
 
 from fleet.apps.run import run_scenario
-from fleet.config.scenario import Nmea2000Settings, dump_scenario, load_scenario
+from fleet.config.scenario import dump_scenario, load_scenario
+from fleet.config.serving import Nmea2000Settings
 
 pytestmark = pytest.mark.reference
 

@@ -9,7 +9,8 @@ import pytest
 from conftest import completed, scenario
 
 from fleet.apps.run import Run, run_scenario
-from fleet.config.scenario import Environment, ScenarioError, parse_scenario
+from fleet.config.scenario import ScenarioError, parse_scenario
+from fleet.config.sea import Environment
 from fleet.sim.environment import GUST_BAND_HZ, build_sea, npd
 from fleet.sim.world import BlowUp, World, actuation
 from vessels.catalog import CATALOG, RESCUERUNNER

@@ -238,10 +238,8 @@ int main(int argc, char** argv) {
     if (!(fds[0].revents & POLLIN)) continue;
     char msg[2048];
     sockaddr_in from;
-    socklen_t from_len = sizeof from;
-    ssize_t n = recvfrom(sim_fd, msg, sizeof msg - 1, 0, (sockaddr*)&from, &from_len);
-    if (n <= 0) continue;
-    msg[n] = '\0';
+    socklen_t from_len;
+    if (!recv_sim_datagram(sim_fd, msg, sizeof msg, &from, &from_len)) continue;
     char* cursor = msg;
     char kind;
     const char* arg;

@@ -14,12 +14,16 @@ import typing
 from dataclasses import dataclass
 from pathlib import Path
 
-from fleet.config.scenario import MavlinkSettings, OnboardSettings, ScenarioError, load_scenario
+from fleet.config.links import OnboardSettings
+from fleet.config.scenario import ScenarioError, load_scenario
+from fleet.config.serving import MavlinkSettings, Nmea0183Settings
 from fleet.schema import loopback_address
+from vessels.catalog import CATALOG
 
 # Exit statuses (README, "Commands"): 1 a run failed (a sweep: every run), 3 some of a sweep's runs.
 EXIT_OK, EXIT_FAILED_RUN, EXIT_BAD_INPUT, EXIT_SOME_FAILED = 0, 1, 2, 3
 SWEEP_FAILURES_SHOWN = 10
+VIEW_WEB = ("127.0.0.1", 8080)  # fleet view's page
 BOARD_IMPLEMENTATIONS = typing.get_args(OnboardSettings.model_fields["firmware"].annotation)
 
 
@@ -290,16 +294,26 @@ def cmd_schema(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _benchmark(command: str, args: argparse.Namespace, run) -> tuple[Path, list] | int:
+    """A benchmark command's run(out) into its output folder: (the folder, its results),
+    or the exit code of a folder it cannot write."""
+    out = out_folder(args.out, command, args.force).path
+    say_if_compiling()
+    try:
+        return out, run(out)
+    except OSError as exc:
+        print(f"fleet {command}: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
 def cmd_manoeuvre(args: argparse.Namespace) -> int:
     from fleet.apps.manoeuvre import run_manoeuvres
 
-    out = out_folder(args.out, "manoeuvre", args.force).path
-    say_if_compiling()
-    try:
-        results = run_manoeuvres(out, [args.vessel] if args.vessel else None)
-    except OSError as exc:
-        print(f"fleet manoeuvre: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    done = _benchmark("manoeuvre", args, lambda out: run_manoeuvres(
+        out, [args.vessel] if args.vessel else None))
+    if isinstance(done, int):
+        return done
+    out, results = done
     names = ", ".join(r["vessel"] for r in results)
     print(f"standard manoeuvres of {names}: {out / 'manoeuvres.json'}, {out / 'manoeuvres.md'}")
     return EXIT_OK
@@ -308,13 +322,10 @@ def cmd_manoeuvre(args: argparse.Namespace) -> int:
 def cmd_colregs(args: argparse.Namespace) -> int:
     from fleet.apps.imazu import run_colregs
 
-    out = out_folder(args.out, "colregs", args.force).path
-    say_if_compiling()
-    try:
-        results = run_colregs(out, args.vessel, args.cases)
-    except OSError as exc:
-        print(f"fleet colregs: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    done = _benchmark("colregs", args, lambda out: run_colregs(out, args.vessel, args.cases))
+    if isinstance(done, int):
+        return done
+    out, results = done
     on = [r for r in results if r["avoidance"]]
     print(f"Imazu cases, {args.vessel}: {sum(r['passed'] for r in on)} of {len(on)} passed "
           f"with the COLREGs helm on, "
@@ -434,13 +445,8 @@ def _can_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--can-log", action="store_true", help="write the bus to can.log")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fleet", description=(
-        "Multi-vessel simulator for autonomous Rescuerunners following a lead rescue boat."))
-    p.add_argument("--version", action="version",
-                   version=f"fleet {importlib.metadata.version('fleet')}")
-    sub = p.add_subparsers(dest="command", required=True)
-
+def _run_command(sub) -> None:
+    """fleet run's arguments."""
     run = sub.add_parser("run", help="run a scenario and write its run folder")
     run.add_argument("scenario", help="scenario YAML file")
     _out_options(run, "runs/NAME")
@@ -454,13 +460,16 @@ def build_parser() -> argparse.ArgumentParser:
     _can_options(run)
     run.set_defaults(func=cmd_run)
 
+
+def _serve_command(sub) -> None:
+    """fleet serve's arguments."""
     srv = sub.add_parser("serve", help="run a scenario in real time, every vessel a MAVLink "
                          "vehicle (docs/mavlink.md)")
     srv.add_argument("scenario", help="scenario YAML file")
     srv.add_argument("--speedup", type=_positive_float, default=1.0,
                      help="simulated seconds per wall-clock second (default 1)")
     srv.add_argument("--gcs", type=_gcs, help="where the vessels send their streams "
-                     "(default the scenario's mavlink.gcs, 127.0.0.1:14550)")
+                     f"(default the scenario's mavlink.gcs, {_default(MavlinkSettings, 'gcs')})")
     _out_options(srv, "runs/NAME")
     srv.add_argument("--duration", type=_positive_float,
                      help="stop after this many simulated seconds (default: at Ctrl-C)")
@@ -468,14 +477,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="what runs the boards of networked vessels, as for run")
     srv.add_argument("--tcp-base-port", type=_port, metavar="N",
                      help="vessel i serves TCP on N + 10 i (default the scenario's "
-                     "mavlink.tcp_base_port, 5760)")
+                     f"mavlink.tcp_base_port, {_default(MavlinkSettings, 'tcp_base_port')})")
     srv.add_argument("--no-tcp", action="store_true", help="no TCP servers")
     srv.add_argument("--udp-base-port", type=_port, metavar="N",
                      help="vessel i's UDP socket on N + i (default: a free port each)")
     _can_options(srv)
     srv.add_argument("--nmea0183", metavar="HOST:PORT", help="NMEA 0183 over IP: vessel k's "
                      "sentences on a TCP server at HOST:PORT + k and as UDP datagrams to it "
-                     "(default port 10110; docs/marine.md)")
+                     f"(default {_default(Nmea0183Settings, 'address')}; docs/marine.md)")
     srv.add_argument("--nmea0183-vessel", metavar="ID", help="only this vessel, on PORT")
     srv.add_argument("--nmea0183-steer", action="store_true", help="an RMB from a TCP "
                      "client (a chart plotter's autopilot) sends that vessel to its destination")
@@ -487,22 +496,34 @@ def build_parser() -> argparse.ArgumentParser:
                      "routes as GeoJSON; docs/station.md)")
     srv.set_defaults(func=cmd_serve)
 
+
+def _view_command(sub) -> None:
+    """fleet view's arguments."""
     vw = sub.add_parser("view", help="replay a finished run folder in the station's page "
                         "(docs/station.md)")
     vw.add_argument("run_dir", help="a run folder (fleet run --out, fleet serve --out)")
-    vw.add_argument("--web", type=_web, metavar="HOST:PORT", default=("127.0.0.1", 8080),
-                    help="where the page is served (default 127.0.0.1:8080)")
+    vw.add_argument("--web", type=_web, metavar="HOST:PORT", default=VIEW_WEB,
+                    help=f"where the page is served (default {VIEW_WEB[0]}:{VIEW_WEB[1]})")
     vw.set_defaults(func=cmd_view)
 
+
+def _validate_command(sub) -> None:
+    """fleet validate's arguments."""
     val = sub.add_parser("validate", help="check scenario files without running them")
     val.add_argument("files", nargs="+", help="scenario YAML files")
     val.set_defaults(func=cmd_validate)
 
+
+def _schema_command(sub) -> None:
+    """fleet schema's arguments."""
     sch = sub.add_parser("schema", help="write the scenario files' JSON Schema (for YAML "
                          "editors: docs/scenarios.md)")
     sch.add_argument("--out", metavar="FILE", help="write it here (default: standard output)")
     sch.set_defaults(func=cmd_schema)
 
+
+def _sweep_command(sub) -> None:
+    """fleet sweep's arguments."""
     sw = sub.add_parser("sweep", help="a grid of overrides x seeds on Dask distributed")
     sw.add_argument("scenario", help="scenario YAML file")
     sw.add_argument("--set", action="append", default=[], metavar="PATH=V1,V2,...",
@@ -514,14 +535,18 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=cmd_sweep)
 
-    from vessels.catalog import CATALOG
 
+def _manoeuvre_command(sub) -> None:
+    """fleet manoeuvre's arguments."""
     mn = sub.add_parser("manoeuvre", help="the IMO standard manoeuvres of the vessel types, run "
                         "on the world: turning circles, zig-zags, acceleration, coast-down")
     mn.add_argument("--vessel", choices=sorted(CATALOG), help="one type (default: all)")
     _out_options(mn, "runs/manoeuvre")
     mn.set_defaults(func=cmd_manoeuvre)
 
+
+def _colregs_command(sub) -> None:
+    """fleet colregs's arguments."""
     col = sub.add_parser("colregs", help="Imazu's 22 encounter cases with the COLREGs helm on "
                          "and off: distances, CPAs, rule scores, passed or failed, pictures")
     col.add_argument("--vessel", choices=sorted(CATALOG), default="rescuerunner",
@@ -530,6 +555,9 @@ def build_parser() -> argparse.ArgumentParser:
     _out_options(col, "runs/colregs")
     col.set_defaults(func=cmd_colregs)
 
+
+def _calibrate_command(sub) -> None:
+    """fleet calibrate's arguments."""
     cal = sub.add_parser("calibrate", help="the thesis's IMU calibration (4.3) on the "
                          "sticks of a scenario's Rescuerunner boards: constants and pictures")
     cal.add_argument("scenario", help="scenario YAML file")
@@ -540,6 +568,9 @@ def build_parser() -> argparse.ArgumentParser:
     _out_options(cal, "runs/calibrate-NAME")
     cal.set_defaults(func=cmd_calibrate)
 
+
+def _thesis_command(sub) -> None:
+    """fleet thesis's arguments."""
     th = sub.add_parser("thesis", help="run the twelve simulation tests of thesis Table 6.1")
     _out_options(th, "runs/thesis")
     th.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -547,6 +578,30 @@ def build_parser() -> argparse.ArgumentParser:
                     help="override a field of every test, e.g. vessels.rr.autopilot.state="
                     "estimated (repeatable)")
     th.set_defaults(func=cmd_thesis)
+
+
+def _default(section, field: str):
+    """A scenario field's default, as the schema declares it (for the options' help)."""
+    return section.model_fields[field].default
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="fleet", description=(
+        "Multi-vessel simulator for autonomous Rescuerunners following a lead rescue boat."))
+    p.add_argument("--version", action="version",
+                   version=f"fleet {importlib.metadata.version('fleet')}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    _run_command(sub)
+    _serve_command(sub)
+    _view_command(sub)
+    _validate_command(sub)
+    _schema_command(sub)
+    _sweep_command(sub)
+    _manoeuvre_command(sub)
+    _colregs_command(sub)
+    _calibrate_command(sub)
+    _thesis_command(sub)
     for sp in sub.choices.values():
         sp.set_defaults(subparser=sp)
     return p

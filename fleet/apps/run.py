@@ -23,12 +23,12 @@ from fleet.autopilot.tables import ApInt
 from fleet.config.scenario import (
     Scenario,
     VesselConfig,
-    current_ned,
     dump_scenario,
     route_ned,
     start_ned,
     vessel_mmsis,
 )
+from fleet.config.sea import current_ned
 from fleet.config.streams import run_streams
 from fleet.loop import Loop
 from fleet.marine import network as marine

@@ -14,7 +14,6 @@ fleet.apps.vehicles.DirectVehicle on the world's autopilot. The run folder is fl
 from __future__ import annotations
 
 import dataclasses
-import errno
 import json
 import math
 import selectors
@@ -26,7 +25,8 @@ from pathlib import Path
 from fleet.apps.run import Run, RunResult, write_plots
 from fleet.apps.vehicles import ControllerLink, DirectVehicle, Row, RowNavigator
 from fleet.autopilot.tables import ApMode
-from fleet.config.scenario import Nmea2000Settings, Scenario, mavlink_sysids, route_ned
+from fleet.config.scenario import Scenario, mavlink_sysids, route_ned
+from fleet.config.serving import Nmea2000Settings
 from fleet.loop import Callback, Part
 from fleet.marine.network import bus_vessels
 from fleet.schema import loopback_address
@@ -34,6 +34,7 @@ from fleet.traffic.ais import AisUdp
 from links.bridge import Bridge
 from links.mavlink import Endpoint, M, Mode, passphrase_key
 from links.mission import Item
+from links.tcp import TcpClients, bind, listener
 
 TCP_BACKLOG = 4
 TCP_OUTBOX_MAX = 1 << 20  # a TCP client that cannot keep up with this much is dropped
@@ -41,51 +42,33 @@ MODE_OF_AUTOPILOT = {ApMode.HOLD: Mode.HOLD, ApMode.ROUTE: Mode.AUTO, ApMode.FOL
                      ApMode.COURSE: Mode.GUIDED}
 
 
-class PortInUse(OSError):
-    """A port fleet serve would listen on is taken: the message names it and the option
-    that moves it."""
-
-
-def _bind(sock: socket.socket, port: int, kind: str, vessel: int, option: str) -> None:
-    try:
-        sock.bind(("127.0.0.1", port))
-    except OSError as exc:
-        sock.close()
-        if exc.errno == errno.EADDRINUSE:
-            raise PortInUse(f"{kind} port 127.0.0.1:{port} (vessel {vessel}) is in use; "
-                            f"move it with {option}") from None
-        raise
-
-
 class Transports:
     """The sockets of every vessel; `send(i, data)` reaches all of vessel i's peers."""
 
     def __init__(self, n: int, gcs: tuple[str, int], tcp_base_port: int, udp_base_port: int = 0):
         """Vessel i's UDP socket on udp_base_port + i (0: a port the system picks), its TCP
-        server on tcp_base_port + 10 i (0: none). A port in use: PortInUse."""
+        server on tcp_base_port + 10 i (0: none). A port in use: links.tcp.PortInUse."""
         self.gcs = gcs
         self.sel = selectors.DefaultSelector()
         self.udp: list[socket.socket] = []
         self.listeners: list[socket.socket | None] = []
-        self.clients: list[dict[socket.socket, bytearray]] = [{} for _ in range(n)]
+        self.clients = TcpClients(self.sel, TCP_OUTBOX_MAX)
         self.udp_peers: list[set] = [set() for _ in range(n)]
         try:
             for i in range(n):
                 u = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
                 u.setblocking(False)
                 self.udp.append(u)
-                _bind(u, udp_base_port + i if udp_base_port else 0, "UDP", i, "--udp-base-port N")
+                bind(u, ("127.0.0.1", udp_base_port + i if udp_base_port else 0), "UDP",
+                     f"vessel {i}", "--udp-base-port N")
                 self.sel.register(u, selectors.EVENT_READ, ("udp", i))
-                listener = None
+                server = None
                 if tcp_base_port:
-                    listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-                    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-                    _bind(listener, tcp_base_port + 10 * i, "TCP", i,
-                          "--tcp-base-port N, or --no-tcp")
-                    listener.listen(TCP_BACKLOG)
-                    listener.setblocking(False)
-                    self.sel.register(listener, selectors.EVENT_READ, ("listen", i))
-                self.listeners.append(listener)
+                    server = listener(("127.0.0.1", tcp_base_port + 10 * i), "TCP",
+                                      f"vessel {i}", "--tcp-base-port N, or --no-tcp",
+                                      TCP_BACKLOG)
+                    self.sel.register(server, selectors.EVENT_READ, ("listen", i))
+                self.listeners.append(server)
         except OSError:
             self.close()
             raise
@@ -94,40 +77,18 @@ class Transports:
         """data to vessel i's connection conn (("udp", peer) or ("tcp", socket)), or to all
         of them."""
         if conn is None:
-            peers, clients = {self.gcs} | self.udp_peers[i], list(self.clients[i])
+            peers, clients = {self.gcs} | self.udp_peers[i], self.clients.of(i)
         elif conn[0] == "udp":
             peers, clients = {conn[1]}, []
         else:  # a TCP client, while it is connected
-            peers, clients = set(), [c for c in conn[1:2] if c in self.clients[i]]
+            peers, clients = set(), [conn[1]]
         for peer in peers:
             try:
                 self.udp[i].sendto(data, peer)
             except OSError:  # nobody listening there (yet): a GCS comes and goes
                 pass
         for c in clients:
-            self.clients[i][c] += data
-            self._flush(i, c)
-
-    def _flush(self, i: int, c: socket.socket) -> None:
-        box = self.clients[i][c]
-        try:
-            sent = c.send(box)
-            del box[:sent]
-        except BlockingIOError:
-            pass
-        except OSError:
-            self._drop(i, c)
-            return
-        if len(box) > TCP_OUTBOX_MAX:
-            self._drop(i, c)
-
-    def _drop(self, i: int, c: socket.socket) -> None:
-        self.clients[i].pop(c, None)
-        try:
-            self.sel.unregister(c)
-        except (KeyError, ValueError):
-            pass
-        c.close()
+            self.clients.send(c, data)
 
     def poll(self, timeout_s: float, deliver) -> None:
         """Wait at most timeout_s; deliver(i, conn, data) for everything that arrived."""
@@ -138,38 +99,22 @@ class Transports:
                 while True:
                     try:
                         data, peer = sock.recvfrom(4096)
-                    except (BlockingIOError, ConnectionRefusedError):
-                        break
-                    except OSError:
+                    except OSError:  # nothing more now (BlockingIOError), or refused
                         break
                     if peer != self.gcs:
                         self.udp_peers[i].add(peer)
                     deliver(i, ("udp", peer), data)
             elif kind == "listen":
-                try:
-                    c, _ = sock.accept()
-                except OSError:
-                    continue
-                c.setblocking(False)
-                self.clients[i][c] = bytearray()
-                self.sel.register(c, selectors.EVENT_READ, ("tcp", i, c))
+                self.clients.accept(sock, i)
             else:
-                try:
-                    data = sock.recv(65536)
-                except BlockingIOError:
-                    continue
-                except OSError:
-                    data = b""
-                if not data:
-                    self._drop(i, sock)
+                data = self.clients.recv(sock)
+                if data == b"":
                     deliver(i, ("tcp-closed", sock), b"")
-                    continue
-                deliver(i, ("tcp", key.data[2]), data)
+                elif data is not None:
+                    deliver(i, ("tcp", key.data[2]), data)
 
     def close(self) -> None:
-        for i, clients in enumerate(self.clients):
-            for c in list(clients):
-                self._drop(i, c)
+        self.clients.close()
         for s in self.udp + [x for x in self.listeners if x is not None]:
             try:
                 self.sel.unregister(s)

@@ -207,111 +207,133 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
     """
     p, s, si, points, leg_speed = ap.params, ap.state, ap.ints, ap.points, ap.leg_speed
     n = eta.shape[0]
-    cap = points.shape[1]
     own = np.empty((3, 2 * n), dtype=np.int64)
     own_count = np.zeros(n, dtype=np.int64)
     for i in prange(n):
         x, y, psi = eta[i, 0], eta[i, 1], eta[i, 2]
         u, r = nu[i, 0], nu[i, 2]
         sog = hypot(nu[i, 0], nu[i, 1])
-        if si[ApInt.LEADER, i] >= 0:
-            pursue_if_far(i, si[ApInt.LEADER, i], eta, p, s, si)
-        kind = switch(i, x, y, sog, dt, p, s, si, points)
-        k = 2 * i
-        if kind != NO_SWITCH:
-            k = _event(own, k, kind, i, si[ApInt.ACTIVE, i] - 1)
-        has_target = si[ApInt.ACTIVE, i] < si[ApInt.COUNT, i]
-        if si[ApInt.MODE, i] == ApMode.ROUTE and not has_target:
-            si[ApInt.MODE, i] = ApMode.HOLD
-            k = _event(own, k, ApEvent.MODE_CHANGED, i, -1)
-        own_count[i] = k - 2 * i
+        has_target = _judge_waypoints(i, x, y, sog, dt, eta, p, s, si, points, own, own_count)
         if external[i]:
             _follow_the_vessel(i, psi, u, r, s)
-            continue
-
-        if si[ApInt.MODE, i] == ApMode.HOLD:  # idle, centred; the references track the vessel
-            ref3_step(s, ApState.HEAD_REF, i, psi, p[ApParam.HEAD_A1, i], p[ApParam.HEAD_A2, i],
-                      p[ApParam.HEAD_A3, i], dt)
-            ref3_step(s, ApState.SPEED_REF, i, 0.0, p[ApParam.SPEED_A1, i], p[ApParam.SPEED_A2, i],
-                      p[ApParam.SPEED_A3, i], dt)
-            s[ApState.DESIRED_SPEED, i] = 0.0
-            command[Actuation.HELM_RAD, i] = 0.0
-            command[Actuation.THROTTLE_PCT, i] = 0.0
-            continue
-
-        lead = si[ApInt.LEADER, i]
-        if si[ApInt.MODE, i] == ApMode.COURSE:  # a point far ahead on the course
-            tx = x + COURSE_CARROT_M * math.cos(p[ApParam.COURSE_HEADING, i])
-            ty = y + COURSE_CARROT_M * math.sin(p[ApParam.COURSE_HEADING, i])
-            desired = p[ApParam.COURSE_SPEED, i]
-        elif si[ApInt.MODE, i] == ApMode.ORBIT:  # a point along the course that orbits
-            cx, cy, radius = p[ApParam.ORBIT_N, i], p[ApParam.ORBIT_E, i], \
-                p[ApParam.ORBIT_RADIUS, i]
-            chi = orbit_course(x, y, cx, cy, radius, ORBIT_WIDTH_M)
-            tx, ty = x + COURSE_CARROT_M * math.cos(chi), y + COURSE_CARROT_M * math.sin(chi)
-            desired = min(ORBIT_GAIN * max(hypot(x - cx, y - cy) - radius, 0.0),
-                          p[ApParam.V_MAX, i])
-        elif has_target:
-            k = si[ApInt.ACTIVE, i] % cap
-            tx, ty = points[i, k, 0], points[i, k, 1]
-            desired = leg_speed[i, k]
-            if lead >= 0:
-                desired = min(desired, follow_speed(i, lead, eta, nu, p))
-        else:  # a follower that has caught up
-            tx, ty = carrot(i, lead, eta, nu, p)
-            desired = follow_speed(i, lead, eta, nu, p)
-
-        psi_los = los_angle(tx - x, ty - y)
-        s[ApState.LOS_ACC, i] = unwrap(s[ApState.LOS_ACC, i], s[ApState.LOS_PREV, i], psi_los)
-        s[ApState.LOS_PREV, i] = psi_los
-        avoid = s[ApState.AVOID_COURSE, i]  # the COLREGs helm's offset (fleet/traffic/helm.py)
-        # Steering the course: a boat that slides sideways (beta = atan2(v, u)) points its
-        # bow beta off the line it runs on (the thesis's future work, 7.3)
-        steered = psi
-        if si[ApInt.STEER_COURSE, i] and sog > SIDESLIP_MIN_SPEED:
-            steered = psi + math.atan2(nu[i, 1], nu[i, 0])
-        if si[ApInt.SLOW_OFF_COURSE, i]:  # off course, slow down (thesis 3.4)
-            desired = min(desired, gaussian_speed(abs(wrap_pi(psi_los + avoid - steered)),
-                                                  p[ApParam.V_MIN, i], p[ApParam.V_MAX, i],
-                                                  p[ApParam.SIGMA, i]))
-        s[ApState.DESIRED_SPEED, i] = desired
-        desired *= 1.0 - s[ApState.AVOID_SPEED_CUT, i]
-
-        psi_ref = ref3_step(s, ApState.HEAD_REF, i, s[ApState.LOS_ACC, i] + avoid,
-                            p[ApParam.HEAD_A1, i],
-                            p[ApParam.HEAD_A2, i], p[ApParam.HEAD_A3, i], dt)
-        u_ref = ref3_step(s, ApState.SPEED_REF, i, desired, p[ApParam.SPEED_A1, i],
-                          p[ApParam.SPEED_A2, i],
-                          p[ApParam.SPEED_A3, i], dt)
-        # Gain scheduling: interpolate linearly in surge speed between the operating points.
-        blend = (u - p[ApParam.U_DISPLACEMENT, i]) / (p[ApParam.U_PLANING,
-                                                        i] - p[ApParam.U_DISPLACEMENT, i])
-        blend = min(max(blend, 0.0), 1.0)
-
-        e_psi = wrap_pi(psi_ref - steered)
-        bar_max = p[ApParam.MAX_HANDLEBAR, i]
-        handlebar, s[ApState.INT_HEADING, i] = pid_step(
-            e_psi, s[ApState.HEAD_REF_RATE, i] - r, s[ApState.INT_HEADING, i], blend,
-            p[ApParam.KP_H0, i], p[ApParam.KP_H1, i], p[ApParam.KI_H0, i], p[ApParam.KI_H1, i],
-            p[ApParam.KD_H0, i], p[ApParam.KD_H1, i], -bar_max, bar_max, dt, 0.0)
-        # Speed feed-forward: the throttle whose steady thrust holds the reference speed (not
-        # below zero: a reference model settling on a stop undershoots it by a hair, and a
-        # jet holds no speed astern)
-        ff = throttle_for_speed(p[ApParam.X_U, i], p[ApParam.X_UU, i], p[ApParam.JET_RHO_AREA, i],
-                                p[ApParam.JET_IDLE, i], p[ApParam.JET_SPAN, i], max(u_ref, 0.0))
-        throttle, s[ApState.INT_SPEED, i] = pid_step(
-            u_ref - u, 0.0, s[ApState.INT_SPEED, i], blend, p[ApParam.KP_S0, i],
-            p[ApParam.KP_S1, i], p[ApParam.KI_S0, i], p[ApParam.KI_S1, i], 0.0, 0.0, 0.0, 100.0,
-            dt, ff)
-        # A water jet steers with thrust: well off course, keep the turn throttle.
-        turning = min(max((abs(e_psi) - TURN_RAMP_START) / TURN_RAMP_WIDTH, 0.0), 1.0)
-        command[Actuation.HELM_RAD, i] = handlebar
-        command[Actuation.THROTTLE_PCT, i] = max(throttle, p[ApParam.TURN_THROTTLE, i] * turning)
+        elif si[ApInt.MODE, i] == ApMode.HOLD:
+            _hold(i, psi, dt, p, s, command)
+        else:
+            tx, ty, desired = _aim(i, x, y, has_target, eta, nu, p, si, points, leg_speed)
+            _steer(i, x, y, psi, u, r, sog, tx, ty, desired, nu, dt, p, s, si, command)
     for i in range(n):
         for e in range(2 * i, 2 * i + own_count[i]):
             n_events = _event(ap.events, n_events, own[EventRow.KIND, e],
                               own[EventRow.VESSEL, e], own[EventRow.WAYPOINT, e])
     return n_events
+
+
+@njit(cache=True)
+def _judge_waypoints(i, x, y, sog, dt, eta, p, s, si, points, own, own_count):
+    """Vessel i's waypoint switch (a far follower's pursuit first) and its route's end, as
+    events in its own slots of own; whether a waypoint is still ahead."""
+    if si[ApInt.LEADER, i] >= 0:
+        pursue_if_far(i, si[ApInt.LEADER, i], eta, p, s, si)
+    kind = switch(i, x, y, sog, dt, p, s, si, points)
+    k = 2 * i
+    if kind != NO_SWITCH:
+        k = _event(own, k, kind, i, si[ApInt.ACTIVE, i] - 1)
+    has_target = si[ApInt.ACTIVE, i] < si[ApInt.COUNT, i]
+    if si[ApInt.MODE, i] == ApMode.ROUTE and not has_target:
+        si[ApInt.MODE, i] = ApMode.HOLD
+        k = _event(own, k, ApEvent.MODE_CHANGED, i, -1)
+    own_count[i] = k - 2 * i
+    return has_target
+
+
+@njit(cache=True)
+def _hold(i, psi, dt, p, s, command):
+    """HOLD: idle and centred; the references track the vessel."""
+    ref3_step(s, ApState.HEAD_REF, i, psi, p[ApParam.HEAD_A1, i], p[ApParam.HEAD_A2, i],
+              p[ApParam.HEAD_A3, i], dt)
+    ref3_step(s, ApState.SPEED_REF, i, 0.0, p[ApParam.SPEED_A1, i], p[ApParam.SPEED_A2, i],
+              p[ApParam.SPEED_A3, i], dt)
+    s[ApState.DESIRED_SPEED, i] = 0.0
+    command[Actuation.HELM_RAD, i] = 0.0
+    command[Actuation.THROTTLE_PCT, i] = 0.0
+
+
+@njit(cache=True)
+def _aim(i, x, y, has_target, eta, nu, p, si, points, leg_speed):
+    """The point vessel i steers for and the speed it asks, by its mode: a point far ahead on
+    its course, on its orbit, its active waypoint, or a caught-up follower's carrot."""
+    lead = si[ApInt.LEADER, i]
+    if si[ApInt.MODE, i] == ApMode.COURSE:  # a point far ahead on the course
+        tx = x + COURSE_CARROT_M * math.cos(p[ApParam.COURSE_HEADING, i])
+        ty = y + COURSE_CARROT_M * math.sin(p[ApParam.COURSE_HEADING, i])
+        desired = p[ApParam.COURSE_SPEED, i]
+    elif si[ApInt.MODE, i] == ApMode.ORBIT:  # a point along the course that orbits
+        cx, cy, radius = p[ApParam.ORBIT_N, i], p[ApParam.ORBIT_E, i], \
+            p[ApParam.ORBIT_RADIUS, i]
+        chi = orbit_course(x, y, cx, cy, radius, ORBIT_WIDTH_M)
+        tx, ty = x + COURSE_CARROT_M * math.cos(chi), y + COURSE_CARROT_M * math.sin(chi)
+        desired = min(ORBIT_GAIN * max(hypot(x - cx, y - cy) - radius, 0.0),
+                      p[ApParam.V_MAX, i])
+    elif has_target:
+        k = si[ApInt.ACTIVE, i] % points.shape[1]
+        tx, ty = points[i, k, 0], points[i, k, 1]
+        desired = leg_speed[i, k]
+        if lead >= 0:
+            desired = min(desired, follow_speed(i, lead, eta, nu, p))
+    else:  # a follower that has caught up
+        tx, ty = carrot(i, lead, eta, nu, p)
+        desired = follow_speed(i, lead, eta, nu, p)
+    return tx, ty, desired
+
+
+@njit(cache=True)
+def _steer(i, x, y, psi, u, r, sog, tx, ty, desired, nu, dt, p, s, si, command):
+    """LOS toward (tx, ty) with the continuous angle, the Gaussian speed, the reference
+    models and the scheduled PIDs: vessel i's handlebar and throttle into command."""
+    psi_los = los_angle(tx - x, ty - y)
+    s[ApState.LOS_ACC, i] = unwrap(s[ApState.LOS_ACC, i], s[ApState.LOS_PREV, i], psi_los)
+    s[ApState.LOS_PREV, i] = psi_los
+    avoid = s[ApState.AVOID_COURSE, i]  # the COLREGs helm's offset (fleet/traffic/helm.py)
+    # Steering the course: a boat that slides sideways (beta = atan2(v, u)) points its
+    # bow beta off the line it runs on (the thesis's future work, 7.3)
+    steered = psi
+    if si[ApInt.STEER_COURSE, i] and sog > SIDESLIP_MIN_SPEED:
+        steered = psi + math.atan2(nu[i, 1], nu[i, 0])
+    if si[ApInt.SLOW_OFF_COURSE, i]:  # off course, slow down (thesis 3.4)
+        desired = min(desired, gaussian_speed(abs(wrap_pi(psi_los + avoid - steered)),
+                                              p[ApParam.V_MIN, i], p[ApParam.V_MAX, i],
+                                              p[ApParam.SIGMA, i]))
+    s[ApState.DESIRED_SPEED, i] = desired
+    desired *= 1.0 - s[ApState.AVOID_SPEED_CUT, i]
+
+    psi_ref = ref3_step(s, ApState.HEAD_REF, i, s[ApState.LOS_ACC, i] + avoid,
+                        p[ApParam.HEAD_A1, i], p[ApParam.HEAD_A2, i], p[ApParam.HEAD_A3, i], dt)
+    u_ref = ref3_step(s, ApState.SPEED_REF, i, desired, p[ApParam.SPEED_A1, i],
+                      p[ApParam.SPEED_A2, i], p[ApParam.SPEED_A3, i], dt)
+    # Gain scheduling: interpolate linearly in surge speed between the operating points.
+    blend = (u - p[ApParam.U_DISPLACEMENT, i]) / (p[ApParam.U_PLANING, i]
+                                                  - p[ApParam.U_DISPLACEMENT, i])
+    blend = min(max(blend, 0.0), 1.0)
+
+    e_psi = wrap_pi(psi_ref - steered)
+    bar_max = p[ApParam.MAX_HANDLEBAR, i]
+    handlebar, s[ApState.INT_HEADING, i] = pid_step(
+        e_psi, s[ApState.HEAD_REF_RATE, i] - r, s[ApState.INT_HEADING, i], blend,
+        p[ApParam.KP_H0, i], p[ApParam.KP_H1, i], p[ApParam.KI_H0, i], p[ApParam.KI_H1, i],
+        p[ApParam.KD_H0, i], p[ApParam.KD_H1, i], -bar_max, bar_max, dt, 0.0)
+    # Speed feed-forward: the throttle whose steady thrust holds the reference speed (not
+    # below zero: a reference model settling on a stop undershoots it by a hair, and a
+    # jet holds no speed astern)
+    ff = throttle_for_speed(p[ApParam.X_U, i], p[ApParam.X_UU, i], p[ApParam.JET_RHO_AREA, i],
+                            p[ApParam.JET_IDLE, i], p[ApParam.JET_SPAN, i], max(u_ref, 0.0))
+    throttle, s[ApState.INT_SPEED, i] = pid_step(
+        u_ref - u, 0.0, s[ApState.INT_SPEED, i], blend, p[ApParam.KP_S0, i],
+        p[ApParam.KP_S1, i], p[ApParam.KI_S0, i], p[ApParam.KI_S1, i], 0.0, 0.0, 0.0, 100.0,
+        dt, ff)
+    # A water jet steers with thrust: well off course, keep the turn throttle.
+    turning = min(max((abs(e_psi) - TURN_RAMP_START) / TURN_RAMP_WIDTH, 0.0), 1.0)
+    command[Actuation.HELM_RAD, i] = handlebar
+    command[Actuation.THROTTLE_PCT, i] = max(throttle, p[ApParam.TURN_THROTTLE, i] * turning)
 
 
 @njit(cache=True)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import datetime
 import itertools
-import math
 import re
 from pathlib import Path
 from typing import Annotated, Literal
@@ -25,6 +24,9 @@ from pydantic import (
 )
 
 from fleet.autopilot.settings import AutopilotSettings, FollowSettings
+from fleet.config.links import ControllerMode, Links
+from fleet.config.sea import Environment
+from fleet.config.serving import MavlinkSettings, Nmea0183Settings, Nmea2000Settings
 from fleet.config.sumo_net import check
 from fleet.config.traffic import (
     TRAFFIC_MMSI_BLOCK,
@@ -33,10 +35,8 @@ from fleet.config.traffic import (
     EncounterRanges,
     Traffic,
 )
-from fleet.schema import LoopbackHostPort, Strict, loopback_address
+from fleet.schema import Strict, loopback_address
 from fleet.sim.geo import Origin
-from links.board_config import FAILSAFE_MS
-from links.radio import LinkParams
 from vessels.catalog import CATALOG
 
 
@@ -101,51 +101,6 @@ class Route(Strict):
         min_length=1, description="in order: [x, y] pairs (m), {x, y} or {lat, lon} (thesis 3.1.1)")
 
 
-class Current(Strict):
-    speed_mps: float = Field(0.0, ge=0, le=5, description="speed of a constant current")
-    direction_deg: float = Field(0.0, description="direction the water flows toward, from north")
-
-
-class Wind(Strict):
-    speed_mps: float = Field(0.0, ge=0, le=60, description="mean wind speed at 10 m")
-    direction_deg: float = Field(0.0, description="where the wind comes from, from north (as "
-                                 "weather reports and ArduPilot's SIM_WIND_DIR give it)")
-    gusts: Literal["npd", "none"] = Field(
-        "npd", description="npd: gusts along the mean wind from the NPD (Froya) spectrum of "
-        "ISO 19901-1; none: a steady wind")
-    components: int = Field(64, ge=1, le=1000, description="sinusoids the gusts are summed of")
-
-
-class Waves(Strict):
-    significant_height_m: float = Field(0.0, ge=0, le=20, description="H_s; 0: calm water")
-    peak_period_s: float = Field(6.0, ge=1, le=30, description="T_p of the spectrum")
-    direction_deg: float = Field(0.0, description="where the waves come from, from north")
-    spectrum: Literal["jonswap", "pierson_moskowitz"] = Field(
-        "jonswap", description="the spectrum's shape")
-    gamma: float = Field(3.3, ge=1, le=10, description="JONSWAP peak enhancement")
-    spreading_s: float | None = Field(
-        10.0, ge=0.5, le=100, description="cos-2s directional spreading exponent (larger is "
-        "narrower); null: long-crested")
-    components: int = Field(32, ge=1, le=500, description="wave components (one direction "
-                            "each)")
-
-    @model_validator(mode="after")
-    def _can_stand(self) -> Waves:
-        wavelength = 9.81 * self.peak_period_s**2 / (2 * math.pi)
-        if self.significant_height_m > wavelength / 7:
-            raise ValueError(
-                f"waves of {self.significant_height_m:g} m at a {self.peak_period_s:g} s peak "
-                f"period would break: H_s must stay below 1/7 of the peak wavelength "
-                f"({wavelength:.1f} m)")
-        return self
-
-
-class Environment(Strict):
-    current: Current = Field(Current(), description="a constant current")
-    wind: Wind = Field(Wind(), description="the mean wind and its gusts")
-    waves: Waves = Field(Waves(), description="irregular waves, long- or short-crested")
-
-
 class VesselConfig(Strict):
     id: str = Field(
         pattern=r"^[A-Za-z0-9_.-]+$", max_length=64, description="unique; names the vessel in "
@@ -191,122 +146,6 @@ class VesselConfig(Strict):
         return v
 
 
-class ControllerMode(Strict):
-    """The thesis GUI's modes (appendix C, 5.4) for one networked vessel."""
-
-    mode: Literal["auto", "semi_manual", "manual"] = Field(
-        "auto", description="auto: the vessel's route or Follow me; semi_manual: hold "
-        "heading_deg at speed_mps; manual: the rider (relays and steering to manual)")
-    heading_deg: float = Field(0.0, description="semi_manual: the heading held, degrees from north")
-    speed_mps: float = Field(3.0, ge=0, description="semi_manual: the speed held")
-    heading_source: Literal["imu", "gps", "switched"] = Field(
-        "imu", description="the heading the controller steers on: the board's IMU "
-        "(tilt-compensated compass), the GPS course, or switched: the IMU below "
-        "heading_switch_mps and the GPS course above (thesis 7.2.2)")
-    heading_switch_mps: float = Field(
-        2.0, gt=0, description="switched: the GPS course above this speed, the IMU below")
-
-
-class ControllerSettings(Strict):
-    rate_hz: float = Field(3.0, gt=0, le=50, description="polls and setNav per second")
-    reply_wait_s: float = Field(
-        0.05, ge=0, description="after polling, wait this long for the answers, then steer")
-    fix_age_s: float = Field(
-        0.2, ge=0, le=5, description="how old an answer's GPS fix is when it arrives (the "
-        "receiver's lag and half its fix interval); the estimates take it back that far")
-
-
-class ImuFaultSpec(Strict):
-    """A fault of one boat's IMU stick, for a while (the boards count and drop what it
-    gives and log `imu_dropped`)."""
-
-    vessel: str = Field(
-        description="the boat whose stick fails (a networked vessel or a leader the controller "
-        "polls)")
-    kind: Literal["stuck_gyro", "unread", "saturated"] = Field(
-        description="stuck_gyro: its registers repeat; unread: off the I2C bus; saturated: at "
-        "full scale")
-    at_s: float = Field(ge=0, description="from this run time")
-    duration_s: float = Field(math.inf, gt=0, description="for this long (default: to the end)")
-
-
-class ImuConfig(Strict):
-    """The Rescuerunners' IMU sticks (vessels/imu.py): the chips' errors, 1 sigma per axis,
-    drawn per boat from the run's seed, and how the boards are calibrated."""
-
-    acc_offset_g: float = Field(
-        0.02, ge=0, le=1, description="accelerometer offset, 1 sigma per axis")
-    acc_scale_error: float = Field(
-        0.02, ge=0, le=0.5, description="accelerometer scale error, a share")
-    acc_noise_g: float = Field(0.01, ge=0, le=1, description="accelerometer noise, 1 sigma")
-    gyro_offset_dps: float = Field(1.0, ge=0, le=100, description="gyro offset, 1 sigma per axis")
-    gyro_noise_dps: float = Field(0.38, gt=0, le=50, description="a live gyro always shows "
-                                  "noise: one whose registers repeat for 1 s is taken as stuck")
-    gyro_bias_walk_dps: float = Field(0.01, ge=0, le=10, description="per sqrt(s)")
-    mag_hard_iron_counts: float = Field(
-        40.0, ge=0, le=1000, description="the boat's hard iron in magnetometer counts (1300 per "
-        "gauss)")
-    mag_soft_iron: float = Field(
-        0.05, ge=0, le=0.5, description="the boat's soft iron, a share of the field")
-    mag_noise_counts: float = Field(2.0, ge=0, le=100, description="magnetometer noise, 1 sigma")
-    calibration: str = Field(
-        "procedure", description="procedure: each boat's stick is calibrated as the thesis "
-        "did it before the run (vessels/calibration.py, ellipsoid fit); thesis: the same with "
-        "the thesis's min/max magnetometer fit; none: uncalibrated; or a calibration.json that "
-        "`fleet calibrate` wrote (relative to the scenario file)")
-    faults: list[ImuFaultSpec] = Field([], description="faults of the sticks, on request")
-
-
-class GpsEventSpec(Strict):
-    """What one boat's GPS receiver does for a while: loses its fix (dropout), jumps by
-    offset_m north and east (glitch), or sends corrupt sentences (corrupt)."""
-
-    vessel: str = Field(description="the boat whose receiver it is")
-    kind: Literal["dropout", "glitch", "corrupt"] = Field(
-        description="dropout: no fix; glitch: the position jumps by offset_m; corrupt: bad "
-        "checksums and cut lines")
-    at_s: float = Field(ge=0, description="from this run time")
-    duration_s: float = Field(math.inf, gt=0, description="for this long (default: to the end)")
-    offset_m: tuple[float, float] = Field((0.0, 0.0), description="glitch: [north, east] metres")
-
-
-class OnboardSettings(Strict):
-    failsafe_timeout_s: float = Field(
-        FAILSAFE_MS / 1000.0, gt=0, description="automatic mode without setNav this long: "
-        "idle and centre (1.5 s: four commands in a row lost at 3 Hz)")
-    gps_rate_hz: float = Field(5.0, gt=0, le=50, description="the GPS shield's fixes a second")
-    gps_sigma_m: float = Field(1.5, ge=0, description="horizontal error, 1 sigma per axis")
-    gps_speed_sigma_mps: float = Field(0.05, ge=0, description="speed over ground error, 1 sigma")
-    gps_correlation_s: float = Field(
-        60.0, ge=0, le=3600, description="how long the horizontal error takes to wander off "
-        "(first-order Gauss-Markov); 0: white")
-    gps_lag_s: float = Field(0.1, ge=0, le=2, description="how late a fix reports the position")
-    gps_hdop: float = Field(0.9, gt=0, le=99.9, description="what its GGA reports")
-    gps_satellites: int = Field(10, ge=0, le=99, description="what its GGA reports")
-    gps_events: list[GpsEventSpec] = Field([], description="what the receivers do, on request")
-    imu: ImuConfig = Field(ImuConfig(), description="the Rescuerunners' IMU sticks")
-    firmware: Literal["python", "sitl", "simavr"] = Field(
-        "python", description="what runs the boards: the Python model (vessels/onboard.py), "
-        "the real firmware as host processes, or its AVR image under simavr (make firmware)")
-
-
-class Links(Strict):
-    """The thesis's network: a router (and the controller host) on one vessel, Wi-Fi to the
-    networked boats, Ethernet on the router's boat."""
-
-    router: str | None = Field(
-        None, description="vessel carrying the router for networked vessels that follow no "
-        "ego boat; a Rescuerunner's router is otherwise the ego boat it follows; default the "
-        "first egoboat")
-    radio: LinkParams = Field(LinkParams(), description="every Wi-Fi link's radio (links/radio.py)")
-    per_link: dict[str, LinkParams] = Field(
-        {}, description="a vessel id's own Wi-Fi link parameters, replacing `radio`")
-    controller: ControllerSettings = Field(
-        ControllerSettings(), description="the controller host on the router's boat")
-    onboard: OnboardSettings = Field(
-        OnboardSettings(), description="the boats' Arduinos and their sensors")
-
-
 class Group(Strict):
     """`count` copies of a set of vessels, placed on a grid; ids become PREFIX0007-ID."""
 
@@ -331,54 +170,6 @@ class Outputs(Strict):
     station_tolerance_pct: float = Field(
         20.0, gt=0, description="station_held: the settled mean follow distance within this of "
         "the set distance; station_recovery_s: back within this after an outage")
-
-
-class MavlinkSettings(Strict):
-    """fleet serve's MAVLink endpoints (docs/mavlink.md)."""
-
-    gcs: LoopbackHostPort = Field("127.0.0.1:14550",
-                                  description="where every vessel sends its stream")
-
-    tcp_base_port: int = Field(
-        5760, ge=0, le=65000, description="vessel i also serves TCP on base + 10 i; 0: none")
-    udp_base_port: int = Field(
-        0, ge=0, le=65000, description="vessel i's UDP socket on base + i; 0: a port the "
-        "system picks")
-    signing_passphrase: str | None = Field(
-        None, min_length=1, description="MAVLink 2 signing key = SHA-256 of this passphrase "
-        "(as MAVProxy's `signing key`); unsigned and wrongly signed commands are dropped")
-
-
-class Nmea2000Settings(Strict):
-    """The vessels' NMEA 2000 bus (docs/marine.md)."""
-
-    interface: Literal["virtual", "udp_multicast", "socketcan"] = Field(
-        "virtual", description="python-can's interface: virtual (in this process), "
-        "udp_multicast (between processes on this machine), socketcan (a real CAN port)")
-    channel: str | None = Field(
-        None, min_length=1, description="its channel (default: fleet for virtual, python-can's "
-        "group for udp_multicast, can0 for socketcan)")
-    log: bool = Field(False, description="write every frame on the bus to can.log (candump -L)")
-    gateway: LoopbackHostPort | None = Field(
-        None, description="every frame also as Yacht Devices RAW lines over UDP, as a "
-        "YDWG-02 Wi-Fi gateway sends them (what Signal K's ydwg02-udp-canboatjs provider reads)")
-    first_address: int = Field(
-        10, ge=0, le=251, description="the address vessel k prefers: first_address + k "
-        "(the claim procedure moves it where another node holds it)")
-
-
-class Nmea0183Settings(Strict):
-    """NMEA 0183 over IP (docs/marine.md): own-ship sentences out, RMB in."""
-
-    address: LoopbackHostPort = Field(
-        "127.0.0.1:10110", description="a TCP server there and UDP datagrams to it; vessel k "
-        "on PORT + k")
-    vessel: str | None = Field(
-        None, description="only this vessel, on PORT (default: every vessel)")
-    steer: bool = Field(
-        False, description="an RMB from a TCP client (a chart plotter's autopilot output) "
-        "sends that vessel to its destination in GUIDED (fleet serve)")
-    interval_s: float = Field(1.0, gt=0, description="how often the sentences go out")
 
 
 SCHEMA_VERSION = 1  # today's; a file that leaves it out is of this version
@@ -504,12 +295,6 @@ def mavlink_sysids(vessels: list[VesselConfig]) -> list[int]:
     return [v.sysid if v.sysid is not None else next(free, 0) for v in vessels]
 
 
-def current_ned(env: Environment) -> tuple[float, float]:
-    d = math.radians(env.current.direction_deg)
-    return (env.current.speed_mps * math.cos(d), env.current.speed_mps * math.sin(d))
-
-
-# -- loading with located errors --------------------------------------------------------------
 class ScenarioError(Exception):
     """One or more problems, each as 'FILE:LINE: field: what is wrong'."""
 
@@ -582,28 +367,35 @@ def _union_resolved(errors: list[dict]) -> list[tuple[tuple, str]]:
     return out
 
 
-def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
-    problems: list[tuple[tuple, str]] = []
-    vessels = sc.all_vessels()
-    seen: dict[str, int] = {}
+Problems = list[tuple[tuple, str]]  # (the field's location, what is wrong with it)
+
+
+def _where(sc: Scenario, i: int, *field) -> tuple:
+    """Where vessel i of all_vessels() is written: its entry, or the groups."""
+    return ("vessels", i, *field) if i < len(sc.vessels) else ("groups",)
+
+
+def _identities(sc: Scenario, vessels: list[VesselConfig]) -> Problems:
+    """Every vessel's id, MMSI and sysid its own; ours outside the traffic's MMSI block."""
+    problems: Problems = []
+    seen: set[str] = set()
     for i, v in enumerate(vessels):
-        loc = ("vessels", i, "id") if i < len(sc.vessels) else ("groups",)
         if v.id in seen:
-            problems.append((loc, f"duplicate vessel id {v.id!r}"))
-        seen[v.id] = i
+            problems.append((_where(sc, i, "id"), f"duplicate vessel id {v.id!r}"))
+        seen.add(v.id)
     mmsis: dict[int, str] = {}
     for i, v in enumerate(vessels):
         if v.mmsi is None:
             continue
         if v.mmsi in mmsis:
-            loc = ("vessels", i, "mmsi") if i < len(sc.vessels) else ("groups",)
-            problems.append((loc, f"AIS MMSI {v.mmsi} is given to {mmsis[v.mmsi]} too"))
+            problems.append((_where(sc, i, "mmsi"),
+                             f"AIS MMSI {v.mmsi} is given to {mmsis[v.mmsi]} too"))
         mmsis[v.mmsi] = v.id
     if sc.traffic is not None:
         first = sc.traffic.mmsi_first
         for i, (v, mmsi) in enumerate(zip(vessels, vessel_mmsis(vessels), strict=True)):
             if first <= mmsi < first + TRAFFIC_MMSI_BLOCK:
-                loc = ("vessels", i, "mmsi") if i < len(sc.vessels) and v.mmsi is not None \
+                loc = _where(sc, i, "mmsi") if v.mmsi is not None and i < len(sc.vessels) \
                     else ("traffic", "mmsi_first")
                 problems.append((loc, f"AIS MMSI {mmsi} of {v.id} is in the traffic ships' "
                                  f"block {first}-{first + TRAFFIC_MMSI_BLOCK - 1}"))
@@ -615,12 +407,22 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
         problems.append((("vessels",), f"sysid {k} is given to more than one vessel"))
     if not vessels:
         problems.append((("vessels",), "a scenario needs at least one vessel"))
-    by_id = {v.id: v for v in vessels}
+    return problems
+
+
+def _templates(sc: Scenario) -> list[tuple[tuple, VesselConfig, set[str]]]:
+    """Each vessel as written (the top level's, each group's), with where it is written and
+    the ids its follow target may name."""
     top_ids = {v.id for v in sc.vessels}
-    templates = [(("vessels", i), v, top_ids) for i, v in enumerate(sc.vessels)]
-    templates += [(("groups", gi, "vessels", vi), v, top_ids | {w.id for w in g.vessels})
-                  for gi, g in enumerate(sc.groups) for vi, v in enumerate(g.vessels)]
-    for loc, v, known in templates:
+    out = [(("vessels", i), v, top_ids) for i, v in enumerate(sc.vessels)]
+    out += [(("groups", gi, "vessels", vi), v, top_ids | {w.id for w in g.vessels})
+            for gi, g in enumerate(sc.groups) for vi, v in enumerate(g.vessels)]
+    return out
+
+
+def _follow_targets(sc: Scenario) -> Problems:
+    problems: Problems = []
+    for loc, v, known in _templates(sc):
         if v.route is not None and v.follow is not None:
             problems.append(((*loc, "follow"), "give a route or a follow target, not both"))
         if v.follow is not None:
@@ -629,6 +431,13 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
             elif v.follow.leader not in known:
                 problems.append(((*loc, "follow", "leader"),
                                  f"no vessel with id {v.follow.leader!r}"))
+    return problems
+
+
+def _networked(sc: Scenario, vessels: list[VesselConfig]) -> Problems:
+    """The network: a router, Rescuerunners on it, the options only it has, its links."""
+    problems: Problems = []
+    by_id = {v.id for v in vessels}
     networked = [(i, v) for i, v in enumerate(vessels) if v.control_loop == "networked"]
     router = sc.links.router or next((v.id for v in vessels if v.type == "egoboat"), None)
     if networked and router is None:
@@ -637,11 +446,10 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
     elif sc.links.router is not None and sc.links.router not in by_id:
         problems.append((("links", "router"), f"no vessel with id {sc.links.router!r}"))
     for i, v in networked:
-        loc = ("vessels", i) if i < len(sc.vessels) else ("groups",)
         if v.type != "rescuerunner":
-            problems.append(((*loc, "control_loop"), "only a rescuerunner has the Arduino "
-                             "a networked loop talks to"))
-    for loc, v, _ in templates:
+            problems.append((_where(sc, i, "control_loop"), "only a rescuerunner has the "
+                             "Arduino a networked loop talks to"))
+    for loc, v, _ in _templates(sc):
         if v.controller is not None and v.control_loop != "networked":
             problems.append(((*loc, "controller"), "controller modes apply to networked "
                              "vessels only (control_loop: networked)"))
@@ -653,23 +461,40 @@ def _cross_checks(sc: Scenario) -> list[tuple[tuple, str]]:
     for name in sc.links.per_link:
         if name not in by_id:
             problems.append((("links", "per_link", name), f"no vessel with id {name!r}"))
+    return problems
+
+
+def _nmea0183(sc: Scenario, vessels: list[VesselConfig]) -> Problems:
     n0183 = sc.nmea0183
-    if n0183 is not None:
-        port = loopback_address(n0183.address)[1]
-        if n0183.vessel is not None and n0183.vessel not in by_id:
-            problems.append((("nmea0183", "vessel"), f"no vessel with id {n0183.vessel!r}"))
-        elif n0183.vessel is None and port + len(vessels) - 1 > 65535:
-            problems.append((("nmea0183", "address"), f"{len(vessels)} vessels from port "
-                             f"{port} go past 65535: name one vessel, or a lower port"))
-    for v in vessels:  # a follow chain must end at a vessel that follows no one
+    if n0183 is None:
+        return []
+    port = loopback_address(n0183.address)[1]
+    if n0183.vessel is not None and n0183.vessel not in {v.id for v in vessels}:
+        return [(("nmea0183", "vessel"), f"no vessel with id {n0183.vessel!r}")]
+    if n0183.vessel is None and port + len(vessels) - 1 > 65535:
+        return [(("nmea0183", "address"), f"{len(vessels)} vessels from port {port} go past "
+                 "65535: name one vessel, or a lower port")]
+    return []
+
+
+def _follow_cycles(vessels: list[VesselConfig]) -> Problems:
+    """A follow chain must end at a vessel that follows no one (the first cycle found)."""
+    by_id = {v.id: v for v in vessels}
+    for v in vessels:
         chain, cur = [v.id], v
         while cur.follow is not None and cur.follow.leader in by_id:
             cur = by_id[cur.follow.leader]
             if cur.id in chain:
-                problems.append((("vessels",), f"follow cycle: {' -> '.join([*chain, cur.id])}"))
-                return problems
+                return [(("vessels",), f"follow cycle: {' -> '.join([*chain, cur.id])}")]
             chain.append(cur.id)
-    return problems
+    return []
+
+
+def _cross_checks(sc: Scenario) -> Problems:
+    """What the sections' own validators cannot see: references between them."""
+    vessels = sc.all_vessels()
+    return (_identities(sc, vessels) + _follow_targets(sc) + _networked(sc, vessels)
+            + _nmea0183(sc, vessels) + _follow_cycles(vessels))
 
 
 def parse_scenario(text: str, filename: str = "<scenario>") -> Scenario:

@@ -12,7 +12,6 @@ autopilot output) is handed to `on_steer(vessel_index, SteerTarget)` when nmea01
 from __future__ import annotations
 
 import datetime
-import errno
 import math
 import selectors
 import socket
@@ -24,6 +23,7 @@ from fleet.marine.drops import Drops
 from fleet.marine.instruments import EPOCH, Reading, utc_of
 from fleet.schema import loopback_address
 from links import nmea0183 as n0183
+from links.tcp import TcpClients, listener
 
 OUTBOX_MAX = 1 << 16  # a client that cannot take this much is dropped
 LINE_MAX = 256  # an inbound line longer than this is garbage
@@ -40,23 +40,15 @@ class Nmea0183Server:
         self.on_steer = lambda i, target: None
         self.sel = selectors.DefaultSelector()
         self.listeners: list[socket.socket] = []
-        self.clients: dict[socket.socket, tuple[int, bytearray, bytearray]] = {}
+        self.clients = TcpClients(self.sel, OUTBOX_MAX)
+        self.inbox: dict[socket.socket, bytearray] = {}  # each client's unfinished line
         self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             for k, address in enumerate(self.addresses):
-                srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-                srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                srv = listener(address, "NMEA 0183", f"vessel {vessels[rows[k]].id}",
+                               "--nmea0183 HOST:PORT")
                 self.listeners.append(srv)
-                try:
-                    srv.bind(address)
-                except OSError as exc:
-                    why = "is in use" if exc.errno == errno.EADDRINUSE else exc.strerror
-                    raise OSError(f"NMEA 0183 port {address[0]}:{address[1]} (vessel "
-                                  f"{vessels[rows[k]].id}) {why}; move it with --nmea0183 "
-                                  "HOST:PORT") from None
-                srv.listen(4)
-                srv.setblocking(False)
-                self.sel.register(srv, selectors.EVENT_READ, k)
+                self.sel.register(srv, selectors.EVENT_READ, ("listen", k))
         except OSError:
             self.close()
             raise
@@ -69,7 +61,7 @@ class Nmea0183Server:
         return t + 1e-9 >= self.next_t
 
     def publish(self, t: float, r: np.ndarray) -> None:
-        """r: the fleet.marine.network.Reading table."""
+        """r: the fleet.marine.instruments.Reading table."""
         self.next_t += self.interval_s
         days, secs = utc_of(self.sc, t)
         ddmmyy = (EPOCH + datetime.timedelta(days=days)).strftime("%d%m%y")
@@ -88,34 +80,25 @@ class Nmea0183Server:
                 self.udp.sendto(data, self.addresses[k])
             except OSError:
                 pass
-            for sock, (kk, box, _) in list(self.clients.items()):
-                if kk == k:
-                    box += data
-                    self._flush(sock)
+            for c in self.clients.of(k):
+                self.clients.send(c, data)
 
     def poll(self, t: float) -> None:
         """New clients taken, what they sent read; never waits."""
         for key, _ in self.sel.select(0):
+            kind, k = key.data[0], key.data[1]
+            if kind == "listen":
+                c = self.clients.accept(key.fileobj, k)
+                if c is not None:
+                    self.inbox[c] = bytearray()
+                continue
             sock = key.fileobj
-            if sock in self.listeners:
-                try:
-                    c, _ = sock.accept()
-                except OSError:
-                    continue
-                c.setblocking(False)
-                self.clients[c] = (key.data, bytearray(), bytearray())
-                self.sel.register(c, selectors.EVENT_READ, key.data)
-                continue
-            try:
-                data = sock.recv(65536)
-            except BlockingIOError:
-                continue
-            except OSError:
-                data = b""
+            data = self.clients.recv(sock)
             if not data:
-                self._drop_client(sock)
+                if data == b"":  # gone
+                    del self.inbox[sock]
                 continue
-            k, _, inbox = self.clients[sock]
+            inbox = self.inbox[sock]
             inbox += data
             *lines, rest = inbox.split(b"\n")
             inbox[:] = rest
@@ -139,34 +122,13 @@ class Nmea0183Server:
         except n0183.NmeaError as exc:
             self.dropped.count(t, str(exc))
 
-    def _flush(self, sock: socket.socket) -> None:
-        _, box, _ = self.clients[sock]
-        try:
-            del box[:sock.send(box)]
-        except BlockingIOError:
-            pass
-        except OSError:
-            self._drop_client(sock)
-            return
-        if len(box) > OUTBOX_MAX:
-            self._drop_client(sock)
-
-    def _drop_client(self, sock: socket.socket) -> None:
-        self.clients.pop(sock, None)
-        try:
-            self.sel.unregister(sock)
-        except (KeyError, ValueError):
-            pass
-        sock.close()
-
     def metrics(self) -> dict:
         return {"sentences_sent": self.sentences, "lines_received": self.lines_in,
                 "lines_dropped": self.dropped.total, "dropped_by_reason": self.dropped.by_reason,
                 "rmb_steered": self.steered}
 
     def close(self) -> None:
-        for sock in list(self.clients):
-            self._drop_client(sock)
+        self.clients.close()
         for srv in self.listeners:
             try:
                 self.sel.unregister(srv)

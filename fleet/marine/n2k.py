@@ -28,7 +28,8 @@ import numpy as np
 from can.interfaces.virtual import VirtualBus
 from numba import njit
 
-from fleet.config.scenario import Nmea2000Settings, Scenario, VesselConfig
+from fleet.config.scenario import Scenario, VesselConfig
+from fleet.config.serving import Nmea2000Settings
 from fleet.marine.drops import Drops
 from fleet.marine.instruments import Reading, utc_of
 from fleet.schema import loopback_address
@@ -194,7 +195,7 @@ class Nmea2000Bus:
         return t + 1e-9 >= self.next_t
 
     def publish(self, t: float, r: np.ndarray) -> None:
-        """r: the fleet.marine.network.Reading table."""
+        """r: the fleet.marine.instruments.Reading table."""
         self.next_t += TICK_S
         self._read_bus(t)
         if t + 1e-9 >= CLAIM_WAIT_S:

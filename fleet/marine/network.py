@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fleet.config.scenario import Nmea2000Settings, Scenario, VesselConfig
+from fleet.config.scenario import Scenario, VesselConfig
+from fleet.config.serving import Nmea2000Settings
 from fleet.loop import Part
 from fleet.marine.instruments import Instruments
 from fleet.marine.n0183 import Nmea0183Server

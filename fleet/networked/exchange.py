@@ -25,14 +25,8 @@ import numpy as np
 
 from fleet.autopilot.autopilot import VesselPlan
 from fleet.autopilot.tables import ApState
-from fleet.config.scenario import (
-    ControllerMode,
-    Links,
-    Scenario,
-    ScenarioError,
-    VesselConfig,
-    start_ned,
-)
+from fleet.config.links import ControllerMode, Links
+from fleet.config.scenario import Scenario, ScenarioError, VesselConfig, start_ned
 from fleet.config.streams import run_streams
 from fleet.networked.boards import BoardSet, FirmwareBoards, ModelBoards, wire
 from fleet.networked.controller import BoatSpec, Controller

@@ -92,8 +92,9 @@ def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None,
     names = sorted({v.contact_group for v in vessels if v.contact_group})
     groups = np.array([1 + names.index(v.contact_group) if v.contact_group else 0
                        for v in vessels], dtype=np.int64)
-    world = World(types, start, sc.dt, current_ned(sc.environment), engine_on,
-                  build_sea(sc.environment, sc.seed), six_dof, groups,
+    world = World(types, start, sc.dt, current_ned=current_ned(sc.environment),
+                  engine_on=engine_on, sea=build_sea(sc.environment, sc.seed), six_dof=six_dof,
+                  contact_groups=groups,
                   kinematic=sc.traffic.max_ships if sc.traffic is not None else 0)
     return world, Autopilot(plans, world.eta, world.nu, mission_capacity), engine_on
 
@@ -102,9 +103,9 @@ def build_world(sc: Scenario, vessels: list[VesselConfig] | None = None,
 def interrupts_between_steps() -> Iterator[list[int]]:
     """SIGINT and SIGTERM noted (into the list given) while a run steps, for the loop to stop
     on between steps: numba compiles a kernel at its first call, inside a step, and an
-    exception raised in its compiler leaves that kernel unusable (fleet serve stopped in its
-    first seconds with a traceback, not its outputs). Only where signals can be handled: in
-    the main thread (a sweep's runs are in workers)."""
+    exception raised in its compiler leaves that kernel unusable (the run would end in a
+    traceback, not with its outputs). Only where signals can be handled: in the main thread
+    (a sweep's runs are in workers)."""
     pending: list[int] = []
     if threading.current_thread() is not threading.main_thread():
         yield pending
@@ -180,7 +181,7 @@ class Run:
         if self.ais_log is not None:
             self.ais_sinks.append(self.ais_log.write)
         self.ais = AisTransmitters(self.ids, self.world.types, vessel_mmsis(self.vessels),
-                                   sc.origin_frame(), self._send_ais, slots)
+                                   sc.origin_frame(), send=self._send_ais, slots=slots)
         o = sc.outputs
         self.metrics = Metrics(self.ids, station_bands(self.vessels), o.station_settle_s,
                                o.station_tolerance_pct / 100.0, outage_ends(sc, self.vessels))
@@ -212,9 +213,10 @@ class Run:
         plant = loop.add(PlantStage(w, autopilot.command))
         loop.add(EventsStage(self.events, self.metrics, autopilot, plant, self.names))
         e = sc.encounters
-        loop.add(EncountersStage(Encounters(n + slots, e.encounter_m, e.near_miss_m,
-                                            e.collision_m, e.swing_m, e.interval_s),
-                                 w, self.names, self.events.emit))
+        encounters = Encounters(n + slots, encounter_m=e.encounter_m, near_miss_m=e.near_miss_m,
+                                collision_m=e.collision_m, swing_m=e.swing_m,
+                                interval_s=e.interval_s)
+        loop.add(EncountersStage(encounters, w, self.names, self.events.emit))
         # the ships are one convoy: the judge scores our vessels' conduct, not SUMO's
         leaders = (self.autopilot.ints[ApInt.LEADER].tolist() + [-1] + [n] * (slots - 1))
         leaders = leaders[:n + slots]
@@ -244,8 +246,8 @@ class Run:
         tracks = TrackRecorder(self.ids, [v.type for v in self.vessels], sc.origin_frame(),
                                out_dir / "tracks.parquet" if out_dir else None)
         loop.add(TracksStage(tracks, w, self.autopilot, autopilot.command, self.names,
-                             max(1, round(sc.outputs.track_interval_s / sc.dt)), speed_asked,
-                             headings, ships))
+                             every=max(1, round(sc.outputs.track_interval_s / sc.dt)),
+                             speed_asked=speed_asked, headings=headings, ships=ships))
         return loop
 
     def _start_traffic(self) -> ShipTraffic:
@@ -257,8 +259,9 @@ class Run:
             work = Path(self._work.name)
         ghosts = {v.id: (CATALOG[v.type].geometry.length, CATALOG[v.type].geometry.beam)
                   for v in self.vessels} if sc.traffic.see_fleet else {}
-        self.traffic = ShipTraffic(sc.traffic, sc.seed, sc.duration, sc.origin_frame(),
-                                   w.eta_all.shape[0] - w.n, work, ghosts, w.eta)
+        self.traffic = ShipTraffic(sc.traffic, seed=sc.seed, duration_s=sc.duration,
+                                   origin=sc.origin_frame(), slots=w.eta_all.shape[0] - w.n,
+                                   work_dir=work, ghosts=ghosts, fleet_eta=w.eta)
         return self.traffic
 
     def _helms(self, leaders: list[int], autopilot: AutopilotStage,

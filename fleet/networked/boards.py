@@ -172,7 +172,7 @@ def _exchange(t, net, radio, bt, ctl, ap, vessels, sticks, outputs, motion, ir_p
 class ModelBoards:
     """The Python model: every board a column of one vessels.onboard.Boards table."""
 
-    def __init__(self, roles: list[int], vessels: np.ndarray, outputs: np.ndarray,
+    def __init__(self, roles: list[int], *, vessels: np.ndarray, outputs: np.ndarray,
                  rngs: list[np.random.Generator], sensors: SensorSettings,
                  failsafe_timeout_s: float, origin: Origin, radio,
                  imu_faults: dict[int, list[tuple[int, float, float]]] | None = None,
@@ -212,7 +212,7 @@ class FirmwareBoards:
     """The real firmware: a process per board, driven through
     fleet.networked.firmware.FirmwareBoard."""
 
-    def __init__(self, kind: str, roles: list[str], vessels: np.ndarray, outputs: np.ndarray,
+    def __init__(self, kind: str, roles: list[str], *, vessels: np.ndarray, outputs: np.ndarray,
                  rngs: list[np.random.Generator], sensors: SensorSettings,
                  failsafe_timeout_s: float, origin: Origin, radio,
                  imu_faults: dict[int, list[tuple[int, float, float]]] | None = None,

@@ -188,16 +188,19 @@ def build_boards(sc: Scenario, vessels: list[VesselConfig], top: Topology,
     faults = imu_faults(sc, vessels, top.boarded)
     events = gps_events(sc, vessels, top.boarded)
     if o.firmware == "python":
-        boards = ModelBoards([ROLE_EB if eb else ROLE_RR for eb in egoboat], board_vessels,
-                             outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio, faults,
-                             events)
+        boards = ModelBoards([ROLE_EB if eb else ROLE_RR for eb in egoboat],
+                             vessels=board_vessels, outputs=outputs, rngs=rngs, sensors=sensors,
+                             failsafe_timeout_s=o.failsafe_timeout_s, origin=origin, radio=radio,
+                             imu_faults=faults, gps_events=events)
         boards.table.calibrate(calibrations(sc, vessels, top.boarded, boards.table.imu,
                                             sensors.field_ned_nt))
         return boards
-    return FirmwareBoards(o.firmware, ["eb" if eb else "rr" for eb in egoboat], board_vessels,
-                          outputs, rngs, sensors, o.failsafe_timeout_s, origin, radio, faults,
-                          events, lambda imu: calibrations(sc, vessels, top.boarded, imu,
-                                                           sensors.field_ned_nt))
+    return FirmwareBoards(o.firmware, ["eb" if eb else "rr" for eb in egoboat],
+                          vessels=board_vessels, outputs=outputs, rngs=rngs, sensors=sensors,
+                          failsafe_timeout_s=o.failsafe_timeout_s, origin=origin, radio=radio,
+                          imu_faults=faults, gps_events=events,
+                          calibrations=lambda imu: calibrations(sc, vessels, top.boarded, imu,
+                                                                sensors.field_ned_nt))
 
 
 def build_controller(sc: Scenario, vessels: list[VesselConfig], world: World, top: Topology,

@@ -93,7 +93,7 @@ class TracksStage(Part):
     name = "tracks"
 
     def __init__(self, tracks: TrackRecorder, world: World, autopilot: Autopilot,
-                 command: np.ndarray, names: list[str], every: int,
+                 command: np.ndarray, names: list[str], *, every: int,
                  speed_asked: list[Source], headings: list[Source],
                  ships: Callable[[], tuple[list[int], list[str]]] | None):
         """speed_asked: who else asks some vessels' speed (the controller host of the

@@ -237,6 +237,6 @@ class HullContacts:
             nx, ny = floats[row, lay[pb.ArbiterFields.NORMAL][0]:][:2]
             closing = abs((vel[a, 0] - vel[b, 0]) * nx + (vel[a, 1] - vel[b, 1]) * ny)
             out.append(Contact(min(a, b), max(a, b), float(closing)))
-        # chipmunk's arbiters come in an order of its hash set (of memory addresses): two
-        # contacts of one step were logged in either order, run to run
+        # chipmunk's arbiters come in its hash set's order, which hangs on memory addresses:
+        # sorted, one step's contacts come in the same order every run
         return sorted(out, key=lambda c: (c.a, c.b))

@@ -177,7 +177,7 @@ def actuation(n: int, engine_on: np.ndarray) -> np.ndarray:
 
 
 class World:
-    def __init__(self, types: list[VesselType], start: np.ndarray, dt: float,
+    def __init__(self, types: list[VesselType], start: np.ndarray, dt: float, *,
                  current_ned: tuple[float, float] = (0.0, 0.0),
                  engine_on: np.ndarray | None = None, sea: Sea | None = None,
                  six_dof: np.ndarray | None = None, contact_groups: np.ndarray | None = None,

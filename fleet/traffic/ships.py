@@ -82,7 +82,7 @@ class Ship:
 class ShipTraffic:
     """The SUMO simulation of a scenario's traffic and its ships' slots."""
 
-    def __init__(self, cfg: Traffic, seed: int, duration_s: float, origin: Origin,
+    def __init__(self, cfg: Traffic, *, seed: int, duration_s: float, origin: Origin,
                  slots: int, work_dir: Path, ghosts: dict[str, tuple[float, float]],
                  fleet_eta: np.ndarray):
         """slots: how many ships the world mirrors at once; work_dir: where the route file

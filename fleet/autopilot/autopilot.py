@@ -198,9 +198,11 @@ def _follow_the_vessel(i, psi, u, r, s):
 @njit(cache=True, parallel=True)
 def control_step(ap, eta, nu, dt, command, external, n_events):
     """Handlebar targets and throttles into command (an Actuation table) for the vessels of
-    autopilot tables ap. Vessels with external[i] set (a networked board's, a GCS's sticks)
-    have their waypoints judged on the given state, and nothing else. Events go into ap's
-    buffer after the first n_events, in vessel order; returns the number of events.
+    autopilot tables ap (its parts inlined: called per vessel, they would pay a reference
+    count on every array they take, links.compiled). Vessels with external[i] set (a
+    networked board's, a GCS's sticks) have their waypoints judged on the given state, and
+    nothing else. Events go into ap's buffer after the first n_events, in vessel order;
+    returns the number of events.
 
     Every vessel's step reads only the others' state (a leader's pose), so the vessels are
     shared among the threads; each writes its events (at most two) into its own slots.
@@ -228,7 +230,7 @@ def control_step(ap, eta, nu, dt, command, external, n_events):
     return n_events
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _judge_waypoints(i, x, y, sog, dt, eta, p, s, si, points, own, own_count):
     """Vessel i's waypoint switch (a far follower's pursuit first) and its route's end, as
     events in its own slots of own; whether a waypoint is still ahead."""
@@ -246,7 +248,7 @@ def _judge_waypoints(i, x, y, sog, dt, eta, p, s, si, points, own, own_count):
     return has_target
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hold(i, psi, dt, p, s, command):
     """HOLD: idle and centred; the references track the vessel."""
     ref3_step(s, ApState.HEAD_REF, i, psi, p[ApParam.HEAD_A1, i], p[ApParam.HEAD_A2, i],
@@ -258,7 +260,7 @@ def _hold(i, psi, dt, p, s, command):
     command[Actuation.THROTTLE_PCT, i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _aim(i, x, y, has_target, eta, nu, p, si, points, leg_speed):
     """The point vessel i steers for and the speed it asks, by its mode: a point far ahead on
     its course, on its orbit, its active waypoint, or a caught-up follower's carrot."""
@@ -286,7 +288,7 @@ def _aim(i, x, y, has_target, eta, nu, p, si, points, leg_speed):
     return tx, ty, desired
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _steer(i, x, y, psi, u, r, sog, tx, ty, desired, nu, dt, p, s, si, command):
     """LOS toward (tx, ty) with the continuous angle, the Gaussian speed, the reference
     models and the scheduled PIDs: vessel i's handlebar and throttle into command."""

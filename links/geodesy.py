@@ -18,3 +18,9 @@ def metres(origin: tuple[float, float], point: tuple[float, float]) -> tuple[flo
 
 def distance_m(a: tuple[float, float], b: tuple[float, float]) -> float:
     return math.hypot(*metres(a, b))
+
+
+def on_globe(lat: float, lon: float) -> bool:
+    """A point a vessel can be sent to: finite, on the globe, and not 0, 0 (MAVLink's "none")."""
+    return math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90 and abs(lon) <= 180 \
+        and not (lat == 0 and lon == 0)

@@ -32,6 +32,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from links.commands import ACCEPTED, DENIED, FAILED, UNSUPPORTED, Outcome
 from links.fence import FENCE_COMMANDS, RALLY_COMMANDS
+from links.geodesy import on_globe
+from links.mavlink_checks import GUIDED_ITEM, refusal
 from links.mission import NAV_COMMANDS, Item
 
 M = mavlink
@@ -241,6 +243,9 @@ class Counters:
     malformed: int = 0  # bad CRC, junk, truncated
     foreign: int = 0  # addressed to another sysid
     rejected_signature: int = 0  # unsigned or wrongly signed with a key configured
+    refused: int = 0  # well-formed, but a field no handler may act on (links.mavlink_checks)
+    handler_errors: int = 0  # a handler that raised on a message: that message lost, no more
+    tick_errors: int = 0  # a tick that raised: its streams lost for that tick, no more
     sent: int = 0
 
 
@@ -293,6 +298,10 @@ class Endpoint:
         self.gcs_failsafe = False
         self.t = 0.0
         self.last_mode_armed: tuple[Mode, bool] | None = None
+        # on_problem(kind, what, detail): a refused message or a handler's fault, told once
+        # per kind and message type (fleet serve logs it as an event and on the console)
+        self.on_problem: Callable[[str, str, str], None] = lambda kind, what, detail: None
+        self.problems_seen: set[tuple[str, str]] = set()
 
     def _encoder(self, compid: int) -> M.MAVLink:
         mav = M.MAVLink(self._out, srcSystem=self.sysid, srcComponent=compid)
@@ -365,8 +374,17 @@ class Endpoint:
                 self._log(msg.get_msgbuf())
             try:
                 self._dispatch(msg)
-            except (ValueError, OverflowError, TypeError, IndexError):  # nonsense fields
-                self.counters.malformed += 1
+            except Exception as exc:  # a handler's fault costs its message, never the fleet
+                self.counters.handler_errors += 1
+                self._problem("mavlink_handler_error", msg.get_type(),
+                              f"{type(exc).__name__}: {exc}")
+
+    def _problem(self, kind: str, what: str, detail: str) -> None:
+        """on_problem(kind, what, detail) the first time kind befalls what (a message type,
+        "tick"): a flood of one bad message is one line."""
+        if (kind, what) not in self.problems_seen:
+            self.problems_seen.add((kind, what))
+            self.on_problem(kind, what, detail)
 
     def _for_me(self, msg) -> bool:
         target = getattr(msg, "target_system", None)
@@ -389,8 +407,24 @@ class Endpoint:
         if not self._for_me(msg):
             return
         handler = getattr(self, "_on_" + kind.lower(), None)
-        if handler is not None:
-            handler(msg)
+        if handler is None:
+            return
+        why = refusal(msg)
+        if why is not None:
+            self.counters.refused += 1
+            self._problem("mavlink_refused", kind, why)
+            self._refuse(msg)
+            return
+        handler(msg)
+
+    def _refuse(self, msg) -> None:
+        """The protocol's answer to a refused message, where it has one."""
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        kind = msg.get_type()
+        if kind in ("COMMAND_LONG", "COMMAND_INT"):
+            self._ack(msg.command, DENIED, sender, self.conn)
+        elif kind in ("MISSION_ITEM", "MISSION_ITEM_INT"):
+            self._mission_ack(sender, M.MAV_MISSION_INVALID, msg.mission_type)
 
     # -- commands -------------------------------------------------------------------------
     def _ack(self, command: int, result: int, target: tuple[int, int], conn) -> None:
@@ -426,12 +460,12 @@ class Endpoint:
             outcome = ACCEPTED if v.set_speed(p[1]) else DENIED
         elif cmd == M.MAV_CMD_DO_REPOSITION:
             lat, lon = (p[4] / 1e7, p[5] / 1e7) if frame is not None else (p[4], p[5])
-            outcome = v.goto(lat, lon) if _on_globe(lat, lon) else DENIED
+            outcome = v.goto(lat, lon) if on_globe(lat, lon) else DENIED
         elif cmd == M.MAV_CMD_DO_SET_HOME:
             t = v.telemetry()
             lat, lon = (t.lat_deg, t.lon_deg) if p[0] > 0.5 else \
                 ((p[4] / 1e7, p[5] / 1e7) if frame is not None else (p[4], p[5]))
-            if _on_globe(lat, lon):
+            if on_globe(lat, lon):
                 v.set_home(lat, lon)
                 self._home_position()  # unasked, as ArduPilot tells its GCSs of a new home
                 outcome = ACCEPTED
@@ -482,7 +516,7 @@ class Endpoint:
         if self.vehicle.telemetry().mode != Mode.GUIDED:
             return
         lat, lon = msg.lat_int / 1e7, msg.lon_int / 1e7
-        if _on_globe(lat, lon):
+        if on_globe(lat, lon):
             self.vehicle.goto(lat, lon)
             self.emit(M.MAVLink_position_target_global_int_message(
                 int(self.t * 1000) & 0xFFFFFFFF, msg.coordinate_frame, msg.type_mask,
@@ -594,8 +628,8 @@ class Endpoint:
         sender = (msg.get_srcSystem(), msg.get_srcComponent())
         kind = msg.mission_type
         if up is None:
-            if msg.current == 2 and kind == M.MAV_MISSION_TYPE_MISSION:  # a guided go-to
-                self.vehicle.goto(lat, lon)
+            if msg.current == GUIDED_ITEM and kind == M.MAV_MISSION_TYPE_MISSION:
+                self.vehicle.goto(lat, lon)  # a guided go-to (its point checked: refusal)
                 self._mission_ack(sender, M.MAV_MISSION_ACCEPTED)
             return
         if kind != up.mission_type or msg.seq != len(up.items):  # a duplicate or out of
@@ -811,7 +845,15 @@ class Endpoint:
 
     # -- time -----------------------------------------------------------------------------
     def tick(self, t: float) -> None:
-        """Emit what is due at simulated time t."""
+        """Emit what is due at simulated time t; a fault in it costs this tick, never the
+        fleet."""
+        try:
+            self._tick(t)
+        except Exception as exc:
+            self.counters.tick_errors += 1
+            self._problem("mavlink_tick_error", "tick", f"{type(exc).__name__}: {exc}")
+
+    def _tick(self, t: float) -> None:
         self.t = t
         tel = self.vehicle.telemetry()
         if (tel.mode, tel.armed) != self.last_mode_armed:  # GCSs read both from heartbeats
@@ -870,9 +912,7 @@ def _placed(it: Item) -> bool:
         needs = it.command == M.MAV_CMD_NAV_WAYPOINT or (it.lat_deg, it.lon_deg) != (0, 0)
     else:
         return True
-    return not needs or (it.frame in GLOBAL_FRAMES and _on_globe(it.lat_deg, it.lon_deg))
+    return not needs or (it.frame in GLOBAL_FRAMES and on_globe(it.lat_deg, it.lon_deg))
 
 
-def _on_globe(lat: float, lon: float) -> bool:
-    return math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90 and abs(lon) <= 180 \
-        and not (lat == 0 and lon == 0)
+

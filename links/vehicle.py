@@ -22,7 +22,7 @@ from typing import Protocol
 
 from links.commands import ACCEPTED, DENIED, Outcome
 from links.fence import FENCE_TYPE_CIRCLE, Zones, breached, rally_or_home, zones
-from links.geodesy import distance_m
+from links.geodesy import distance_m, on_globe
 from links.mavlink import STICK_MODES, M, Mode, Telemetry
 from links.mission import NAV_COMMANDS, Item, MissionRun, is_nav
 
@@ -237,6 +237,8 @@ class NavigatedVehicle:
 
     # -- the rest of links.mavlink.Vehicle ----------------------------------------------
     def goto(self, lat_deg: float, lon_deg: float) -> Outcome:
+        if not on_globe(lat_deg, lon_deg):  # whoever asks: MAVLink, a chart plotter, a page
+            return Outcome(DENIED)
         outcome = Outcome(ACCEPTED) if self.mode == Mode.GUIDED else self.set_mode(Mode.GUIDED)
         if outcome.result in (None, ACCEPTED):
             self.route([(lat_deg, lon_deg)], self.p["WP_RADIUS"])

@@ -14,15 +14,15 @@ fleet.apps.vehicles.DirectVehicle on the world's autopilot. The run folder is fl
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import selectors
 import signal
 import socket
+import sys
 import time
 from pathlib import Path
 
-from fleet.apps.run import Run, RunResult, write_plots
+from fleet.apps.run import Run, RunResult, write_metrics, write_plots
 from fleet.apps.vehicles import ControllerLink, DirectVehicle, Row, RowNavigator
 from fleet.autopilot.tables import ApMode
 from fleet.config.scenario import Scenario, mavlink_sysids, route_ned
@@ -38,6 +38,14 @@ from links.tcp import TcpClients, bind, listener
 
 TCP_BACKLOG = 4
 TCP_OUTBOX_MAX = 1 << 20  # a TCP client that cannot keep up with this much is dropped
+# What one socket may bring in one world step (at dt 0.02: 3,200 datagrams or 12.8 MB a
+# second, far past any ground station); past it a UDP socket's datagrams are read and
+# dropped, counted, up to DISCARD_PER_STEP, and then it is not read again until the next
+# step (a TCP connection is not read: TCP holds its sender back).
+STEP_DATAGRAMS = 64
+STEP_BYTES = 256 << 10
+DISCARD_PER_STEP = 1024
+UDP_PEERS_MAX = 8  # the most recent ground stations a vessel's UDP stream also goes to
 MODE_OF_AUTOPILOT = {ApMode.HOLD: Mode.HOLD, ApMode.ROUTE: Mode.AUTO, ApMode.FOLLOW: Mode.FOLLOW,
                      ApMode.COURSE: Mode.GUIDED}
 
@@ -53,7 +61,10 @@ class Transports:
         self.udp: list[socket.socket] = []
         self.listeners: list[socket.socket | None] = []
         self.clients = TcpClients(self.sel, TCP_OUTBOX_MAX)
-        self.udp_peers: list[set] = [set() for _ in range(n)]
+        self.udp_peers: list[dict] = [{} for _ in range(n)]  # peer -> None, oldest first
+        self.dropped = [0] * n  # datagrams past a step's budget, per vessel
+        self.left: dict[socket.socket, list[int]] = {}  # this step's budget: datagrams, bytes
+        self.muted: dict[socket.socket, tuple] = {}  # out of budget: its selector data
         try:
             for i in range(n):
                 u = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -77,7 +88,7 @@ class Transports:
         """data to vessel i's connection conn (("udp", peer) or ("tcp", socket)), or to all
         of them."""
         if conn is None:
-            peers, clients = {self.gcs} | self.udp_peers[i], self.clients.of(i)
+            peers, clients = {self.gcs, *self.udp_peers[i]}, self.clients.of(i)
         elif conn[0] == "udp":
             peers, clients = {conn[1]}, []
         else:  # a TCP client, while it is connected
@@ -90,30 +101,68 @@ class Transports:
         for c in clients:
             self.clients.send(c, data)
 
+    def new_step(self) -> None:
+        """Every socket's budget for the step to come, the muted ones heard again."""
+        self.left.clear()
+        for sock, data in self.muted.items():
+            if sock.fileno() >= 0:  # not a TCP client let go meanwhile
+                self.sel.register(sock, selectors.EVENT_READ, data)
+        self.muted.clear()
+
+    def _budget(self, sock: socket.socket) -> list[int]:
+        return self.left.setdefault(sock, [STEP_DATAGRAMS, STEP_BYTES])
+
+    def _mute(self, sock: socket.socket, data: tuple) -> None:
+        self.sel.unregister(sock)
+        self.muted[sock] = data
+
     def poll(self, timeout_s: float, deliver) -> None:
-        """Wait at most timeout_s; deliver(i, conn, data) for everything that arrived."""
+        """Wait at most timeout_s; deliver(i, conn, data) for what arrived, within each
+        socket's budget for the step."""
         for key, _ in self.sel.select(max(timeout_s, 0.0)):
             kind, i = key.data[0], key.data[1]
             sock = key.fileobj
             if kind == "udp":
-                while True:
-                    try:
-                        data, peer = sock.recvfrom(4096)
-                    except OSError:  # nothing more now (BlockingIOError), or refused
-                        break
-                    if peer != self.gcs:
-                        self.udp_peers[i].add(peer)
-                    deliver(i, ("udp", peer), data)
+                self._read_udp(i, sock, key.data, deliver)
             elif kind == "listen":
                 self.clients.accept(sock, i)
             else:
-                data = self.clients.recv(sock)
+                left = self._budget(sock)
+                data = self.clients.recv(sock, min(65536, left[1]))
                 if data == b"":
                     deliver(i, ("tcp-closed", sock), b"")
                 elif data is not None:
                     deliver(i, ("tcp", key.data[2]), data)
+                    left[1] -= len(data)
+                    if left[1] <= 0:
+                        self._mute(sock, key.data)
+
+    def _read_udp(self, i: int, sock: socket.socket, data_of_key: tuple, deliver) -> None:
+        left = self._budget(sock)
+        while left[0] > 0 and left[1] > 0:
+            try:
+                data, peer = sock.recvfrom(4096)
+            except OSError:  # nothing more now (BlockingIOError), or refused
+                return
+            left[0] -= 1
+            left[1] -= len(data)
+            if peer != self.gcs:
+                peers = self.udp_peers[i]
+                peers.pop(peer, None)
+                peers[peer] = None
+                if len(peers) > UDP_PEERS_MAX:
+                    del peers[next(iter(peers))]
+            deliver(i, ("udp", peer), data)
+        for _ in range(DISCARD_PER_STEP):  # past the budget: read, counted, dropped
+            try:
+                sock.recvfrom(4096)
+            except OSError:
+                return
+            self.dropped[i] += 1
+        self._mute(sock, data_of_key)
 
     def close(self) -> None:
+        self.new_step()  # the muted ones back on the selector, to be let go with the rest
         self.clients.close()
         for s in self.udp + [x for x in self.listeners if x is not None]:
             try:
@@ -139,6 +188,7 @@ class Pace(Part):
 
     def step(self, t: float) -> None:
         due = self.wall0 + (t + self.dt) / self.speedup
+        self.transports.new_step()
         while True:
             left = due - time.monotonic()
             self.transports.poll(left, self.deliver)
@@ -199,10 +249,12 @@ class Server:
                 tlog = open(out_dir / f"{v.id}.tlog", "wb") if out_dir is not None else None
                 if tlog is not None:
                     self.tlogs.append(tlog)
-                self.endpoints.append(Endpoint(
-                    self.sysids[i], vehicle,
-                    lambda data, conn, i=i: self.transports.send(i, data, conn),
-                    vehicle.p, key, tlog))
+                ep = Endpoint(self.sysids[i], vehicle,
+                              lambda data, conn, i=i: self.transports.send(i, data, conn),
+                              vehicle.p, key, tlog)
+                ep.on_problem = lambda kind, what, detail, vid=v.id: self._problem(
+                    vid, kind, what, detail)
+                self.endpoints.append(ep)
         except BaseException:
             self.close()
             raise
@@ -239,6 +291,13 @@ class Server:
                 out.append(f"nmea0183: {self.run.ids[i]} -> tcp and udp {host}:{port}")
         out.append(f"ais: !AIVDM -> udp {self.ais_udp.address[0]}:{self.ais_udp.address[1]}")
         return out
+
+    def _problem(self, vid: str, kind: str, what: str, detail: str) -> None:
+        """A message refused or a handler's fault, the first of its kind: an event and a line
+        on the console; the serve loop goes on."""
+        self.run.events.emit(self.run.world.t, kind, vid, message=what, detail=detail)
+        print(f"fleet serve: {vid}: {kind.removeprefix('mavlink_').replace('_', ' ')} "
+              f"({what}): {detail}", file=sys.stderr, flush=True)
 
     def _steer(self, i: int, target) -> None:
         """A chart plotter's RMB: vessel i goes to the active leg's destination (GUIDED)."""
@@ -328,15 +387,14 @@ class Server:
             signal.signal(signal.SIGTERM, previous)
             self.close()
         result.metrics["mavlink"] = [
-            {"vessel": vid, "sysid": ep.sysid, **dataclasses.asdict(ep.counters)}
-            for vid, ep in zip(self.run.ids, self.endpoints, strict=True)]
+            {"vessel": vid, "sysid": ep.sysid, **dataclasses.asdict(ep.counters),
+             "datagrams_dropped": dropped}
+            for vid, ep, dropped in zip(self.run.ids, self.endpoints, self.transports.dropped,
+                                        strict=True)]
         if self.station is not None:
             result.metrics["station"] = self.station.metrics()
-        if result.out_dir is not None:
-            (result.out_dir / "metrics.json").write_text(
-                json.dumps(result.metrics, indent=2) + "\n", encoding="utf-8")
-        write_plots(self.sc, result.out_dir)
-        return result
+        write_metrics(result)
+        return write_plots(self.sc, result)
 
     def close(self) -> None:
         self.transports.close()

@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+import time
 
 import pytest
 import yaml
@@ -288,3 +289,39 @@ def test_fleet_schema_checks_the_shipped_scenarios_as_an_editor_would(tmp_path):
 def test_a_later_schema_version_is_refused_with_its_line():
     [p] = problems("name: v\nduration: 5\nschema_version: 2\n")
     assert p.startswith("bad.yaml:3: schema_version: ")
+
+
+def validate(*paths, timeout=60):
+    return subprocess.run([sys.executable, "-m", "fleet", "validate", *map(str, paths)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_input_past_its_limits_is_refused_at_its_line_before_it_is_read_whole(tmp_path):
+    cases = {
+        "dup.yaml": ("name: x\nduration: 240\nduration: 5\n",
+                     ":3: yaml: 'duration' is given twice (first at line 2)"),
+        "deep.yaml": ("name: x\nduration: 5\ndescription: " + "[" * 50_000 + "]" * 50_000
+                      + "\n", ":1: yaml: nested deeper than 32 levels"),
+        "nest.yaml": ("name: x\nduration: 5\ndescription: " + "[" * 40 + "]" * 40 + "\n",
+                      ":3: yaml: nested deeper than 32 levels"),
+        "seed.yaml": ("name: x\nduration: 5\nseed: " + "9" * 5000 + "\n",
+                      ":3: yaml: an integer of 5000 digits"),
+        "fleet.yaml": ("name: x\nduration: 5\ngroups:\n  - count: 30000\n    vessels: "
+                       "[{id: a, type: rescuerunner}]\n", "more than 25000, the limit"),
+        "route.yaml": ("name: x\nduration: 5\nvessels:\n  - id: a\n    type: rescuerunner\n"
+                       "    route: {waypoints: [" + ", ".join(["[1, 2]"] * 10_001) + "]}\n",
+                       ":6: yaml: waypoints: 10001, more than 10000, the limit"),
+    }
+    for name, (text, says) in cases.items():
+        (tmp_path / name).write_text(text)
+        start = time.monotonic()
+        out = validate(tmp_path / name)
+        assert out.returncode == 2 and "Traceback" not in out.stderr, (name, out.stderr)
+        assert says in out.stderr, (name, out.stderr)
+        assert time.monotonic() - start < 30, name
+    endless = validate("/dev/zero")
+    assert endless.returncode == 2 and "larger than 4 MiB" in endless.stderr
+    (tmp_path / "land.yaml").write_text("name: x\nduration: 5\ncoastline: /dev/zero\n"
+                                        "vessels: [{id: a, type: rescuerunner}]\n")
+    land = validate(tmp_path / "land.yaml")
+    assert land.returncode == 2 and ":3: coastline:" in land.stderr, land.stderr

@@ -10,6 +10,8 @@ import time
 import pyarrow.parquet as pq
 from conftest import ROOT
 
+from fleet.apps.sweep import write_results
+
 SHORT = """
 name: short
 duration: {duration}
@@ -107,6 +109,24 @@ def test_ctrl_c_mid_sweep_keeps_every_finished_run_and_shows_only_fleets_words(t
     assert len(done) >= seen
     assert {r["status"] for r in rows} == {"completed", "cancelled"}
     assert all(r["vessels.rr.mean_speed_mps"] > 0 for r in done)
+    # --resume keeps the completed runs (one of them marked, to see that it is not run again)
+    # and runs the rest
+    marked = done[0]["seed"]
+    for r in rows:
+        if r["seed"] == marked:
+            r["vessels.rr.mean_speed_mps"] = -1.0
+    write_results(results, rows)
+    again = sweep(str(short(tmp_path, duration=20)), "--repeats", "40", "--out", str(out),
+                  "--resume")
+    assert again.returncode == 0, again.stderr
+    resumed = pq.read_table(results).to_pylist()
+    assert [r["seed"] for r in resumed] == list(range(40))
+    assert {r["status"] for r in resumed} == {"completed"}
+    speed = {r["seed"]: r["vessels.rr.mean_speed_mps"] for r in resumed}
+    assert speed[marked] == -1.0 and all(v > 0 for k, v in speed.items() if k != marked)
+    other = sweep(str(short(tmp_path, duration=20)), "--repeats", "7", "--out", str(out),
+                  "--resume")
+    assert other.returncode == 2 and "holds another sweep" in other.stderr
 
 
 def test_a_sweep_on_a_running_scheduler_and_on_one_without_workers(tmp_path):

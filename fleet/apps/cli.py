@@ -168,8 +168,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"fleet run: {result.error}; outputs so far in {out}", file=sys.stderr)
         return 130
     if result.status != "completed":
-        print(f"fleet run: {result.error}", file=sys.stderr)
-        print(f"fleet run: what was recorded is in {out}", file=sys.stderr)
+        print(f"fleet run: {result.error} (what was recorded is in {out})", file=sys.stderr)
         return EXIT_FAILED_RUN
     print(f"{sc.name}: {result.steps} steps, outputs in {out}")
     return EXIT_OK
@@ -239,9 +238,30 @@ def _web(text: str) -> tuple[str, int]:
             f"a loopback HOST:PORT such as 127.0.0.1:8080: {text!r} ({exc})") from None
 
 
+def cmd_repair(args: argparse.Namespace) -> int:
+    from fleet.apps.repair import repair
+
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "scenario.yaml").is_file():
+        print(f"fleet repair: {run_dir}: not a run folder (no scenario.yaml)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        done = repair(run_dir)
+    except OSError as exc:
+        print(f"fleet repair: {run_dir}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_FAILED_RUN
+    for line in done or ["nothing to repair"]:
+        print(f"{run_dir}: {line}")
+    return EXIT_OK
+
+
 def cmd_view(args: argparse.Namespace) -> int:
+    from fleet.apps.repair import needs_repair, repair
     from fleet.station.view import Replay, ViewError
 
+    if needs_repair(Path(args.run_dir)):  # a killed run's folder: made readable first
+        for line in repair(Path(args.run_dir)):
+            print(f"{args.run_dir}: {line} (repaired)")
     try:
         replay = Replay(Path(args.run_dir), args.web)
     except (ViewError, OSError, ValueError) as exc:
@@ -398,12 +418,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"fleet sweep: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     load_scenario(args.scenario)  # a bad scenario is named before a folder is made
-    folder = out_folder(args.out, f"sweep-{Path(args.scenario).stem}", args.force)
+    if args.resume and not args.out:
+        print("fleet sweep: --resume needs --out DIR, the sweep's folder", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    folder = out_folder(args.out, f"sweep-{Path(args.scenario).stem}",
+                        args.force or args.resume)
     out = folder.path
     say_if_compiling()
     try:
         rows = run_sweep(Path(args.scenario), overrides, args.repeats, out, args.scheduler,
-                         args.workers, progress=not args.quiet)
+                         args.workers, progress=not args.quiet, resume=args.resume)
     except SweepError as exc:
         folder.take_back()
         print(f"fleet sweep: {exc}", file=sys.stderr)
@@ -514,6 +538,14 @@ def _validate_command(sub) -> None:
     val.set_defaults(func=cmd_validate)
 
 
+def _repair_command(sub) -> None:
+    """fleet repair's arguments."""
+    rep = sub.add_parser("repair", help="make a killed run's folder readable: its tracks and "
+                         "links from what was on disk, metrics.json marked killed")
+    rep.add_argument("run_dir", help="a run folder")
+    rep.set_defaults(func=cmd_repair)
+
+
 def _schema_command(sub) -> None:
     """fleet schema's arguments."""
     sch = sub.add_parser("schema", help="write the scenario files' JSON Schema (for YAML "
@@ -533,6 +565,8 @@ def _sweep_command(sub) -> None:
     sw.add_argument("--scheduler", help="a Dask scheduler address (default: a LocalCluster)")
     sw.add_argument("--workers", type=_count, default=2, help="LocalCluster worker processes")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.add_argument("--resume", action="store_true", help="go on with the sweep in --out "
+                    "DIR: its completed runs kept, the others (cancelled, failed) run")
     sw.set_defaults(func=cmd_sweep)
 
 
@@ -595,6 +629,7 @@ def build_parser() -> argparse.ArgumentParser:
     _run_command(sub)
     _serve_command(sub)
     _view_command(sub)
+    _repair_command(sub)
     _validate_command(sub)
     _schema_command(sub)
     _sweep_command(sub)

@@ -35,7 +35,14 @@ from fleet.marine import network as marine
 from fleet.networked.exchange import Networked
 from fleet.networked.firmware import FirmwareError
 from fleet.networked.stage import ExchangeStage
-from fleet.outputs.record import EventLog, LinkRecorder, Metrics, TrackRecorder
+from fleet.outputs.record import (
+    EventLog,
+    LinkRecorder,
+    Metrics,
+    TrackRecorder,
+    WriteError,
+    reason,
+)
 from fleet.outputs.stages import EventsStage, MetricsStage, TracksStage
 from fleet.sensors.sensed import SensedState
 from fleet.sim.environment import build_sea
@@ -331,32 +338,70 @@ class Run:
             status, error = "failed", f"traffic at t={w.t:.2f} s: {exc}"
         except KeyboardInterrupt:
             status, error = "interrupted", f"interrupted at t={w.t:.2f} s"
+        except WriteError as exc:
+            status, error = "failed", _kept(exc, w.t)
         finally:
             gc.unfreeze()
             bar.close()
-            try:
-                self.loop.close()
-            finally:
-                self.events.close()
+            for close in (self.loop.close, self.events.close):  # each, whatever the other did
+                try:
+                    close()
+                except WriteError as exc:
+                    if status != "failed":
+                        status, error = "failed", _kept(exc, w.t)
         metrics = {"scenario": self.sc.name, "seed": self.sc.seed, "status": status,
                    "error": error, "duration_s": w.t, "steps": w.steps,
                    **self.loop.metrics(REPORT_ORDER)}
-        if self.out_dir is not None:
-            (self.out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n",
-                                                      encoding="utf-8")
-        return RunResult(self.out_dir, status, error, metrics, w.steps)
+        result = RunResult(self.out_dir, status, error, metrics, w.steps)
+        write_metrics(result)
+        return result
+
+
+def _kept(exc: WriteError, t: float) -> str:
+    return f"{exc}; what was written up to t = {t:.2f} s is kept (fleet repair finishes it)"
+
+
+def write_metrics(result: RunResult) -> None:
+    """result's metrics.json; a disk too full for it is said in the result's error."""
+    if result.out_dir is None:
+        return
+    try:
+        (result.out_dir / "metrics.json").write_text(json.dumps(result.metrics, indent=2)
+                                                     + "\n", encoding="utf-8")
+    except OSError as exc:
+        (result.out_dir / "metrics.json").unlink(missing_ok=True)
+        note = f"metrics.json not written: {reason(exc)}"
+        result.status = "failed"
+        result.error = f"{result.error}; {note}" if result.error else note
 
 
 def run_scenario(sc: Scenario, out_dir: Path | None, duration: float | None = None,
                  progress: bool = False, plots: bool | None = None) -> RunResult:
     result = Run(sc, out_dir).execute(duration or sc.duration, progress=progress)
-    write_plots(sc, out_dir, plots)
+    return write_plots(sc, result, plots)
+
+
+def write_plots(sc: Scenario, result: RunResult, plots: bool | None = None) -> RunResult:
+    """A finished run's plots/ (plots: in place of the scenario's outputs.plots). A Ctrl-C or
+    a full disk while they are drawn is the run's status (metrics.json says it): a run is
+    never `completed` without its plots."""
+    if result.out_dir is None or not (sc.outputs.plots if plots is None else plots):
+        return result
+    try:
+        from fleet.outputs.plots import plot_run  # matplotlib only when pictures are wanted
+
+        plot_run(result.out_dir, sc)
+    except KeyboardInterrupt:
+        _restatus(result, "interrupted", "interrupted while the plots were drawn")
+    except OSError as exc:
+        _restatus(result, "failed", f"plots not written: {reason(exc)}")
     return result
 
 
-def write_plots(sc: Scenario, out_dir: Path | None, plots: bool | None = None) -> None:
-    """A finished run's plots/ (plots: in place of the scenario's outputs.plots)."""
-    if out_dir is not None and (sc.outputs.plots if plots is None else plots):
-        from fleet.outputs.plots import plot_run  # matplotlib only when pictures are wanted
-
-        plot_run(out_dir, sc)
+def _restatus(result: RunResult, status: str, why: str) -> None:
+    if result.status == "completed":
+        result.status, result.error = status, why
+    else:
+        result.error = f"{result.error}; {why}"
+    result.metrics.update(status=result.status, error=result.error)
+    write_metrics(result)

@@ -18,7 +18,9 @@ nothing is overridden).
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+import json
 import logging
 import os
 import signal
@@ -156,11 +158,41 @@ def _unfinished(ov: dict, seed: int, status: str, error: str) -> dict:
     return _row(ov, seed) | {"status": status, "error": error}
 
 
+def _identity(text: str, overrides: list[Override], repeats: int) -> dict:
+    """What makes a sweep the same sweep (sweep.json): its scenario, grid and repeats."""
+    return {"scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
+            "set": [[o.path, [repr(v) for v in o.values]] for o in overrides],
+            "repeats": repeats}
+
+
+def _key(row: dict, paths: list[str]) -> tuple:
+    return (*(repr(row.get(f"set.{p}")) for p in paths), row.get("seed"))
+
+
+def _finished(out_dir: Path, identity: dict, paths: list[str]) -> dict[tuple, dict]:
+    """The completed runs of the sweep in out_dir, by grid point and seed (--resume); a
+    folder of another sweep is a SweepError."""
+    import pyarrow.parquet as pq
+
+    try:
+        stored = json.loads((out_dir / "sweep.json").read_text(encoding="utf-8"))
+        with open(out_dir / "results.parquet", "rb") as f:
+            rows = pq.read_table(f).to_pylist()
+    except (OSError, ValueError) as exc:
+        raise SweepError(f"--resume: {out_dir} holds no sweep to resume ({exc})") from None
+    if stored != identity:
+        raise SweepError(f"--resume: {out_dir} holds another sweep (its scenario, --set or "
+                         "--repeats differ): give a new --out")
+    return {_key(r, paths): r for r in rows if r.get("status") == "completed"}
+
+
 def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_dir: Path,
-              scheduler: str | None = None, workers: int = 2, progress: bool = True) -> list:
+              scheduler: str | None = None, workers: int = 2, progress: bool = True,
+              resume: bool = False) -> list:
     """The sweep's rows in grid order. results.parquet holds every finished run from the
     moment it finishes (rewritten whole, atomically), so an interrupt at any moment keeps
-    them; the last write adds the runs that never finished as `cancelled`."""
+    them; the last write adds the runs that never finished as `cancelled`. resume: the
+    completed runs of out_dir's results.parquet are kept, the others run."""
     from distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
@@ -173,9 +205,15 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
         encoding="utf-8")), base))
     check_grid(text, overrides, scenario_path.name)
     jobs = grid(overrides, repeats, base.seed)
+    identity = _identity(text, overrides, repeats)
+    paths = [o.path for o in overrides]
+    done = _finished(out_dir, identity, paths) if resume else {}
     out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "sweep.json").write_text(json.dumps(identity, indent=2) + "\n",
+                                        encoding="utf-8")
     results = out_dir / "results.parquet"
-    rows: list[dict] = [{} for _ in jobs]  # in grid order, whatever order they finish in
+    # in grid order, whatever order they finish in; a resumed sweep's completed runs kept
+    rows: list[dict] = [done.get(_key(_row(ov, seed), paths), {}) for ov, seed in jobs]
     interrupted = submitted = False
     with _dask_quiet():
         cluster = None
@@ -198,7 +236,7 @@ def run_sweep(scenario_path: Path, overrides: list[Override], repeats: int, out_
                                      f"{WORKERS_TIMEOUT_S} s (start some with `dask worker "
                                      f"{scheduler}`)") from None
                 futures = {client.submit(run_one, text, ov, seed, pure=False): k
-                           for k, (ov, seed) in enumerate(jobs)}
+                           for k, (ov, seed) in enumerate(jobs) if not rows[k]}
                 submitted = True
                 for fut in tqdm(as_completed(futures), total=len(futures),
                                 disable=not progress, desc=f"sweep {base.name}", unit="run"):

@@ -35,7 +35,17 @@ from fleet.config.traffic import (
     EncounterRanges,
     Traffic,
 )
-from fleet.schema import Strict, loopback_address
+from fleet.schema import (
+    MAX_DEPTH,
+    MAX_SCENARIO_BYTES,
+    MAX_SEED,
+    MAX_VESSELS,
+    MAX_WAYPOINTS,
+    Strict,
+    TooLarge,
+    loopback_address,
+    read_limited,
+)
 from fleet.sim.geo import Origin
 from vessels.catalog import CATALOG
 
@@ -98,7 +108,8 @@ class Start(Strict):
 
 class Route(Strict):
     waypoints: list[Point] = Field(
-        min_length=1, description="in order: [x, y] pairs (m), {x, y} or {lat, lon} (thesis 3.1.1)")
+        min_length=1, max_length=MAX_WAYPOINTS, description="in order: [x, y] pairs (m), "
+        "{x, y} or {lat, lon} (thesis 3.1.1)")
 
 
 class VesselConfig(Strict):
@@ -182,8 +193,8 @@ class Scenario(Strict):
         pattern=r"^[A-Za-z0-9_.-]+$", max_length=80, description="names the run and its folder")
     description: str = Field("", description="free text")
     seed: int = Field(
-        0, ge=0, description="the run's seed: every random stream (sensors, radio, sea, traffic) "
-        "is spawned from it")
+        0, ge=0, le=MAX_SEED, description="the run's seed: every random stream (sensors, "
+        "radio, sea, traffic) is spawned from it")
     duration: float = Field(gt=0, le=7 * 24 * 3600, description="seconds")
     dt: float = Field(0.02, gt=0, le=0.1, description="physics step, seconds")
     origin: Geodetic = Field(
@@ -219,6 +230,14 @@ class Scenario(Strict):
     coastline: str | None = Field(
         None, description="GeoJSON of the land (Polygons, lon/lat) for the station's chart "
         "(fleet serve --web, fleet view); relative to the scenario file")
+
+    @model_validator(mode="after")
+    def _not_too_many(self) -> Scenario:
+        total = len(self.vessels) + sum(g.count * len(g.vessels) for g in self.groups)
+        if total > MAX_VESSELS:
+            raise ValueError(f"{total} vessels with the groups' copies, more than "
+                             f"{MAX_VESSELS}, the limit")
+        return self
 
     def all_vessels(self) -> list[VesselConfig]:
         """The vessels with every group expanded, each copy shifted to its grid cell."""
@@ -497,11 +516,51 @@ def _cross_checks(sc: Scenario) -> Problems:
             + _nmea0183(sc, vessels) + _follow_cycles(vessels))
 
 
+def _node_problems(root: yaml.Node | None) -> list[tuple[int, str]]:
+    """What the YAML tree may not be, by line: deeper than MAX_DEPTH, a key given twice, a
+    sequence of vessels or waypoints past its limit (found before any of it is validated)."""
+    problems: list[tuple[int, str]] = []
+    todo = [(root, 1)] if root is not None else []
+    while todo:
+        node, depth = todo.pop()
+        line = node.start_mark.line + 1
+        if depth > MAX_DEPTH:
+            problems.append((line, f"nested deeper than {MAX_DEPTH} levels, the limit"))
+            continue
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[str, int] = {}
+            for key, value in node.value:
+                name = key.value if isinstance(key, yaml.ScalarNode) else None
+                if name in seen:
+                    problems.append((key.start_mark.line + 1, f"{name!r} is given twice "
+                                     f"(first at line {seen[name]})"))
+                elif name is not None:
+                    seen[name] = key.start_mark.line + 1
+                if name in ("vessels", "waypoints") and isinstance(value, yaml.SequenceNode):
+                    limit = MAX_VESSELS if name == "vessels" else MAX_WAYPOINTS
+                    if len(value.value) > limit:
+                        problems.append((value.start_mark.line + 1, f"{name}: "
+                                         f"{len(value.value)}, more than {limit}, the limit"))
+                        continue
+                todo.append((value, depth + 1))
+        elif isinstance(node, yaml.SequenceNode):
+            todo += [(item, depth + 1) for item in node.value]
+        elif node.tag == "tag:yaml.org,2002:int" and len(node.value) > 40:
+            problems.append((line, f"an integer of {len(node.value)} digits"))
+    return sorted(problems)
+
+
 def parse_scenario(text: str, filename: str = "<scenario>") -> Scenario:
     """Validate YAML text; raises ScenarioError with every problem located."""
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
+        problems = _node_problems(root)
+        if problems:
+            raise ScenarioError([f"{filename}:{line}: yaml: {what}" for line, what in problems])
         data = yaml.safe_load(text)
+    except RecursionError:  # nesting far past MAX_DEPTH: the parser's own stack gave out
+        raise ScenarioError([f"{filename}:1: yaml: nested deeper than {MAX_DEPTH} levels, "
+                             "the limit"]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         line = mark.line + 1 if mark is not None else 1
@@ -550,8 +609,8 @@ def with_sections(sc: Scenario, where: str, **sections: dict) -> Scenario:
 def load_scenario(path: str | Path) -> Scenario:
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
+        text = read_limited(path, MAX_SCENARIO_BYTES).decode("utf-8")
+    except (OSError, UnicodeDecodeError, TooLarge) as exc:
         raise ScenarioError([f"{path}:1: (file): cannot read: {exc}"]) from None
     sc = parse_scenario(text, str(path))
     if sc.coastline is not None:

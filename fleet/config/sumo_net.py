@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fleet.config.traffic import Traffic
+from fleet.schema import TooLarge, read_limited
 
 
 class NetError(ValueError):
@@ -40,7 +41,9 @@ def _parse(path: Path, root_tag: str, what: str) -> ET.Element:
     if not path.is_file():
         raise NetError(f"no such file: {path}")
     try:
-        root = ET.parse(path).getroot()
+        root = ET.fromstring(read_limited(path))
+    except TooLarge as exc:
+        raise NetError(f"{path}: {exc}") from None
     except ET.ParseError as exc:
         raise NetError(f"{path}:{exc.position[0]}: not XML: {exc}") from None
     if root.tag != root_tag:

@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import re
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO
@@ -32,26 +35,89 @@ CHUNK_SAMPLES = 256
 SHIP_EMPTY = {"active_waypoint": -1.0}  # a ship's fields we do not know: NaN but these
 
 
+STREAM_SUFFIX = ".stream"  # a Parquet output's row groups while the run writes them
+
+
+def reason(exc: OSError) -> str:
+    """What went wrong, as the system says it ("No space left on device"), also when pyarrow
+    wrapped it ("... Detail: [errno 28] ...")."""
+    code = exc.errno
+    if code is None and (found := re.search(r"\[errno (\d+)\]", str(exc))):
+        code = int(found.group(1))
+    return os.strerror(code) if code else str(exc)
+
+
+class WriteError(OSError):
+    """An output the run could not write (a full disk, most often), named."""
+
+    def __init__(self, name: str, exc: OSError):
+        super().__init__(exc.errno, f"{reason(exc)} while writing {name}")
+        self.name = name
+
+    def __str__(self) -> str:
+        return self.strerror
+
+
 class RowGroupWriter:
-    """A Parquet file written one row group at a time, opened at the first table."""
+    """A Parquet file written one row group at a time that a killed run still leaves
+    readable: the row groups go first into an Arrow IPC stream beside it (PATH.stream), each
+    on disk as it is written; close() writes them into PATH and removes the stream. What a
+    run killed before close() leaves, finish_stream (fleet repair) turns into PATH."""
 
     def __init__(self, path: Path):
         self.path = path
-        self._writer: pq.ParquetWriter | None = None
+        self.stream_path = path.with_name(path.name + STREAM_SUFFIX)
+        self._sink: pa.NativeFile | None = None
+        self._writer: pa.ipc.RecordBatchStreamWriter | None = None
 
     def write(self, table: pa.Table) -> None:
-        if self._writer is None:
-            self._writer = pq.ParquetWriter(self.path, table.schema, compression="zstd")
-        self._writer.write_table(table)
+        try:
+            if self._writer is None:
+                self._sink = pa.OSFile(str(self.stream_path), "wb")
+                self._writer = pa.ipc.new_stream(self._sink, table.schema)
+            self._writer.write_table(table)
+            os.fsync(self._sink.fileno())  # on disk, not only in this process: a kill loses none
+        except OSError as exc:
+            raise WriteError(self.path.name, exc) from None
 
     @property
     def opened(self) -> bool:
         return self._writer is not None
 
     def close(self) -> None:
+        """PATH written from the stream; a disk too full for it keeps the stream (fleet repair
+        writes PATH from it once there is room)."""
         if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+            writer, sink, self._writer, self._sink = self._writer, self._sink, None, None
+            try:
+                writer.close()
+                sink.close()
+                finish_stream(self.stream_path, self.path)
+            except OSError as exc:
+                self.path.unlink(missing_ok=True)
+                raise WriteError(self.path.name, exc) from None
+
+
+def finish_stream(stream: Path, path: Path) -> tuple[int, float | None]:
+    """The row groups of a RowGroupWriter's stream as the Parquet file path (those of a
+    stream cut short by a kill: every whole one), the stream removed; (rows, the last t)."""
+    rows, last_t, writer = 0, None, None
+    with pa.OSFile(str(stream)) as source:
+        try:
+            for batch in pa.ipc.open_stream(source):
+                table = pa.Table.from_batches([batch])
+                if writer is None:
+                    writer = pq.ParquetWriter(path, table.schema, compression="zstd")
+                writer.write_table(table)
+                rows += table.num_rows
+                if table.num_rows and "t" in table.column_names:
+                    last_t = float(table["t"][-1].as_py())
+        except (OSError, pa.ArrowInvalid):  # the batch a kill cut off, or a stream with none
+            pass
+    if writer is not None:
+        writer.close()
+    stream.unlink()
+    return rows, last_t
 
 
 class TrackRecorder:
@@ -168,8 +234,11 @@ class LinkRecorder:
 class EventLog:
     """events.jsonl: one JSON object per line with at least t (s), type and vessel."""
 
+    FLUSH_S = 1.0  # wall seconds: what a kill can lose of the events
+
     def __init__(self, path: Path | None):
         self._file: IO[str] | None = path.open("w", encoding="utf-8") if path else None
+        self._flushed = time.monotonic()
         self.counts: dict[str, int] = {}
         self.watchers: list[Callable[[float, str, str, dict], None]] = []
 
@@ -183,12 +252,28 @@ class EventLog:
             watcher(t, kind, vessel, fields)
         if self._file is not None:
             record = {"t": round(t, 6), "type": kind, "vessel": vessel, **fields}
-            self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
+            try:
+                self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
+            except OSError as exc:
+                raise WriteError("events.jsonl", exc) from None
+
+    def keep(self) -> None:
+        """What was emitted to the disk, at most every FLUSH_S of the wall clock."""
+        if self._file is not None and time.monotonic() - self._flushed > self.FLUSH_S:
+            try:
+                self._file.flush()
+            except OSError as exc:
+                raise WriteError("events.jsonl", exc) from None
+            self._flushed = time.monotonic()
 
     def close(self) -> None:
+        """Closed (what is buffered written, or given up when the disk is full)."""
         if self._file is not None:
-            self._file.close()
-            self._file = None
+            f, self._file = self._file, None
+            try:
+                f.close()
+            except OSError as exc:
+                raise WriteError("events.jsonl", exc) from None
 
 
 class SensorErrors:

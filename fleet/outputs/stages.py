@@ -52,6 +52,7 @@ class EventsStage(Part):
             self.log.emit(t, "contact", self.names[c.a], other=self.names[c.b],
                           impact_speed_mps=c.impact_speed)
             self.counters.contacts[[i for i in (c.a, c.b) if i < self.n]] += 1
+        self.log.keep()  # the events so far on disk now and then: a kill loses few
 
     def _autopilot_events(self, t: float, first: int, count: int) -> None:
         """Events first..count of the autopilot's buffer as events.jsonl lines and counts."""

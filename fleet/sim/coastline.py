@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fleet.schema import TooLarge, read_limited
+
 MAX_POINTS = 200_000  # a coastline larger than this is refused: the page draws every point
 
 
@@ -31,8 +33,9 @@ def read_rings(path: str | Path) -> list[np.ndarray]:
     """Every polygon ring of the file's Polygons and MultiPolygons, each (K, 2) lon, lat."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        doc = json.loads(read_limited(path).decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, TooLarge,
+            RecursionError) as exc:
         raise CoastlineError(f"coastline {path}: cannot read it as JSON: {exc}") from None
     kind = doc.get("type") if isinstance(doc, dict) else None
     if kind == "FeatureCollection":

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from pyais.encode import encode_dict
 
+from fleet.outputs.record import WriteError
 from fleet.sim.geo import Origin
 from vessels.catalog import VesselType
 
@@ -187,10 +188,16 @@ class AisLog:
         self._file = path.open("w", encoding="ascii", newline="\n")
 
     def write(self, sentence: str) -> None:
-        self._file.write(sentence + "\n")
+        try:
+            self._file.write(sentence + "\n")
+        except OSError as exc:
+            raise WriteError("ais.nmea", exc) from None
 
     def close(self) -> None:
-        self._file.close()
+        try:
+            self._file.close()
+        except OSError as exc:
+            raise WriteError("ais.nmea", exc) from None
 
 
 class AisUdp:

@@ -204,7 +204,7 @@ def test_a_flood_on_one_port_keeps_real_time_and_every_vessels_heartbeat(served)
         finally:
             out, _ = flood.communicate(timeout=30)
         rate = int(out) / FLOOD_S
-        assert rate > 50_000, f"the flood was {rate:.0f} datagrams/s"
+        assert rate > 100_000, f"the flood was {rate:.0f} datagrams/s"
         for sysid in range(1, 5):
             beats = [m for m in seen[sysid] if m.get_type() == "HEARTBEAT"]
             assert len(beats) >= wall - 1.5, (sysid, len(beats), wall)

@@ -259,10 +259,10 @@ def cmd_view(args: argparse.Namespace) -> int:
     from fleet.apps.repair import needs_repair, repair
     from fleet.station.view import Replay, ViewError
 
-    if needs_repair(Path(args.run_dir)):  # a killed run's folder: made readable first
-        for line in repair(Path(args.run_dir)):
-            print(f"{args.run_dir}: {line} (repaired)")
     try:
+        if needs_repair(Path(args.run_dir)):  # a killed run's folder: made readable first
+            for line in repair(Path(args.run_dir)):
+                print(f"{args.run_dir}: {line} (repaired)")
         replay = Replay(Path(args.run_dir), args.web)
     except (ViewError, OSError, ValueError) as exc:
         print(f"fleet view: {exc}", file=sys.stderr)

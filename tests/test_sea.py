@@ -157,13 +157,9 @@ def test_a_capsize_stops_the_world_naming_the_vessel():
     ("significant_height_m", 9, "would break"),
 ])
 def test_a_sea_that_cannot_be_is_a_located_error(field, value, says):
-    text = f"""name: bad
-duration: 10
-environment:
-  waves:
-    peak_period_s: 4
-    {field}: {value}
-"""
+    waves = {"peak_period_s": 4, field: value}  # the field asked about in place of the 4
+    text = "name: bad\nduration: 10\nenvironment:\n  waves:\n" + "".join(
+        f"    {k}: {v}\n" for k, v in waves.items())
     with pytest.raises(ScenarioError) as exc:
         parse_scenario(text, "sea.yaml")
     assert any(p.startswith("sea.yaml:") and says in p for p in exc.value.problems), \

@@ -5,7 +5,8 @@ traffic, the encounters, ..., the recording) behind one small interface: `start(
 before the first step, `step(t)` every step at the world's time as the stage runs, then
 `close()` and `metrics()`. PIPELINE is their order, written once: whoever adds a stage (fleet
 run, fleet serve, a test) gets it in its place. docs/architecture.md is drawn from PIPELINE
-and the stages' own docstrings (fleet.outputs.pipeline_doc; a test keeps it current).
+and the stage classes that declare its names (fleet.outputs.pipeline_doc; a test keeps it
+current).
 """
 
 from __future__ import annotations

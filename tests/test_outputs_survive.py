@@ -105,3 +105,23 @@ def test_ctrl_c_while_the_plots_are_drawn_never_leaves_a_completed_run_without_t
     else:
         assert metrics["status"] == "interrupted" and "plots" in metrics["error"]
         assert proc.returncode == 130 and "Traceback" not in err, err
+
+
+def test_a_killed_serve_keeps_its_tlogs_to_the_last_second_and_repairs(tmp_path):
+    from serving import Served, mavutil
+
+    s = Served((ROOT / "scenarios" / "serve.yaml").read_text(), tmp_path, 4)
+    try:
+        time.sleep(6.0)
+        s.proc.kill()  # SIGKILL: no clean stop, no flush at the end
+        s.proc.wait(timeout=30)
+    finally:
+        s.stop()
+    tlog = mavutil.mavlink_connection(str(s.out / "eb.tlog"))
+    beats = 0
+    while tlog.recv_match(type="HEARTBEAT") is not None:
+        beats += 1
+    assert beats >= 2  # the streams' first seconds, flushed as they went
+    done = fleet("repair", str(s.out))  # too short for a row group of tracks: metrics only
+    assert done.returncode == 0 and "status killed" in done.stdout, done.stdout + done.stderr
+    assert json.loads((s.out / "metrics.json").read_text())["status"] == "killed"

@@ -33,7 +33,7 @@ def repair(run_dir: Path) -> list[str]:
             events.write_bytes(data[:data.rfind(b"\n") + 1])
             done.append("events.jsonl: its cut last line dropped")
     metrics = run_dir / "metrics.json"
-    if done and not metrics.exists():
+    if not metrics.exists():  # a run writes it as it ends: this one never ended
         sc = _scenario(run_dir)
         kept = f" (kept to t = {last_t:g} s)" if last_t is not None else ""
         metrics.write_text(json.dumps({

@@ -29,6 +29,7 @@ from fleet.config.scenario import Scenario, mavlink_sysids, route_ned
 from fleet.config.serving import Nmea2000Settings
 from fleet.loop import Callback, Part
 from fleet.marine.network import bus_vessels
+from fleet.outputs.record import WriteError
 from fleet.schema import loopback_address
 from fleet.traffic.ais import AisUdp
 from links.bridge import Bridge
@@ -45,6 +46,7 @@ TCP_OUTBOX_MAX = 1 << 20  # a TCP client that cannot keep up with this much is d
 STEP_DATAGRAMS = 64
 STEP_BYTES = 256 << 10
 DISCARD_PER_STEP = 1024
+TLOG_FLUSH_S = 1.0  # wall seconds between the .tlogs' flushes to the disk
 UDP_PEERS_MAX = 8  # the most recent ground stations a vessel's UDP stream also goes to
 MODE_OF_AUTOPILOT = {ApMode.HOLD: Mode.HOLD, ApMode.ROUTE: Mode.AUTO, ApMode.FOLLOW: Mode.FOLLOW,
                      ApMode.COURSE: Mode.GUIDED}
@@ -242,6 +244,7 @@ class Server:
         self.run.ais_sinks.append(self.ais_udp.send)
         world, vessels, origin = self.run.world, self.run.vessels, sc.origin_frame()
         self.tlogs = []
+        self.tlogs_flushed = time.monotonic()
         self.endpoints: list[Endpoint] = []
         try:
             for i, v in enumerate(vessels):
@@ -378,6 +381,13 @@ class Server:
     def _tick(self, t: float) -> None:
         for ep in self.endpoints:
             ep.tick(t)
+        if time.monotonic() - self.tlogs_flushed > TLOG_FLUSH_S:  # a kill loses little
+            self.tlogs_flushed = time.monotonic()
+            for f in self.tlogs:
+                try:
+                    f.flush()
+                except OSError as exc:
+                    raise WriteError(Path(f.name).name, exc) from None
 
     def serve(self, duration: float = math.inf) -> RunResult:
         previous = signal.signal(signal.SIGTERM, _interrupt)

@@ -32,6 +32,7 @@ from fleet.config.scenario import Scenario, VesselConfig
 from fleet.config.serving import Nmea2000Settings
 from fleet.marine.drops import Drops
 from fleet.marine.instruments import Reading, utc_of
+from fleet.outputs.record import WriteError
 from fleet.schema import loopback_address
 from links import nmea2000 as n2k
 
@@ -140,14 +141,23 @@ class FrameLog:
         lines[:, p + 8] = ord("#")
         lines[:, p + 9:p + 25] = hex_digits(data, m)
         lines[:, p + 25:] = np.frombuffer(b" T\n" if sent else b" R\n", np.uint8)
-        self.file.write(lines.tobytes())
+        self._write(lines.tobytes())
 
     def write_one(self, stamp: float, m: can.Message) -> None:
-        self.file.write(f"({stamp:.6f}) {self.channel} {m.arbitration_id:08X}#"
-                        f"{bytes(m.data).hex().upper()} R\n".encode("ascii"))
+        self._write(f"({stamp:.6f}) {self.channel} {m.arbitration_id:08X}#"
+                    f"{bytes(m.data).hex().upper()} R\n".encode("ascii"))
+
+    def _write(self, data: bytes) -> None:
+        try:
+            self.file.write(data)
+        except OSError as exc:  # a full disk: the run's one line names the file
+            raise WriteError("can.log", exc) from None
 
     def close(self) -> None:
-        self.file.close()
+        try:
+            self.file.close()
+        except OSError as exc:
+            raise WriteError("can.log", exc) from None
 
 
 class Nmea2000Bus:
